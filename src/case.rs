@@ -1,0 +1,677 @@
+//! The scene file: its JSON schema (serde, unknown fields rejected) and its validation.
+//!
+//! Every field is documented with its unit in `cases/README.md`. Parsing goes through
+//! `serde_path_to_error`, so that a wrong type or an unknown field is reported with the
+//! path of the field (`numerics.dx_m`) as well as the line and column.
+
+use crate::error::{Error, Result};
+use crate::geometry::{point_in_polygon, polygon_self_intersects};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// One scene, as read from `cases/*.json`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// A short name, used in output headers.
+    pub name: String,
+    /// Free text for the reader of the case file.
+    #[serde(default)]
+    pub description: String,
+    pub domain: Domain,
+    /// Gravitational acceleration (m/s^2), usually `[0, -9.81]`.
+    pub gravity: [f64; 2],
+    pub fluids: Fluids,
+    /// Porous media. Where media overlap, the first listed wins. Outside every medium the
+    /// water is open (porosity 1, no drag).
+    #[serde(default)]
+    pub media: Vec<Medium>,
+    /// Initial water: the particles are seeded in these regions.
+    pub water: Vec<WaterRegion>,
+    pub walls: Walls,
+    #[serde(default)]
+    pub inflows: Vec<Inflow>,
+    #[serde(default)]
+    pub deletions: Vec<Deletion>,
+    pub numerics: Numerics,
+    pub run: Run,
+    #[serde(default)]
+    pub outputs: Outputs,
+    #[serde(default)]
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    /// Lower-left corner (m).
+    pub min: [f64; 2],
+    /// Upper-right corner (m).
+    pub max: [f64; 2],
+}
+
+impl Domain {
+    pub fn contains(&self, p: [f64; 2], tol: f64) -> bool {
+        p[0] >= self.min[0] - tol
+            && p[0] <= self.max[0] + tol
+            && p[1] >= self.min[1] - tol
+            && p[1] <= self.max[1] + tol
+    }
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fluid {
+    /// Density (kg/m^3).
+    pub density: f64,
+    /// Dynamic viscosity (Pa s).
+    pub viscosity: f64,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fluids {
+    pub fresh: Fluid,
+    pub salt: Fluid,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum FluidRef {
+    Fresh,
+    Salt,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Dispersivity {
+    /// Longitudinal dispersivity d_l (m).
+    pub longitudinal: f64,
+    /// Transverse dispersivity d_t (m).
+    pub transverse: f64,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Medium {
+    pub name: String,
+    /// Closed polygon (m), at least 3 vertices, not self-intersecting, inside the domain.
+    pub polygon: Vec<[f64; 2]>,
+    /// Porosity eps in (0, 1].
+    pub porosity: f64,
+    /// Hydraulic conductivity K (m/s); give this or `permeability_m2`, not both.
+    #[serde(default)]
+    pub conductivity_m_s: Option<f64>,
+    /// Intrinsic permeability kappa (m^2).
+    #[serde(default)]
+    pub permeability_m2: Option<f64>,
+    /// Which fluid's density and viscosity turn K into kappa = K mu / (rho g). Default fresh.
+    #[serde(default = "default_fresh")]
+    pub conductivity_fluid: FluidRef,
+    /// Dispersivities (m); used by salinity transport.
+    #[serde(default)]
+    pub dispersivity_m: Option<Dispersivity>,
+    /// Molecular diffusion coefficient D_m (m^2/s); used by salinity transport.
+    #[serde(default)]
+    pub molecular_diffusion_m2_s: f64,
+    /// Width (m) of a linear ramp of porosity, drag and h inside the polygon, from its edges
+    /// that face open water. 0 keeps the jump sharp (the paper).
+    #[serde(default)]
+    pub ramp_width_m: f64,
+}
+
+fn default_fresh() -> FluidRef {
+    FluidRef::Fresh
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxShape {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaterRegion {
+    /// An axis-aligned box (m). Give `box` or `polygon`.
+    #[serde(default, rename = "box")]
+    pub box_: Option<BoxShape>,
+    /// A polygon (m).
+    #[serde(default)]
+    pub polygon: Option<Vec<[f64; 2]>>,
+    /// Relative salinity C in [0, 1] (0 fresh, 1 salt).
+    #[serde(default)]
+    pub salinity: f64,
+    /// Water fills the region only below this level (m). Default: the whole region.
+    #[serde(default)]
+    pub fill_level_m: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum WallKind {
+    NoSlip,
+    FreeSlip,
+    /// No wall: particles may leave (they are then counted as lost).
+    Open,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Walls {
+    pub left: WallKind,
+    pub right: WallKind,
+    pub bottom: WallKind,
+    pub top: WallKind,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum InflowPressure {
+    /// p = rho |g| (level_m - y), never below 0.
+    Hydrostatic { level_m: f64 },
+    /// A fixed pressure (Pa).
+    Fixed { pa: f64 },
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Inflow {
+    #[serde(default)]
+    pub name: String,
+    /// The face (m) through which inflow particles enter the fluid. The zone of inflow
+    /// particles lies upstream of it, `thickness_m` deep.
+    pub segment: [[f64; 2]; 2],
+    /// Zone depth (m); at least the kernel support 2h.
+    pub thickness_m: f64,
+    /// Darcy velocity (m/s) of the inflow; it must cross the segment.
+    pub velocity_m_s: [f64; 2],
+    /// Relative salinity C in [0, 1] of the water that enters.
+    #[serde(default)]
+    pub salinity: f64,
+    pub pressure: InflowPressure,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Deletion {
+    /// x-range (m) in which the zone acts.
+    pub x_range_m: [f64; 2],
+    /// Particles above this level (m) are removed.
+    pub above_y_m: f64,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum TimeStep {
+    /// A fixed step (s); refused if it is above a stability limit of the scene.
+    FixedS(f64),
+    /// Adaptive step from the limits below, each a factor on its limit.
+    Adaptive(AdaptiveDt),
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptiveDt {
+    /// dt <= cfl h / u_max (eq 38; u the intrinsic speed). Default 0.25.
+    #[serde(default = "d_cfl")]
+    pub cfl: f64,
+    /// dt <= viscous h^2 / nu (eq 39). Default 0.125.
+    #[serde(default = "d_visc")]
+    pub viscous: f64,
+    /// Open water: dt <= open_water h / sqrt(g H) (H the water depth). Blows up above about
+    /// 0.7 (NUMERICS.md); at 0.5 water at rest still rang at 2e-4 m/s after 2 s, at 0.3 it
+    /// settled to 3e-5 m/s. Default 0.3.
+    #[serde(default = "d_open")]
+    pub open_water: f64,
+    /// Explicit drag: dt <= drag 2 / lambda. Default 0.5.
+    #[serde(default = "d_drag")]
+    pub drag: f64,
+    /// Porous media (semi-implicit drag): dt <= porous eps s^2 / (K H), the explicit limit of
+    /// the Boussinesq water-table diffusion. Default 0.5.
+    #[serde(default = "d_porous")]
+    pub porous: f64,
+    /// Upper bound (s). Default 0.05.
+    #[serde(default = "d_max")]
+    pub max_s: f64,
+}
+
+fn d_cfl() -> f64 {
+    0.25
+}
+fn d_visc() -> f64 {
+    0.125
+}
+fn d_open() -> f64 {
+    0.3
+}
+fn d_drag() -> f64 {
+    0.5
+}
+fn d_porous() -> f64 {
+    0.5
+}
+fn d_max() -> f64 {
+    0.05
+}
+
+impl Default for AdaptiveDt {
+    fn default() -> Self {
+        AdaptiveDt {
+            cfl: d_cfl(),
+            viscous: d_visc(),
+            open_water: d_open(),
+            drag: d_drag(),
+            porous: d_porous(),
+            max_s: d_max(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Drag {
+    /// The paper: stable for dt < 2 / lambda only.
+    Explicit,
+    /// Consistent semi-implicit drag (NUMERICS.md); a departure from the paper.
+    SemiImplicit,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum FreeSurface {
+    /// No threshold: missing neighbours count as air at p = 0, the missing fraction taken
+    /// from the geometric kernel sum (NUMERICS.md); a departure from the paper.
+    ThresholdFree,
+    /// The paper: p = 0 where the kernel sum sum_j V_j W_ij is below this value.
+    Threshold(f64),
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Numerics {
+    /// Particle spacing dx0 in open water (m); dx0 / sqrt(eps) in porous media.
+    pub dx_m: f64,
+    /// h = h_factor dx0 / sqrt(eps). Default 1.2 (the paper).
+    #[serde(default = "d_hf")]
+    pub h_factor: f64,
+    pub dt: TimeStep,
+    /// Jacobi pressure sweeps per step (the paper: 1).
+    #[serde(default = "d_sweeps")]
+    pub pressure_sweeps: u32,
+    pub drag: Drag,
+    pub free_surface: FreeSurface,
+    /// Floor on the Lennard-Jones strength V_L, as a fraction of g H. Default 0.05
+    /// (NUMERICS.md: 0.01 to 0.1 keeps particles off the walls).
+    #[serde(default = "d_lj")]
+    pub wall_force_floor_gh: f64,
+}
+
+fn d_hf() -> f64 {
+    1.2
+}
+fn d_sweeps() -> u32 {
+    1
+}
+fn d_lj() -> f64 {
+    0.05
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Run {
+    #[serde(default)]
+    pub start_time_s: f64,
+    pub end_time_s: f64,
+    pub output_every_s: f64,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Outputs {
+    /// VTK particle files and a .pvd series. Default true.
+    #[serde(default = "d_true")]
+    pub vtk: bool,
+    /// PNG pictures of pressure and salinity. Default true.
+    #[serde(default = "d_true")]
+    pub png: bool,
+    /// Width of the PNG pictures (px). Default 640.
+    #[serde(default = "d_png_w")]
+    pub png_width_px: u32,
+}
+
+fn d_true() -> bool {
+    true
+}
+fn d_png_w() -> u32 {
+    640
+}
+
+impl Default for Outputs {
+    fn default() -> Self {
+        Outputs {
+            vtk: true,
+            png: true,
+            png_width_px: d_png_w(),
+        }
+    }
+}
+
+/// Extra diagnostics written as columns of diagnostics.csv.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Diagnostic {
+    /// Height (m) of the free surface (the highest fluid particle plus half a spacing)
+    /// within one smoothing length of x. Column `water_table_m_x<X>`.
+    WaterTable { x_m: f64 },
+    /// SPH-interpolated pressure (Pa) at a point. Column `pressure_pa_<X>_<Y>`.
+    PressureAt { point: [f64; 2] },
+    /// Mean Darcy velocity (m/s) of the fluid particles inside a box. Columns
+    /// `mean_u_m_s_<i>`, `mean_v_m_s_<i>`.
+    MeanVelocity { min: [f64; 2], max: [f64; 2] },
+}
+
+impl Case {
+    /// Reads and validates a case file.
+    pub fn load(path: &Path) -> Result<Case> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+            what: format!("cannot read case file {}", path.display()),
+            source: e,
+        })?;
+        let case = Case::parse(&text, &path.display().to_string())?;
+        case.validate()?;
+        Ok(case)
+    }
+
+    /// Parses JSON text (no validation), naming the field path, line and column on error.
+    pub fn parse(text: &str, origin: &str) -> Result<Case> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            Error::Json {
+                file: origin.to_string(),
+                field: if path == "." { String::new() } else { path },
+                line: inner.line(),
+                column: inner.column(),
+                message: strip_position(&inner.to_string()),
+            }
+        })
+    }
+
+    /// Checks every physical and geometric constraint; the first violation is returned.
+    pub fn validate(&self) -> Result<()> {
+        let d = &self.domain;
+        finite("domain.min", &d.min)?;
+        finite("domain.max", &d.max)?;
+        if d.max[0] <= d.min[0] || d.max[1] <= d.min[1] {
+            return bad("domain", format!("max {:?} must exceed min {:?} in x and y", d.max, d.min));
+        }
+        finite("gravity", &self.gravity)?;
+        let g = (self.gravity[0].powi(2) + self.gravity[1].powi(2)).sqrt();
+        if g <= 0.0 {
+            return bad("gravity", "must not be zero (the scheme is gravity-driven)".into());
+        }
+        for (name, f) in [("fresh", &self.fluids.fresh), ("salt", &self.fluids.salt)] {
+            positive(&format!("fluids.{name}.density"), f.density)?;
+            positive(&format!("fluids.{name}.viscosity"), f.viscosity)?;
+        }
+        if self.fluids.salt.density < self.fluids.fresh.density {
+            return bad(
+                "fluids.salt.density",
+                format!(
+                    "{} kg/m^3 is below the fresh density {} kg/m^3",
+                    self.fluids.salt.density, self.fluids.fresh.density
+                ),
+            );
+        }
+        let diag = ((d.max[0] - d.min[0]).powi(2) + (d.max[1] - d.min[1]).powi(2)).sqrt();
+        let tol = 1e-9 * diag;
+        for (k, m) in self.media.iter().enumerate() {
+            let f = format!("media[{k}]");
+            check_polygon(&format!("{f}.polygon"), &m.polygon, d, tol)?;
+            if !(m.porosity > 0.0 && m.porosity <= 1.0) {
+                return bad(&format!("{f}.porosity"), format!("{} is outside (0, 1]", m.porosity));
+            }
+            match (m.conductivity_m_s, m.permeability_m2) {
+                (Some(_), Some(_)) => {
+                    return bad(&f, "give conductivity_m_s or permeability_m2, not both".into())
+                }
+                (None, None) => {
+                    return bad(&f, "needs conductivity_m_s or permeability_m2".into())
+                }
+                (Some(k), None) => positive(&format!("{f}.conductivity_m_s"), k)?,
+                (None, Some(k)) => positive(&format!("{f}.permeability_m2"), k)?,
+            }
+            if let Some(dd) = m.dispersivity_m {
+                non_negative(&format!("{f}.dispersivity_m.longitudinal"), dd.longitudinal)?;
+                non_negative(&format!("{f}.dispersivity_m.transverse"), dd.transverse)?;
+            }
+            non_negative(&format!("{f}.molecular_diffusion_m2_s"), m.molecular_diffusion_m2_s)?;
+            non_negative(&format!("{f}.ramp_width_m"), m.ramp_width_m)?;
+        }
+        if self.water.is_empty() {
+            return bad("water", "needs at least one region of initial water".into());
+        }
+        for (k, w) in self.water.iter().enumerate() {
+            let f = format!("water[{k}]");
+            match (&w.box_, &w.polygon) {
+                (Some(b), None) => {
+                    finite(&format!("{f}.box.min"), &b.min)?;
+                    finite(&format!("{f}.box.max"), &b.max)?;
+                    if b.max[0] <= b.min[0] || b.max[1] <= b.min[1] {
+                        return bad(&format!("{f}.box"), "max must exceed min in x and y".into());
+                    }
+                    if !d.contains(b.min, tol) || !d.contains(b.max, tol) {
+                        return bad(&format!("{f}.box"), "lies outside the domain".into());
+                    }
+                }
+                (None, Some(p)) => check_polygon(&format!("{f}.polygon"), p, d, tol)?,
+                _ => return bad(&f, "give exactly one of box or polygon".into()),
+            }
+            unit_interval(&format!("{f}.salinity"), w.salinity)?;
+            if let Some(l) = w.fill_level_m {
+                finite(&format!("{f}.fill_level_m"), &[l])?;
+            }
+        }
+        let n = &self.numerics;
+        positive("numerics.dx_m", n.dx_m)?;
+        if !(1.0..=2.0).contains(&n.h_factor) {
+            return bad("numerics.h_factor", format!("{} is outside [1, 2]", n.h_factor));
+        }
+        match n.dt {
+            TimeStep::FixedS(dt) => positive("numerics.dt.fixed_s", dt)?,
+            TimeStep::Adaptive(a) => {
+                for (name, v) in [
+                    ("cfl", a.cfl),
+                    ("viscous", a.viscous),
+                    ("open_water", a.open_water),
+                    ("drag", a.drag),
+                    ("porous", a.porous),
+                    ("max_s", a.max_s),
+                ] {
+                    positive(&format!("numerics.dt.adaptive.{name}"), v)?;
+                }
+            }
+        }
+        if n.pressure_sweeps == 0 || n.pressure_sweeps > 1000 {
+            return bad(
+                "numerics.pressure_sweeps",
+                format!("{} is outside 1..=1000", n.pressure_sweeps),
+            );
+        }
+        if let FreeSurface::Threshold(t) = n.free_surface {
+            if !(t > 0.0 && t < 1.0) {
+                return bad("numerics.free_surface.threshold", format!("{t} is outside (0, 1)"));
+            }
+        }
+        non_negative("numerics.wall_force_floor_gh", n.wall_force_floor_gh)?;
+        let r = &self.run;
+        finite("run.start_time_s", &[r.start_time_s])?;
+        finite("run.end_time_s", &[r.end_time_s])?;
+        if r.end_time_s <= r.start_time_s {
+            return bad(
+                "run.end_time_s",
+                format!("{} s is not after the start time {} s", r.end_time_s, r.start_time_s),
+            );
+        }
+        positive("run.output_every_s", r.output_every_s)?;
+        if self.outputs.png_width_px < 16 || self.outputs.png_width_px > 8192 {
+            return bad(
+                "outputs.png_width_px",
+                format!("{} is outside 16..=8192", self.outputs.png_width_px),
+            );
+        }
+        for (k, inf) in self.inflows.iter().enumerate() {
+            let f = format!("inflows[{k}]");
+            finite(&format!("{f}.segment"), &[inf.segment[0][0], inf.segment[0][1], inf.segment[1][0], inf.segment[1][1]])?;
+            finite(&format!("{f}.velocity_m_s"), &inf.velocity_m_s)?;
+            unit_interval(&format!("{f}.salinity"), inf.salinity)?;
+            let [a, b] = inf.segment;
+            let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+            if len <= 0.0 {
+                return bad(&format!("{f}.segment"), "has zero length".into());
+            }
+            let nrm = [-(b[1] - a[1]) / len, (b[0] - a[0]) / len];
+            let vn = inf.velocity_m_s[0] * nrm[0] + inf.velocity_m_s[1] * nrm[1];
+            if vn.abs() < 1e-12 {
+                return bad(
+                    &format!("{f}.velocity_m_s"),
+                    "does not cross the segment (it is parallel to it or zero)".into(),
+                );
+            }
+            positive(&format!("{f}.thickness_m"), inf.thickness_m)?;
+            let nrm = if vn > 0.0 { nrm } else { [-nrm[0], -nrm[1]] };
+            for p in [a, b] {
+                let back = [p[0] - nrm[0] * inf.thickness_m, p[1] - nrm[1] * inf.thickness_m];
+                if !d.contains(p, tol) || !d.contains(back, tol) {
+                    return bad(&format!("{f}"), "its zone lies outside the domain".into());
+                }
+            }
+            let mid = [(a[0] + b[0]) / 2.0 - nrm[0] * inf.thickness_m / 2.0, (a[1] + b[1]) / 2.0 - nrm[1] * inf.thickness_m / 2.0];
+            let eps = self.porosity_at(mid);
+            let h = n.h_factor * n.dx_m / eps.sqrt();
+            if inf.thickness_m < 2.0 * h * (1.0 - 1e-9) {
+                return bad(
+                    &format!("{f}.thickness_m"),
+                    format!(
+                        "{} m is thinner than the kernel support 2h = {:.4} m there",
+                        inf.thickness_m,
+                        2.0 * h
+                    ),
+                );
+            }
+            if let InflowPressure::Fixed { pa } = inf.pressure {
+                finite(&format!("{f}.pressure.fixed.pa"), &[pa])?;
+            }
+        }
+        for (k, del) in self.deletions.iter().enumerate() {
+            let f = format!("deletions[{k}]");
+            finite(&format!("{f}.x_range_m"), &del.x_range_m)?;
+            if del.x_range_m[1] <= del.x_range_m[0] {
+                return bad(&format!("{f}.x_range_m"), "must be [low, high] with low < high".into());
+            }
+            finite(&format!("{f}.above_y_m"), &[del.above_y_m])?;
+        }
+        for (k, dg) in self.diagnostics.iter().enumerate() {
+            let f = format!("diagnostics[{k}]");
+            match *dg {
+                Diagnostic::WaterTable { x_m } => {
+                    if !(x_m >= d.min[0] && x_m <= d.max[0]) {
+                        return bad(&format!("{f}.x_m"), "lies outside the domain".into());
+                    }
+                }
+                Diagnostic::PressureAt { point } => {
+                    if !d.contains(point, tol) {
+                        return bad(&format!("{f}.point"), "lies outside the domain".into());
+                    }
+                }
+                Diagnostic::MeanVelocity { min, max } => {
+                    if max[0] <= min[0] || max[1] <= min[1] {
+                        return bad(&f, "max must exceed min in x and y".into());
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Porosity of the first medium containing p (1 in open water), ignoring ramps.
+    pub fn porosity_at(&self, p: [f64; 2]) -> f64 {
+        self.media
+            .iter()
+            .find(|m| point_in_polygon(p, &m.polygon))
+            .map(|m| m.porosity)
+            .unwrap_or(1.0)
+    }
+}
+
+fn strip_position(msg: &str) -> String {
+    match msg.rfind(" at line ") {
+        Some(i) => msg[..i].to_string(),
+        None => msg.to_string(),
+    }
+}
+
+fn bad(field: &str, reason: String) -> Result<()> {
+    Err(Error::Invalid {
+        field: field.to_string(),
+        reason,
+    })
+}
+
+fn finite(field: &str, v: &[f64]) -> Result<()> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        bad(field, format!("{v:?} is not finite"))
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        bad(field, format!("{v} must be positive"))
+    }
+}
+
+fn non_negative(field: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        bad(field, format!("{v} must not be negative"))
+    }
+}
+
+fn unit_interval(field: &str, v: f64) -> Result<()> {
+    if (0.0..=1.0).contains(&v) {
+        Ok(())
+    } else {
+        bad(field, format!("{v} is outside [0, 1]"))
+    }
+}
+
+fn check_polygon(field: &str, p: &[[f64; 2]], d: &Domain, tol: f64) -> Result<()> {
+    if p.len() < 3 {
+        return bad(field, format!("has {} vertices; a polygon needs at least 3", p.len()));
+    }
+    for (i, v) in p.iter().enumerate() {
+        finite(&format!("{field}[{i}]"), v)?;
+        if !d.contains(*v, tol) {
+            return bad(
+                &format!("{field}[{i}]"),
+                format!("vertex {v:?} lies outside the domain {:?} to {:?}", d.min, d.max),
+            );
+        }
+    }
+    if let Some((a, b)) = polygon_self_intersects(p) {
+        return bad(field, format!("is self-intersecting (edges {a} and {b} cross)"));
+    }
+    let area = crate::geometry::polygon_area(p).abs();
+    if area <= 0.0 {
+        return bad(field, "has zero area".into());
+    }
+    Ok(())
+}

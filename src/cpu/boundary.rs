@@ -1,0 +1,58 @@
+//! Inflow refill and deletion zones, after the correction.
+//!
+//! An inflow particle that has crossed its zone's face becomes a fluid particle, and a new
+//! inflow particle enters exactly one zone thickness behind it, so the zone's lattice is
+//! kept. Fluid particles above a deletion zone's level inside its x-range are removed
+//! (marked dead; the next sort drops them). Both keep f64 budgets of the fluid volume.
+
+use crate::scene::{Scene, DEAD, FLUID, INFLOW};
+
+pub fn run(scene: &mut Scene, _dt: f64) {
+    let g_abs = scene.params.g_abs;
+    let n = scene.particles.len();
+    for i in 0..n {
+        let pt = &mut scene.particles;
+        if pt.kind[i] == INFLOW {
+            let z = &scene.zones[pt.zone[i] as usize];
+            let past = (pt.x[i] - z.a[0]) * z.n[0] + (pt.y[i] - z.a[1]) * z.n[1];
+            if past > 0.0 {
+                pt.kind[i] = FLUID;
+                scene.converted_count += 1;
+                scene.inflow_volume += pt.vp[i];
+                let (nx, ny) = (pt.x[i] - z.n[0] * z.thickness, pt.y[i] - z.n[1] * z.thickness);
+                let p = z.pressure_at(ny, g_abs);
+                let zone = pt.zone[i];
+                let (v, c, rho, vp) = (z.v, z.salinity, z.rho, z.vp);
+                pt.push(nx, ny, v, p, c, rho, vp, INFLOW, zone, scene.next_id);
+                scene.next_id += 1;
+                let k = pt.len() - 1;
+                let loc = scene.materials.at([nx, ny]);
+                pt.eps[k] = loc.eps;
+                pt.inv_kappa[k] = loc.inv_kappa;
+                pt.h[k] = scene.materials.h(loc.eps);
+            }
+        }
+    }
+    for i in 0..n {
+        let pt = &mut scene.particles;
+        if pt.kind[i] == INFLOW {
+            let z = &scene.zones[pt.zone[i] as usize];
+            pt.p[i] = z.pressure_at(pt.y[i], g_abs);
+            continue;
+        }
+        if pt.kind[i] != FLUID {
+            continue;
+        }
+        let (x, y) = (pt.x[i], pt.y[i]);
+        if scene
+            .case
+            .deletions
+            .iter()
+            .any(|d| x >= d.x_range_m[0] && x <= d.x_range_m[1] && y > d.above_y_m)
+        {
+            pt.kind[i] = DEAD;
+            scene.deleted_volume += pt.vp[i];
+            scene.deleted_count += 1;
+        }
+    }
+}

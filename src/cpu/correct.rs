@@ -1,0 +1,55 @@
+//! Correction (eq 20, 29): u^{n+1} = u* - dt s_i eps_i* sum_j (m_j/eps_j*)
+//! (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij*, then x^{n+1} = x^n + dt/2 (u^n/eps^n +
+//! u^{n+1}/eps*) (eq 30), and eps, 1/kappa, h at x^{n+1}.
+
+use super::{for_neighbours, At, Work};
+use crate::cpu::grid::Grid;
+use crate::kernel::dw_dr;
+use crate::scene::{Scene, FLUID, INFLOW};
+
+pub fn run(scene: &mut Scene, grid: &Grid, w: &Work, dt: f64) {
+    let n = scene.particles.len();
+    let mut new_u = vec![(0.0, 0.0); n];
+    {
+        let pt = &scene.particles;
+        let prm = &scene.params;
+        for i in 0..n {
+            if pt.kind[i] != FLUID {
+                continue;
+            }
+            let pi = pt.p[i] / (pt.rho[i] * pt.rho[i]);
+            let (mut gx, mut gy) = (0.0, 0.0);
+            let at = At { x: &w.xs, y: &w.ys, h: &w.h_s, fall: Some((&w.s, dt * dt)) };
+            for_neighbours(prm, grid, i, at, |nb| {
+                let (j, dx, dy, r, hij) = (nb.j, nb.dx, nb.dy, nb.r, nb.hij);
+                let pj = nb.pressure(pt.p[j], pt.rho[j]);
+                let c = pt.m[j] / w.eps_s[j] * (pi + pj / (pt.rho[j] * pt.rho[j])) * dw_dr(r, hij) / r;
+                gx += c * dx;
+                gy += c * dy;
+            });
+            let f = dt * w.s[i] * w.eps_s[i];
+            new_u[i] = (w.usx[i] - f * gx, w.usy[i] - f * gy);
+        }
+    }
+    let pt = &mut scene.particles;
+    for i in 0..n {
+        match pt.kind[i] {
+            FLUID => {
+                let (ux, uy) = new_u[i];
+                pt.x[i] += 0.5 * dt * (pt.ux[i] / pt.eps[i] + ux / w.eps_s[i]);
+                pt.y[i] += 0.5 * dt * (pt.uy[i] / pt.eps[i] + uy / w.eps_s[i]);
+                pt.ux[i] = ux;
+                pt.uy[i] = uy;
+            }
+            INFLOW => {
+                pt.x[i] = w.xs[i];
+                pt.y[i] = w.ys[i];
+            }
+            _ => continue,
+        }
+        let loc = scene.materials.at([pt.x[i], pt.y[i]]);
+        pt.eps[i] = loc.eps;
+        pt.inv_kappa[i] = loc.inv_kappa;
+        pt.h[i] = scene.materials.h(loc.eps);
+    }
+}

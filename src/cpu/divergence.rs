@@ -1,0 +1,71 @@
+//! Divergence of the predicted velocity (eq 22) at x*, with free-slip ghosts; the diagonal
+//! of the pressure Laplacian (eq 26, with the semi-implicit factors s_i eps_i* + s_j eps_j*);
+//! the kernel sum; and the free-surface fill of the threshold-free rule.
+//!
+//! Threshold-free rule (a departure from the paper, NUMERICS.md): the part of the support
+//! that is empty, measured by the geometric sum g_i = -sum_j V_j r dW/dr / (r^2 + eta^2)
+//! against its full value on the lattice of the medium the particle is in, is filled with
+//! the particle's own coefficient at p = 0, so missing neighbours count as air and porous
+//! neighbours with weaker coefficients do not. (The full value must be the lattice's own:
+//! it differs by 3 % between h = 1.2 dx and 1.15 dx, and a 3 % deficit filled at p = 0
+//! leaks pressure from the interior. The kernel sum would be insensitive to the lattice,
+//! but it reads the top row as 22 % empty where the geometric sum reads 32 %, and with it
+//! the water expanded.)
+
+use super::{for_neighbours, At, Work};
+use crate::case::FreeSurface;
+use crate::cpu::grid::Grid;
+use crate::kernel::{dw_dr, w as kw};
+use crate::scene::{Scene, FLUID};
+
+/// Velocity of neighbour j (a ghost when `img` is not the identity) in the divergence. A
+/// ghost mirrors (free-slip) the part of u*_j that is not the gravity increment
+/// dt s_j eps_j g, and keeps that increment: the ghosts' pressure carries the hydrostatic
+/// offset (see `ghost_pressure`), which removes gravity's increment at the wall, so the
+/// wall must not also see it as flow into the wall.
+#[inline]
+pub fn ghost_velocity(img: &crate::cpu::walls::Image, ux: f64, uy: f64, f: f64, g: [f64; 2]) -> (f64, f64) {
+    if img.is_identity() {
+        return (ux, uy);
+    }
+    let (wx, wy) = (f * g[0], f * g[1]);
+    let (mx, my) = img.vel_free(ux - wx, uy - wy);
+    (mx + wx, my + wy)
+}
+
+pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
+    let pt = &scene.particles;
+    let prm = &scene.params;
+    let n = pt.len();
+    for i in 0..n {
+        if pt.kind[i] != FLUID {
+            w.div[i] = 0.0;
+            w.a_diag[i] = 0.0;
+            w.ksum[i] = 0.0;
+            continue;
+        }
+        let (mut div, mut a, mut g) = (0.0, 0.0, 0.0);
+        let vi = pt.m[i] / (w.eps_s[i] * pt.rho[i]);
+        let mut ksum = vi * kw(0.0, w.h_s[i]);
+        let sei = w.s[i] * w.eps_s[i];
+        let at = At { x: &w.xs, y: &w.ys, h: &w.h_s, fall: Some((&w.s, dt * dt)) };
+        for_neighbours(prm, grid, i, at, |nb| {
+            let (j, img, dx, dy, r, hij) = (nb.j, nb.img, nb.dx, nb.dy, nb.r, nb.hij);
+            let vj = pt.m[j] / (w.eps_s[j] * pt.rho[j]);
+            let dwdr = dw_dr(r, hij);
+            let (ujx, ujy) = ghost_velocity(img, w.usx[j], w.usy[j], dt * w.s[j] * w.eps_s[j], prm.gravity);
+            div += vj * ((ujx - w.usx[i]) * dx + (ujy - w.usy[i]) * dy) * dwdr / r;
+            let geo = -vj * r * dwdr / (r * r + 1e-6 * hij * hij);
+            g += geo;
+            a += (sei + w.s[j] * w.eps_s[j]) / pt.rho[i] * geo;
+            ksum += vj * kw(r, hij);
+        });
+        if prm.free_surface == FreeSurface::ThresholdFree {
+            let g_full = w.gfull_s[i] / (w.h_s[i] * w.h_s[i]);
+            a += 2.0 * sei / pt.rho[i] * (g_full - g).max(0.0);
+        }
+        w.div[i] = div;
+        w.a_diag[i] = a;
+        w.ksum[i] = ksum;
+    }
+}

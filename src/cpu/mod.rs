@@ -1,0 +1,262 @@
+//! The CPU reference step: the same stages, in the same order, as the GPU passes in
+//! `shaders/`, one module per stage. All arithmetic in f64.
+//!
+//! One step (Appendix A of the paper, as cleaned up in NUMERICS.md):
+//! 1. `grid`: counting sort of the particles into cells of at least 2 h_max.
+//! 2. `predictor`: u* from viscosity, gravity, drag and the wall force; x*; eps*, h* at x*.
+//! 3. `divergence`: div u*, the Laplacian diagonal and the kernel sums at x*.
+//! 4. `pressure`: Jacobi sweeps of eq 28 with the free-surface rule.
+//! 5. `correct`: u^{n+1} from the pressure gradient (eq 29), x^{n+1} (eq 30).
+//! 6. `boundary`: inflow particles that left their zone become fluid and are refilled;
+//!    deletion zones remove particles.
+
+pub mod boundary;
+pub mod correct;
+pub mod divergence;
+pub mod grid;
+pub mod predictor;
+pub mod pressure;
+pub mod timestep;
+pub mod walls;
+
+use crate::error::{Error, Result};
+use crate::scene::{Params, Scene, FLUID};
+use grid::Grid;
+use walls::{images, Image};
+
+/// Per-step work arrays (the predicted state and the pressure system).
+#[derive(Debug, Clone, Default)]
+pub struct Work {
+    pub xs: Vec<f64>,
+    pub ys: Vec<f64>,
+    pub usx: Vec<f64>,
+    pub usy: Vec<f64>,
+    pub eps_s: Vec<f64>,
+    pub invk_s: Vec<f64>,
+    pub h_s: Vec<f64>,
+    /// Full geometric sum times h^2 of the lattice at x* (threshold-free rule).
+    pub gfull_s: Vec<f64>,
+    /// Semi-implicit drag factor s_i = 1 / (1 + dt lambda_i) (1 with explicit drag).
+    pub s: Vec<f64>,
+    pub div: Vec<f64>,
+    /// Laplacian diagonal sum_j a_ij with the free-surface fill (a_ij = -A_ij > 0).
+    pub a_diag: Vec<f64>,
+    /// Kernel sum sum_j V_j W_ij (self included).
+    pub ksum: Vec<f64>,
+    pub p_next: Vec<f64>,
+}
+
+impl Work {
+    pub fn resize(&mut self, n: usize) {
+        for v in [
+            &mut self.xs,
+            &mut self.ys,
+            &mut self.usx,
+            &mut self.usy,
+            &mut self.eps_s,
+            &mut self.invk_s,
+            &mut self.h_s,
+            &mut self.gfull_s,
+            &mut self.s,
+            &mut self.div,
+            &mut self.a_diag,
+            &mut self.ksum,
+            &mut self.p_next,
+        ] {
+            v.resize(n, 0.0);
+        }
+    }
+}
+
+/// The CPU backend: a scene and its grid and work arrays.
+pub struct CpuSim {
+    pub scene: Scene,
+    pub grid: Grid,
+    pub work: Work,
+}
+
+/// Cell size margin over 2 h_max: the grid is built at x^n and searched at x*, which has
+/// moved by dt |u| / eps, far less than 5 % of a cell in any stable step.
+pub const CELL_MARGIN: f64 = 1.05;
+
+impl CpuSim {
+    pub fn new(scene: Scene) -> CpuSim {
+        let p = &scene.params;
+        let grid = Grid::new(p.domain_min, p.domain_max, 2.0 * p.h_max * CELL_MARGIN);
+        CpuSim {
+            scene,
+            grid,
+            work: Work::default(),
+        }
+    }
+
+    /// Stage 1: sort particles by cell (dead ones drop off the end).
+    pub fn sort(&mut self) {
+        let pt = &mut self.scene.particles;
+        let order = self.grid.sort(&pt.x, &pt.y, &pt.kind);
+        pt.permute(&order);
+        let live = self.grid.live();
+        if live < pt.len() {
+            let t = |v: &mut Vec<f64>| v.truncate(live);
+            t(&mut pt.x);
+            t(&mut pt.y);
+            t(&mut pt.ux);
+            t(&mut pt.uy);
+            t(&mut pt.p);
+            t(&mut pt.c);
+            t(&mut pt.rho);
+            t(&mut pt.m);
+            t(&mut pt.vp);
+            t(&mut pt.eps);
+            t(&mut pt.inv_kappa);
+            t(&mut pt.h);
+            pt.kind.truncate(live);
+            pt.zone.truncate(live);
+            pt.id.truncate(live);
+        }
+        self.work.resize(live);
+    }
+
+    /// One full step with the time step dt.
+    pub fn step_with(&mut self, dt: f64) {
+        self.sort();
+        predictor::run(&self.scene, &self.grid, &mut self.work, dt);
+        divergence::run(&self.scene, &self.grid, &mut self.work, dt);
+        pressure::run(&mut self.scene, &self.grid, &mut self.work, dt);
+        correct::run(&mut self.scene, &self.grid, &self.work, dt);
+        boundary::run(&mut self.scene, dt);
+        self.scene.time += dt;
+        self.scene.step += 1;
+        self.scene.last_dt = dt;
+    }
+
+    /// One step at the scene's time step (fixed, or adaptive from the current state).
+    pub fn step(&mut self) -> Result<f64> {
+        let dt = timestep::dt(&self.scene);
+        self.step_with(dt);
+        self.check()?;
+        Ok(dt)
+    }
+
+    /// Aborts on a blown-up state: non-finite values or speeds far beyond any the scene can
+    /// make (10 sqrt(g H), the free-fall speed scale of the whole water depth).
+    pub fn check(&self) -> Result<()> {
+        let s = &self.scene;
+        let pt = &s.particles;
+        let limit = 10.0 * (s.params.g_abs * s.params.water_depth).sqrt();
+        for i in 0..pt.len() {
+            if pt.kind[i] != FLUID {
+                continue;
+            }
+            let speed = pt.ux[i].hypot(pt.uy[i]) / pt.eps[i];
+            if !speed.is_finite() || !pt.p[i].is_finite() || !pt.x[i].is_finite() || !pt.y[i].is_finite() {
+                return Err(Error::Unstable {
+                    time: s.time,
+                    step: s.step,
+                    reason: format!("particle {} has a non-finite state", pt.id[i]),
+                });
+            }
+            if speed > limit {
+                return Err(Error::Unstable {
+                    time: s.time,
+                    step: s.step,
+                    reason: format!(
+                        "particle {} moves at {speed:.3e} m/s, above 10 sqrt(g H) = {limit:.3} m/s; reduce dt",
+                        pt.id[i]
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Positions at which a stage takes its sums.
+#[derive(Clone, Copy)]
+pub struct At<'a> {
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub h: &'a [f64],
+    /// At predicted positions: the drag factors s and dt^2. Ghosts are then mirrored in the
+    /// frame that falls with the predictor's gravity displacement dt^2 s_j g, so water at
+    /// rest keeps its lattice against the wall at x* (a plain mirror of x* would bring each
+    /// ghost 2 dt^2 g closer and read the wall rows as compressed: a kernel sum of 1.017
+    /// and a 2e-2 m/s kick on the first step at dt = 3e-3 s).
+    pub fall: Option<(&'a [f64], f64)>,
+}
+
+/// One neighbour of particle i.
+#[derive(Clone, Copy)]
+pub struct Nb<'a> {
+    pub j: usize,
+    pub img: &'a Image,
+    /// x_i - x_j' (x_j' the ghost position for a ghost).
+    pub dx: f64,
+    pub dy: f64,
+    pub r: f64,
+    pub hij: f64,
+    /// g . (x_j' - x_j): a ghost's pressure is p_j + rho_j times this (hydrostatic
+    /// continuation through the wall); 0 for a real neighbour.
+    pub g_offset: f64,
+}
+
+impl Nb<'_> {
+    #[inline]
+    pub fn pressure(&self, p: f64, rho: f64) -> f64 {
+        p + rho * self.g_offset
+    }
+}
+
+/// Visits every neighbour j of particle i (real particles and wall ghosts) within 2 h_ij
+/// (r > 0), at the positions `at`.
+#[inline]
+pub fn for_neighbours(params: &Params, grid: &Grid, i: usize, at: At, mut f: impl FnMut(Nb)) {
+    let (xs, ys, hs) = (at.x, at.y, at.h);
+    let (xi, yi, hi) = (xs[i], ys[i], hs[i]);
+    let g = params.gravity;
+    let reach = hi + params.h_max;
+    let mut imgs = [Image::IDENTITY; 9];
+    let n = images(params, xi, yi, reach, &mut imgs);
+    for img in &imgs[..n] {
+        let (qx, qy) = img.point(xi, yi);
+        let ident = img.is_identity();
+        grid.for_block(qx, qy, |range| {
+            for j in range {
+                if ident && j == i {
+                    continue;
+                }
+                let (xj, yj, g_offset) = if ident {
+                    (xs[j], ys[j], 0.0)
+                } else {
+                    let (fx, fy) = match at.fall {
+                        Some((s, dt2)) => (dt2 * s[j] * g[0], dt2 * s[j] * g[1]),
+                        None => (0.0, 0.0),
+                    };
+                    let (bx, by) = (xs[j] - fx, ys[j] - fy);
+                    let (mx, my) = img.point(bx, by);
+                    (mx + fx, my + fy, g[0] * (mx - bx) + g[1] * (my - by))
+                };
+                let (dx, dy) = (xi - xj, yi - yj);
+                let hij = 0.5 * (hi + hs[j]);
+                let r2 = dx * dx + dy * dy;
+                if r2 >= 4.0 * hij * hij {
+                    continue;
+                }
+                let r = r2.sqrt();
+                // a ghost or a neighbour exactly on top of i has no direction: skip it
+                if r < 1e-9 * hij {
+                    continue;
+                }
+                f(Nb {
+                    j,
+                    img,
+                    dx,
+                    dy,
+                    r,
+                    hij,
+                    g_offset,
+                });
+            }
+        });
+    }
+}

@@ -1,0 +1,86 @@
+//! Predictor (eq 17-19): u* = u^n + dt [visc + eps (g - mu/(rho kappa) u) + eps a_wall],
+//! with the viscous term in the Morris form (NUMERICS.md: the printed eq 18 is 4x small),
+//! and drag explicit (the paper) or consistent semi-implicit (s_i = 1/(1 + dt lambda_i)).
+//! Then x* = x^n + dt u*/eps^n, and eps*, 1/kappa*, h* at x*. Inflow particles move with
+//! their zone's velocity.
+
+use super::walls::lennard_jones;
+use super::{for_neighbours, At, Work};
+use crate::case::Drag;
+use crate::cpu::grid::Grid;
+use crate::kernel::dw_dr;
+use crate::scene::{Scene, FLUID, INFLOW};
+
+/// V_L of the Lennard-Jones force: the square of the largest intrinsic speed, floored.
+pub fn wall_strength(scene: &Scene) -> f64 {
+    let pt = &scene.particles;
+    let mut umax2: f64 = 0.0;
+    for i in 0..pt.len() {
+        if pt.kind[i] == FLUID {
+            umax2 = umax2.max((pt.ux[i] * pt.ux[i] + pt.uy[i] * pt.uy[i]) / (pt.eps[i] * pt.eps[i]));
+        }
+    }
+    umax2.max(scene.params.lj_floor)
+}
+
+pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
+    let pt = &scene.particles;
+    let prm = &scene.params;
+    let v_l = wall_strength(scene);
+    let n = pt.len();
+    for i in 0..n {
+        match pt.kind[i] {
+            FLUID => {
+                let mu_i = prm.viscosity(pt.c[i]);
+                let (mut vx, mut vy) = (0.0, 0.0);
+                let at = At { x: &pt.x, y: &pt.y, h: &pt.h, fall: None };
+                for_neighbours(prm, grid, i, at, |nb| {
+                    let (j, r, hij) = (nb.j, nb.r, nb.hij);
+                    let mu_j = prm.viscosity(pt.c[j]);
+                    let eta2 = 1e-6 * hij * hij;
+                    let rs = pt.rho[i] + pt.rho[j];
+                    // x_ij . grad W = r dW/dr
+                    let coef = 4.0 * pt.m[j] * (mu_i + mu_j) * r * dw_dr(r, hij) / (pt.eps[j] * rs * rs * (r * r + eta2));
+                    let (ujx, ujy) = nb.img.vel_visc(pt.ux[j], pt.uy[j]);
+                    vx += coef * (pt.ux[i] - ujx);
+                    vy += coef * (pt.uy[i] - ujy);
+                });
+                let eps = pt.eps[i];
+                let (ax, ay) = lennard_jones(prm, pt.x[i], pt.y[i], v_l);
+                let lambda = eps * mu_i * pt.inv_kappa[i] / pt.rho[i];
+                let fx = vx + eps * (prm.gravity[0] + ax);
+                let fy = vy + eps * (prm.gravity[1] + ay);
+                let (ux, uy, s) = match prm.drag {
+                    Drag::Explicit => (
+                        pt.ux[i] + dt * (fx - lambda * pt.ux[i]),
+                        pt.uy[i] + dt * (fy - lambda * pt.uy[i]),
+                        1.0,
+                    ),
+                    Drag::SemiImplicit => {
+                        let s = 1.0 / (1.0 + dt * lambda);
+                        (s * (pt.ux[i] + dt * fx), s * (pt.uy[i] + dt * fy), s)
+                    }
+                };
+                w.usx[i] = ux;
+                w.usy[i] = uy;
+                w.s[i] = s;
+                w.xs[i] = pt.x[i] + dt * ux / eps;
+                w.ys[i] = pt.y[i] + dt * uy / eps;
+            }
+            INFLOW => {
+                let z = &scene.zones[pt.zone[i] as usize];
+                w.usx[i] = z.v[0];
+                w.usy[i] = z.v[1];
+                w.s[i] = 1.0;
+                w.xs[i] = pt.x[i] + dt * z.v[0] / pt.eps[i];
+                w.ys[i] = pt.y[i] + dt * z.v[1] / pt.eps[i];
+            }
+            _ => {}
+        }
+        let loc = scene.materials.at([w.xs[i], w.ys[i]]);
+        w.eps_s[i] = loc.eps;
+        w.invk_s[i] = loc.inv_kappa;
+        w.h_s[i] = scene.materials.h(loc.eps);
+        w.gfull_s[i] = loc.g_full_h2;
+    }
+}

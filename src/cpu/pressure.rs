@@ -1,0 +1,53 @@
+//! Explicit Jacobi pressure update (eq 28): p_i = (sum_j a_ij p_j - B_i) / a_i with
+//! a_ij = -A_ij > 0, B_i = div_i / dt, repeated `pressure_sweeps` times with the same B.
+//! With a threshold, particles whose kernel sum is below it are free-surface particles at
+//! p = 0 (the paper). Inflow particles keep the pressure their zone prescribes.
+
+use super::{for_neighbours, At, Work};
+use crate::case::FreeSurface;
+use crate::cpu::grid::Grid;
+use crate::kernel::dw_dr;
+use crate::scene::{Scene, FLUID};
+
+pub fn run(scene: &mut Scene, grid: &Grid, w: &mut Work, dt: f64) {
+    let n = scene.particles.len();
+    for _ in 0..scene.params.sweeps {
+        sweep(scene, grid, w, dt);
+        let pt = &mut scene.particles;
+        for i in 0..n {
+            if pt.kind[i] == FLUID {
+                pt.p[i] = w.p_next[i];
+            }
+        }
+    }
+}
+
+/// One Jacobi sweep into w.p_next from scene.particles.p.
+pub fn sweep(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
+    let pt = &scene.particles;
+    let prm = &scene.params;
+    for i in 0..pt.len() {
+        if pt.kind[i] != FLUID {
+            w.p_next[i] = pt.p[i];
+            continue;
+        }
+        if let FreeSurface::Threshold(t) = prm.free_surface {
+            if w.ksum[i] < t {
+                w.p_next[i] = 0.0;
+                continue;
+            }
+        }
+        let sei = w.s[i] * w.eps_s[i];
+        let mut sum = 0.0;
+        let at = At { x: &w.xs, y: &w.ys, h: &w.h_s, fall: Some((&w.s, dt * dt)) };
+        for_neighbours(prm, grid, i, at, |nb| {
+            let (j, r, hij) = (nb.j, nb.r, nb.hij);
+            let pj = nb.pressure(pt.p[j], pt.rho[j]);
+            let vj = pt.m[j] / (w.eps_s[j] * pt.rho[j]);
+            let geo = -vj * r * dw_dr(r, hij) / (r * r + 1e-6 * hij * hij);
+            sum += (sei + w.s[j] * w.eps_s[j]) / pt.rho[i] * geo * pj;
+        });
+        let b = w.div[i] / dt;
+        w.p_next[i] = if w.a_diag[i] > 0.0 { (sum - b) / w.a_diag[i] } else { 0.0 };
+    }
+}

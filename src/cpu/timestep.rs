@@ -1,0 +1,112 @@
+//! Time-step limits (eq 37-39 and the limits NUMERICS.md adds).
+//!
+//! Each limit is a factor times a scale: CFL cfl h/u_max and viscous visc h^2/nu (the
+//! paper); open water open_water h/sqrt(g H) (the gravity-wave limit the paper's limits
+//! miss: a prototype blew up above about 0.7); explicit drag drag 2/lambda; porous media
+//! porous eps s^2/(K H) = porous dx^2/(K H), the explicit limit of Boussinesq water-table
+//! diffusion with diffusivity K H / eps at spacing s (prototype: at 8 mm dt = 2e-2 s held,
+//! at 4 mm 1e-2 s blew up and 5e-3 s held; the hard limit lies between 0.54 and 1.08 of
+//! this scale).
+
+use crate::case::{AdaptiveDt, Drag, TimeStep};
+use crate::scene::{Params, Scene, FLUID};
+
+/// The blow-up thresholds, as factors on each scale, against which a fixed dt is refused.
+pub const HARD: AdaptiveDt = AdaptiveDt {
+    cfl: 0.5,
+    viscous: 0.25,
+    open_water: 0.7,
+    drag: 1.0,
+    porous: 0.6,
+    max_s: f64::INFINITY,
+};
+
+#[derive(Debug, Clone, Copy)]
+pub struct Limit {
+    pub name: &'static str,
+    pub dt: f64,
+}
+
+/// Limits that do not depend on the flow (all but CFL), with the given factors.
+pub fn static_limits(p: &Params, media: &crate::material::MaterialMap, f: &AdaptiveDt) -> Vec<Limit> {
+    let mut out = Vec::new();
+    let h_min = p.h_factor * p.dx;
+    let nu = (p.mu_fresh / p.rho_fresh).max(p.mu_salt / p.rho_salt);
+    out.push(Limit {
+        name: "viscous (h^2/nu, eq 39)",
+        dt: f.viscous * h_min * h_min / nu,
+    });
+    if p.has_open_water {
+        out.push(Limit {
+            name: "open water (h/sqrt(g H))",
+            dt: f.open_water * h_min / (p.g_abs * p.water_depth).sqrt(),
+        });
+    }
+    if p.has_porous {
+        let mu_max = p.mu_fresh.max(p.mu_salt);
+        let mu_min = p.mu_fresh.min(p.mu_salt);
+        let rho_min = p.rho_fresh.min(p.rho_salt);
+        let rho_max = p.rho_fresh.max(p.rho_salt);
+        for m in &media.media {
+            if p.drag == Drag::Explicit {
+                let lambda = m.eps * mu_max * m.inv_kappa / rho_min;
+                out.push(Limit {
+                    name: "explicit drag (2/lambda)",
+                    dt: f.drag * 2.0 / lambda,
+                });
+            }
+            let k = rho_max * p.g_abs / (mu_min * m.inv_kappa);
+            out.push(Limit {
+                name: "porous water table (dx^2/(K H))",
+                dt: f.porous * p.dx * p.dx / (k * p.water_depth),
+            });
+        }
+    }
+    out
+}
+
+/// Largest intrinsic speed |u|/eps of the fluid particles.
+pub fn max_speed(scene: &Scene) -> f64 {
+    let pt = &scene.particles;
+    (0..pt.len())
+        .filter(|&i| pt.kind[i] == FLUID)
+        .map(|i| pt.ux[i].hypot(pt.uy[i]) / pt.eps[i])
+        .fold(0.0, f64::max)
+}
+
+/// The time step for the next step.
+pub fn dt(scene: &Scene) -> f64 {
+    let p = &scene.params;
+    match p.dt {
+        TimeStep::FixedS(dt) => dt,
+        TimeStep::Adaptive(f) => {
+            let mut dt = f.max_s;
+            for l in static_limits(p, &scene.materials, &f) {
+                dt = dt.min(l.dt);
+            }
+            let u = max_speed(scene);
+            if u > 0.0 {
+                dt = dt.min(f.cfl * p.h_factor * p.dx / u);
+            }
+            dt
+        }
+    }
+}
+
+/// A fixed dt above a blow-up threshold is refused, naming the limit.
+pub fn check_fixed(scene: &Scene) -> crate::error::Result<()> {
+    if let TimeStep::FixedS(dt) = scene.params.dt {
+        for l in static_limits(&scene.params, &scene.materials, &HARD) {
+            if dt > l.dt {
+                return Err(crate::error::Error::Invalid {
+                    field: "numerics.dt.fixed_s".into(),
+                    reason: format!(
+                        "{dt} s is above the {} stability limit of this scene, {:.3e} s; use a smaller step or the adaptive step",
+                        l.name, l.dt
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
+}

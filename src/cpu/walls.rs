@@ -1,0 +1,191 @@
+//! Walls: mirrored ghost images and the Lennard-Jones force of the virtual particles.
+//!
+//! Ghosts are not stored. For particle i near a wall, the ghost of a neighbour j is the
+//! mirror image M(x_j); since M is an isometry, the ghosts within reach of i are the real
+//! particles within reach of M(x_i), found in the same grid. A ghost carries j's m, rho, p,
+//! C, eps and h. Its velocity: in the divergence always free-slip (normal component
+//! reversed, NUMERICS.md), in the viscous term as the wall says (no-slip: both components
+//! reversed). Corner ghosts are mirrors of wall ghosts (u -> -u between free-slip walls).
+//!
+//! Virtual particles sit on each wall at spacing dx/2 and only repel (eq 14); they take no
+//! part in the SPH sums. Their positions are known in closed form, so they are not stored
+//! either.
+
+use crate::case::WallKind;
+use crate::scene::{Params, BOTTOM, LEFT, RIGHT, TOP};
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Image {
+    /// Mirror x across x = xw.
+    pub flip_x: bool,
+    pub xw: f64,
+    /// Mirror y across y = yw.
+    pub flip_y: bool,
+    pub yw: f64,
+    /// Signs applied to the ghost's velocity components in the viscous term. A no-slip
+    /// wall reverses both, a free-slip wall the normal one; a corner ghost is the mirror of
+    /// a wall ghost across the other wall, so its signs are the product of the two walls'.
+    pub visc_sign: [f64; 2],
+}
+
+impl Image {
+    pub const IDENTITY: Image = Image {
+        flip_x: false,
+        xw: 0.0,
+        flip_y: false,
+        yw: 0.0,
+        visc_sign: [1.0, 1.0],
+    };
+
+    #[inline]
+    pub fn is_identity(&self) -> bool {
+        !self.flip_x && !self.flip_y
+    }
+
+    #[inline]
+    pub fn point(&self, x: f64, y: f64) -> (f64, f64) {
+        (
+            if self.flip_x { 2.0 * self.xw - x } else { x },
+            if self.flip_y { 2.0 * self.yw - y } else { y },
+        )
+    }
+
+    /// Ghost velocity in the divergence (free-slip mirror).
+    #[inline]
+    pub fn vel_free(&self, ux: f64, uy: f64) -> (f64, f64) {
+        (
+            if self.flip_x { -ux } else { ux },
+            if self.flip_y { -uy } else { uy },
+        )
+    }
+
+    /// Ghost velocity in the viscous term.
+    #[inline]
+    pub fn vel_visc(&self, ux: f64, uy: f64) -> (f64, f64) {
+        (self.visc_sign[0] * ux, self.visc_sign[1] * uy)
+    }
+}
+
+fn sign_x(w: WallKind) -> [f64; 2] {
+    if w == WallKind::NoSlip {
+        [-1.0, -1.0]
+    } else {
+        [-1.0, 1.0]
+    }
+}
+
+fn sign_y(w: WallKind) -> [f64; 2] {
+    if w == WallKind::NoSlip {
+        [-1.0, -1.0]
+    } else {
+        [1.0, -1.0]
+    }
+}
+
+/// The images to visit for a particle at (x, y): the identity first, then one per wall
+/// within `reach`, then the corners. Returns the count used in `out`.
+#[inline]
+pub fn images(p: &Params, x: f64, y: f64, reach: f64, out: &mut [Image; 9]) -> usize {
+    out[0] = Image::IDENTITY;
+    let mut n = 1;
+    let w = &p.walls;
+    let mut xs: [(f64, [f64; 2]); 2] = [(0.0, [1.0; 2]); 2];
+    let mut nx = 0;
+    let mut ys: [(f64, [f64; 2]); 2] = [(0.0, [1.0; 2]); 2];
+    let mut ny = 0;
+    if w[LEFT] != WallKind::Open && x - p.domain_min[0] < reach {
+        xs[nx] = (p.domain_min[0], sign_x(w[LEFT]));
+        nx += 1;
+    }
+    if w[RIGHT] != WallKind::Open && p.domain_max[0] - x < reach {
+        xs[nx] = (p.domain_max[0], sign_x(w[RIGHT]));
+        nx += 1;
+    }
+    if w[BOTTOM] != WallKind::Open && y - p.domain_min[1] < reach {
+        ys[ny] = (p.domain_min[1], sign_y(w[BOTTOM]));
+        ny += 1;
+    }
+    if w[TOP] != WallKind::Open && p.domain_max[1] - y < reach {
+        ys[ny] = (p.domain_max[1], sign_y(w[TOP]));
+        ny += 1;
+    }
+    for &(xw, sg) in &xs[..nx] {
+        out[n] = Image {
+            flip_x: true,
+            xw,
+            flip_y: false,
+            yw: 0.0,
+            visc_sign: sg,
+        };
+        n += 1;
+    }
+    for &(yw, sg) in &ys[..ny] {
+        out[n] = Image {
+            flip_x: false,
+            xw: 0.0,
+            flip_y: true,
+            yw,
+            visc_sign: sg,
+        };
+        n += 1;
+    }
+    for &(xw, sx) in &xs[..nx] {
+        for &(yw, sy) in &ys[..ny] {
+            out[n] = Image {
+                flip_x: true,
+                xw,
+                flip_y: true,
+                yw,
+                visc_sign: [sx[0] * sy[0], sx[1] * sy[1]],
+            };
+            n += 1;
+        }
+    }
+    n
+}
+
+/// Lennard-Jones acceleration (eq 14, c1 = 4, c2 = 2) on a particle at (x, y) from the
+/// virtual particles of every closed wall, with strength v_l (m^2/s^2).
+pub fn lennard_jones(p: &Params, x: f64, y: f64, v_l: f64) -> (f64, f64) {
+    let rc = p.r_c;
+    let s = p.wall_spacing;
+    let (mut fx, mut fy) = (0.0, 0.0);
+    let mut add = |dx: f64, dy: f64| {
+        let r2 = dx * dx + dy * dy;
+        if r2 > 0.0 && r2 <= rc * rc {
+            let q2 = rc * rc / r2;
+            let mag = v_l * (q2 * q2 - q2) / r2;
+            fx += mag * dx;
+            fy += mag * dy;
+        }
+    };
+    let (x0, x1) = (p.domain_min[0], p.domain_max[0]);
+    let (y0, y1) = (p.domain_min[1], p.domain_max[1]);
+    let nxv = ((x1 - x0) / s).round() as i64;
+    let nyv = ((y1 - y0) / s).round() as i64;
+    // walls along x (bottom, top): virtual particles at x0 + k s, k = 0..=nxv
+    for (wall, yw) in [(BOTTOM, y0), (TOP, y1)] {
+        if p.walls[wall] == WallKind::Open || (y - yw).abs() > rc {
+            continue;
+        }
+        let k0 = (((x - rc - x0) / s).floor() as i64).max(0);
+        let k1 = (((x + rc - x0) / s).ceil() as i64).min(nxv);
+        for k in k0..=k1 {
+            add(x - (x0 + k as f64 * s), y - yw);
+        }
+    }
+    for (wall, xw) in [(LEFT, x0), (RIGHT, x1)] {
+        if p.walls[wall] == WallKind::Open || (x - xw).abs() > rc {
+            continue;
+        }
+        // corners belong to the bottom and top walls already, where those are closed
+        let kb = if p.walls[BOTTOM] == WallKind::Open { 0 } else { 1 };
+        let kt = if p.walls[TOP] == WallKind::Open { nyv } else { nyv - 1 };
+        let k0 = (((y - rc - y0) / s).floor() as i64).max(kb);
+        let k1 = (((y + rc - y0) / s).ceil() as i64).min(kt);
+        for k in k0..=k1 {
+            add(x - xw, y - (y0 + k as f64 * s));
+        }
+    }
+    (fx, fy)
+}

@@ -1,0 +1,122 @@
+//! Diagnostics: one row of diagnostics.csv per output time.
+
+use crate::case::Diagnostic;
+use crate::kernel;
+use crate::scene::{Scene, FLUID};
+
+/// Column names, in order: the fixed ones, then one or two per requested diagnostic.
+pub fn header(scene: &Scene) -> Vec<String> {
+    let mut h: Vec<String> = [
+        "time_s",
+        "step",
+        "particles",
+        "max_speed_m_s",
+        "fluid_volume_m2",
+        "inflow_volume_m2",
+        "deleted_volume_m2",
+        "volume_balance_error_m2",
+        "particles_outside",
+        "dt_s",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for (k, d) in scene.case.diagnostics.iter().enumerate() {
+        match d {
+            Diagnostic::WaterTable { x_m } => h.push(format!("water_table_m_x{x_m}")),
+            Diagnostic::PressureAt { point } => h.push(format!("pressure_pa_{}_{}", point[0], point[1])),
+            Diagnostic::MeanVelocity { .. } => {
+                h.push(format!("mean_u_m_s_{k}"));
+                h.push(format!("mean_v_m_s_{k}"));
+            }
+        }
+    }
+    h
+}
+
+/// Number of fluid particles outside the closed walls of the domain.
+pub fn particles_outside(scene: &Scene) -> usize {
+    use crate::case::WallKind::Open;
+    let p = &scene.params;
+    let pt = &scene.particles;
+    (0..pt.len())
+        .filter(|&i| pt.kind[i] == FLUID)
+        .filter(|&i| {
+            (p.walls[0] != Open && pt.x[i] < p.domain_min[0])
+                || (p.walls[1] != Open && pt.x[i] > p.domain_max[0])
+                || (p.walls[2] != Open && pt.y[i] < p.domain_min[1])
+                || (p.walls[3] != Open && pt.y[i] > p.domain_max[1])
+        })
+        .count()
+}
+
+/// Free-surface height near x: the highest fluid particle within one smoothing length
+/// of x, plus half its spacing (the lattice surface lies half a spacing above the top row).
+pub fn water_table(scene: &Scene, x: f64) -> f64 {
+    let pt = &scene.particles;
+    let dx = scene.params.dx;
+    let mut best = f64::NEG_INFINITY;
+    for i in 0..pt.len() {
+        if pt.kind[i] == FLUID && (pt.x[i] - x).abs() <= pt.h[i] {
+            best = best.max(pt.y[i] + 0.5 * dx / pt.eps[i].sqrt());
+        }
+    }
+    best
+}
+
+/// Shepard-normalised SPH pressure at a point.
+pub fn pressure_at(scene: &Scene, q: [f64; 2]) -> f64 {
+    let pt = &scene.particles;
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in 0..pt.len() {
+        if pt.kind[i] != FLUID {
+            continue;
+        }
+        let r = (pt.x[i] - q[0]).hypot(pt.y[i] - q[1]);
+        let w = kernel::w(r, pt.h[i]) * pt.m[i] / (pt.eps[i] * pt.rho[i]);
+        num += w * pt.p[i];
+        den += w;
+    }
+    if den > 0.0 {
+        num / den
+    } else {
+        f64::NAN
+    }
+}
+
+pub fn row(scene: &Scene) -> Vec<f64> {
+    let pt = &scene.particles;
+    let vol = scene.fluid_volume();
+    let mut r = vec![
+        scene.time,
+        scene.step as f64,
+        scene.fluid_count() as f64,
+        crate::cpu::timestep::max_speed(scene),
+        vol,
+        scene.inflow_volume,
+        scene.deleted_volume,
+        vol - (scene.initial_volume + scene.inflow_volume - scene.deleted_volume),
+        particles_outside(scene) as f64,
+        scene.last_dt,
+    ];
+    for d in &scene.case.diagnostics {
+        match *d {
+            Diagnostic::WaterTable { x_m } => r.push(water_table(scene, x_m)),
+            Diagnostic::PressureAt { point } => r.push(pressure_at(scene, point)),
+            Diagnostic::MeanVelocity { min, max } => {
+                let (mut su, mut sv, mut n) = (0.0, 0.0, 0usize);
+                for i in 0..pt.len() {
+                    if pt.kind[i] == FLUID && pt.x[i] >= min[0] && pt.x[i] <= max[0] && pt.y[i] >= min[1] && pt.y[i] <= max[1] {
+                        su += pt.ux[i];
+                        sv += pt.uy[i];
+                        n += 1;
+                    }
+                }
+                let n = n.max(1) as f64;
+                r.push(su / n);
+                r.push(sv / n);
+            }
+        }
+    }
+    r
+}

@@ -1,0 +1,124 @@
+//! Cubic spline kernel (eq 12) in 2D with support 2h, alpha_d = 15 / (7 pi h^2).
+
+use std::f64::consts::PI;
+
+/// W(r, h).
+#[inline]
+pub fn w(r: f64, h: f64) -> f64 {
+    let q = r / h;
+    let a = 15.0 / (7.0 * PI * h * h);
+    if q < 1.0 {
+        a * (2.0 / 3.0 - q * q + 0.5 * q * q * q)
+    } else if q < 2.0 {
+        let t = 2.0 - q;
+        a * t * t * t / 6.0
+    } else {
+        0.0
+    }
+}
+
+/// dW/dr (r, h); grad_i W_ij = (x_ij / r) dW/dr.
+#[inline]
+pub fn dw_dr(r: f64, h: f64) -> f64 {
+    let q = r / h;
+    let a = 15.0 / (7.0 * PI * h * h * h);
+    if q < 1.0 {
+        a * (-2.0 * q + 1.5 * q * q)
+    } else if q < 2.0 {
+        let t = 2.0 - q;
+        -a * 0.5 * t * t
+    } else {
+        0.0
+    }
+}
+
+/// Geometric sum g_full = -sum_j V_j r dW/dr / (r^2 + eta^2) over a full lattice of
+/// spacings (sx, sy), times h^2 (it scales as 1/h^2). Used by the threshold-free
+/// free-surface rule to tell how much of a particle's support is missing. It is sensitive
+/// to the lattice (3 % between h = 1.2 dx and 1.15 dx), so it is computed for the lattice
+/// each medium is seeded on.
+pub fn full_geometric_sum_h2(sx_over_h: f64, sy_over_h: f64) -> f64 {
+    let h = 1.0;
+    let (sx, sy) = (sx_over_h * h, sy_over_h * h);
+    let nx = (2.0 * h / sx).ceil() as i64 + 1;
+    let ny = (2.0 * h / sy).ceil() as i64 + 1;
+    let eta2 = (1e-3 * h) * (1e-3 * h);
+    let mut g = 0.0;
+    for i in -nx..=nx {
+        for j in -ny..=ny {
+            if i == 0 && j == 0 {
+                continue;
+            }
+            let (x, y) = (i as f64 * sx, j as f64 * sy);
+            let r = (x * x + y * y).sqrt();
+            g -= sx * sy * r * dw_dr(r, h) / (r * r + eta2);
+        }
+    }
+    g
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Sum of V W over a square lattice, and of V grad W; at eps = 1 and 0.39 the lattice
+    /// spacing is dx/sqrt(eps) and h = 1.2 dx/sqrt(eps), so the ratio is the same, but the
+    /// absolute scale differs: both must hold.
+    fn lattice_sums(dx0: f64, eps: f64) -> (f64, f64, f64) {
+        let s = dx0 / eps.sqrt();
+        let h = 1.2 * s;
+        let (mut sum, mut gx, mut gy) = (0.0, 0.0, 0.0);
+        for i in -5i64..=5 {
+            for j in -5i64..=5 {
+                // an off-lattice centre, so the sum is tested away from symmetry too
+                let (x, y) = (i as f64 * s - 0.3 * s, j as f64 * s + 0.1 * s);
+                let r = (x * x + y * y).sqrt();
+                sum += s * s * w(r, h);
+                if r > 0.0 {
+                    gx += s * s * dw_dr(r, h) * x / r;
+                    gy += s * s * dw_dr(r, h) * y / r;
+                }
+            }
+        }
+        (sum, gx * h, gy * h)
+    }
+
+    #[test]
+    fn kernel_sum_is_one_and_gradient_sum_zero_on_lattice() {
+        for eps in [1.0, 0.39] {
+            let (sum, gx, gy) = lattice_sums(0.005, eps);
+            // 0.5 %: the bound; the cubic spline at h = 1.2 dx reproduces a constant
+            // to about 0.1 % on a square lattice, off-centre.
+            assert!((sum - 1.0).abs() < 5e-3, "eps {eps}: kernel sum {sum}");
+            // The gradient of a constant, made dimensionless by h: lattice symmetry breaks
+            // only by the off-centre shift; 1e-2 of the scale 1 of h |grad W| sums.
+            assert!(gx.abs() < 1e-2 && gy.abs() < 1e-2, "eps {eps}: grad sum {gx} {gy}");
+        }
+    }
+
+    #[test]
+    fn kernel_integrates_to_one() {
+        // radial integral of W over the plane, midpoint rule, should be 1 to 1e-6
+        let h = 0.7;
+        let n = 200_000;
+        let dr = 2.0 * h / n as f64;
+        let total: f64 = (0..n)
+            .map(|k| {
+                let r = (k as f64 + 0.5) * dr;
+                2.0 * PI * r * w(r, h) * dr
+            })
+            .sum();
+        assert!((total - 1.0).abs() < 1e-6, "{total}");
+    }
+
+    #[test]
+    fn derivative_matches_finite_difference() {
+        let h = 0.01;
+        for k in 1..40 {
+            let r = k as f64 * 0.05 * h;
+            let fd = (w(r + 1e-9, h) - w(r - 1e-9, h)) / 2e-9;
+            let d = dw_dr(r, h);
+            assert!((fd - d).abs() < 1e-4 * w(0.0, h) / h, "r/h {} fd {fd} d {d}", r / h);
+        }
+    }
+}

@@ -1,0 +1,18 @@
+//! eisph: Explicit Incompressible SPH (EISPH) for fresh and salt groundwater in porous
+//! media. A scene (`case::Case`) becomes particles (`scene::Scene`) that a backend advances:
+//! the CPU reference path in `cpu`, or the GPU path in `gpu`.
+
+pub mod case;
+pub mod cpu;
+pub mod diagnostics;
+pub mod error;
+pub mod geometry;
+pub mod kernel;
+pub mod material;
+
+
+pub mod scene;
+
+pub use case::Case;
+pub use error::{Error, Result};
+pub use scene::Scene;

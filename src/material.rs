@@ -1,0 +1,181 @@
+//! The material map: porosity eps, drag coefficient 1/kappa and smoothing length h at any
+//! position, from the porous media of a case. Open water has eps = 1 and no drag.
+//!
+//! A medium may ramp eps and 1/kappa linearly from its open-water values at the edges that
+//! face open water to its own values `ramp_width_m` inside (NUMERICS.md, porosity jumps);
+//! edges that lie on the domain boundary do not ramp.
+
+use crate::case::{Case, FluidRef};
+use crate::geometry::{point_in_polygon, segment_distance};
+
+#[derive(Debug, Clone)]
+pub struct Medium {
+    pub polygon: Vec<[f64; 2]>,
+    pub bbox: [f64; 4],
+    pub eps: f64,
+    pub inv_kappa: f64,
+    pub ramp_width: f64,
+    /// Edges (as vertex index pairs) from which the ramp is measured.
+    pub ramp_edges: Vec<[[f64; 2]; 2]>,
+    pub dispersivity: [f64; 2],
+    pub molecular_diffusion: f64,
+    /// Seeding lattice spacings (x, y) and the full geometric sum times h^2 on it.
+    pub lattice: [f64; 2],
+    pub g_full_h2: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Local {
+    pub eps: f64,
+    pub inv_kappa: f64,
+    /// Full geometric kernel sum times h^2 of the lattice here (threshold-free rule).
+    pub g_full_h2: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct MaterialMap {
+    pub media: Vec<Medium>,
+    pub h_factor: f64,
+    pub dx: f64,
+    /// Lattice and full geometric sum of open water.
+    pub open_lattice: [f64; 2],
+    pub open_g_full_h2: f64,
+}
+
+/// Lattice spacing close to s that fits a whole number of spacings into the length l, so
+/// that the first and last rows both sit half a spacing from the walls.
+pub fn fitted(s: f64, l: f64) -> f64 {
+    l / (l / s).round().max(1.0)
+}
+
+impl MaterialMap {
+    pub fn from_case(case: &Case) -> MaterialMap {
+        let g = (case.gravity[0].powi(2) + case.gravity[1].powi(2)).sqrt();
+        let d = case.domain;
+        let scale = (d.max[0] - d.min[0]).max(d.max[1] - d.min[1]);
+        let on_boundary = |a: [f64; 2], b: [f64; 2]| {
+            let tol = 1e-9 * scale;
+            let same = |u: f64, v: f64, w: f64| (u - w).abs() < tol && (v - w).abs() < tol;
+            same(a[0], b[0], d.min[0])
+                || same(a[0], b[0], d.max[0])
+                || same(a[1], b[1], d.min[1])
+                || same(a[1], b[1], d.max[1])
+        };
+        let media = case
+            .media
+            .iter()
+            .map(|m| {
+                let kappa = match (m.permeability_m2, m.conductivity_m_s) {
+                    (Some(k), _) => k,
+                    (None, Some(k)) => {
+                        let f = match m.conductivity_fluid {
+                            FluidRef::Fresh => case.fluids.fresh,
+                            FluidRef::Salt => case.fluids.salt,
+                        };
+                        k * f.viscosity / (f.density * g)
+                    }
+                    (None, None) => unreachable!("validated: a medium has K or kappa"),
+                };
+                let n = m.polygon.len();
+                let ramp_edges = (0..n)
+                    .map(|i| [m.polygon[i], m.polygon[(i + 1) % n]])
+                    .filter(|e| !on_boundary(e[0], e[1]))
+                    .collect();
+                let xs = m.polygon.iter().map(|p| p[0]);
+                let ys = m.polygon.iter().map(|p| p[1]);
+                let bbox = [
+                    xs.clone().fold(f64::INFINITY, f64::min),
+                    ys.clone().fold(f64::INFINITY, f64::min),
+                    xs.fold(f64::NEG_INFINITY, f64::max),
+                    ys.fold(f64::NEG_INFINITY, f64::max),
+                ];
+                let s = case.numerics.dx_m / m.porosity.sqrt();
+                let lattice = [fitted(s, d.max[0] - d.min[0]), fitted(s, d.max[1] - d.min[1])];
+                let h = case.numerics.h_factor * s;
+                Medium {
+                    lattice,
+                    g_full_h2: crate::kernel::full_geometric_sum_h2(lattice[0] / h, lattice[1] / h),
+                    polygon: m.polygon.clone(),
+                    bbox,
+                    eps: m.porosity,
+                    inv_kappa: 1.0 / kappa,
+                    ramp_width: m.ramp_width_m,
+                    ramp_edges,
+                    dispersivity: m
+                        .dispersivity_m
+                        .map(|d| [d.longitudinal, d.transverse])
+                        .unwrap_or([0.0, 0.0]),
+                    molecular_diffusion: m.molecular_diffusion_m2_s,
+                }
+            })
+            .collect();
+        let s = case.numerics.dx_m;
+        let open_lattice = [fitted(s, d.max[0] - d.min[0]), fitted(s, d.max[1] - d.min[1])];
+        let h = case.numerics.h_factor * s;
+        MaterialMap {
+            media,
+            h_factor: case.numerics.h_factor,
+            dx: case.numerics.dx_m,
+            open_lattice,
+            open_g_full_h2: crate::kernel::full_geometric_sum_h2(open_lattice[0] / h, open_lattice[1] / h),
+        }
+    }
+
+    /// Index of the first medium containing p.
+    pub fn medium_index(&self, p: [f64; 2]) -> Option<usize> {
+        self.media.iter().position(|m| {
+            p[0] >= m.bbox[0]
+                && p[0] <= m.bbox[2]
+                && p[1] >= m.bbox[1]
+                && p[1] <= m.bbox[3]
+                && point_in_polygon(p, &m.polygon)
+        })
+    }
+
+    pub fn at(&self, p: [f64; 2]) -> Local {
+        match self.medium_index(p) {
+            None => Local {
+                eps: 1.0,
+                inv_kappa: 0.0,
+                g_full_h2: self.open_g_full_h2,
+            },
+            Some(k) => {
+                let m = &self.media[k];
+                let t = if m.ramp_width > 0.0 && !m.ramp_edges.is_empty() {
+                    let d = m
+                        .ramp_edges
+                        .iter()
+                        .map(|e| segment_distance(p, e[0], e[1]))
+                        .fold(f64::INFINITY, f64::min);
+                    (d / m.ramp_width).min(1.0)
+                } else {
+                    1.0
+                };
+                Local {
+                    eps: 1.0 + t * (m.eps - 1.0),
+                    inv_kappa: t * m.inv_kappa,
+                    g_full_h2: m.g_full_h2,
+                }
+            }
+        }
+    }
+
+    /// Seeding lattice spacings (x, y) at p.
+    pub fn lattice_at(&self, p: [f64; 2]) -> [f64; 2] {
+        match self.medium_index(p) {
+            None => self.open_lattice,
+            Some(k) => self.media[k].lattice,
+        }
+    }
+
+    /// Smoothing length at porosity eps (eq 13).
+    #[inline]
+    pub fn h(&self, eps: f64) -> f64 {
+        self.h_factor * self.dx / eps.sqrt()
+    }
+
+    /// Smallest porosity anywhere (for the largest h and the grid cell size).
+    pub fn min_eps(&self) -> f64 {
+        self.media.iter().map(|m| m.eps).fold(1.0, f64::min)
+    }
+}

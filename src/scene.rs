@@ -1,0 +1,493 @@
+//! A `Scene` is a validated case turned into particles: fluid particles on a lattice (dx in
+//! open water, dx/sqrt(eps) in porous media), inflow zones with their particles, the walls,
+//! and the constants every stage needs (`Params`).
+
+use crate::case::{Case, Drag, FreeSurface, InflowPressure, TimeStep, WallKind};
+use crate::error::{Error, Result};
+use crate::geometry::point_in_polygon;
+use crate::material::MaterialMap;
+
+pub const FLUID: u32 = 0;
+pub const INFLOW: u32 = 1;
+pub const DEAD: u32 = 2;
+
+/// Walls in the order left, right, bottom, top.
+pub const LEFT: usize = 0;
+pub const RIGHT: usize = 1;
+pub const BOTTOM: usize = 2;
+pub const TOP: usize = 3;
+
+/// Particle arrays (structure of arrays). Velocity is the Darcy velocity.
+#[derive(Debug, Clone, Default)]
+pub struct Particles {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub ux: Vec<f64>,
+    pub uy: Vec<f64>,
+    pub p: Vec<f64>,
+    /// Relative salinity C in [0, 1].
+    pub c: Vec<f64>,
+    pub rho: Vec<f64>,
+    pub m: Vec<f64>,
+    /// Fluid volume Vp = m / rho (m^2 in 2D).
+    pub vp: Vec<f64>,
+    pub eps: Vec<f64>,
+    pub inv_kappa: Vec<f64>,
+    pub h: Vec<f64>,
+    pub kind: Vec<u32>,
+    /// Index of the inflow zone of an inflow particle (0 for fluid).
+    pub zone: Vec<u32>,
+    /// A stable identity, for following particles across the sort.
+    pub id: Vec<u32>,
+}
+
+impl Particles {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn push(&mut self, x: f64, y: f64, u: [f64; 2], p: f64, c: f64, rho: f64, vp: f64, kind: u32, zone: u32, id: u32) {
+        self.x.push(x);
+        self.y.push(y);
+        self.ux.push(u[0]);
+        self.uy.push(u[1]);
+        self.p.push(p);
+        self.c.push(c);
+        self.rho.push(rho);
+        self.m.push(rho * vp);
+        self.vp.push(vp);
+        self.eps.push(1.0);
+        self.inv_kappa.push(0.0);
+        self.h.push(0.0);
+        self.kind.push(kind);
+        self.zone.push(zone);
+        self.id.push(id);
+    }
+
+    /// Reorders every array by `order` (new index k takes old index order[k]).
+    pub fn permute(&mut self, order: &[u32]) {
+        fn g<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            let n: Vec<T> = order.iter().map(|&i| v[i as usize]).collect();
+            *v = n;
+        }
+        g(&mut self.x, order);
+        g(&mut self.y, order);
+        g(&mut self.ux, order);
+        g(&mut self.uy, order);
+        g(&mut self.p, order);
+        g(&mut self.c, order);
+        g(&mut self.rho, order);
+        g(&mut self.m, order);
+        g(&mut self.vp, order);
+        g(&mut self.eps, order);
+        g(&mut self.inv_kappa, order);
+        g(&mut self.h, order);
+        g(&mut self.kind, order);
+        g(&mut self.zone, order);
+        g(&mut self.id, order);
+    }
+}
+
+/// An inflow zone: a strip of inflow particles upstream of `a`-`b`, moving with `v`.
+#[derive(Debug, Clone)]
+pub struct InflowZone {
+    pub a: [f64; 2],
+    pub b: [f64; 2],
+    /// Unit normal pointing downstream (into the fluid).
+    pub n: [f64; 2],
+    pub thickness: f64,
+    /// Darcy velocity of the inflow.
+    pub v: [f64; 2],
+    pub salinity: f64,
+    pub rho: f64,
+    pub pressure: InflowPressure,
+    pub cols: usize,
+    pub rows: usize,
+    /// Fluid volume of one inflow particle.
+    pub vp: f64,
+    /// Volume rate (m^2/s) = |v . n| length.
+    pub rate: f64,
+}
+
+impl InflowZone {
+    pub fn pressure_at(&self, y: f64, g_abs: f64) -> f64 {
+        match self.pressure {
+            InflowPressure::Hydrostatic { level_m } => (self.rho * g_abs * (level_m - y)).max(0.0),
+            InflowPressure::Fixed { pa } => pa,
+        }
+    }
+}
+
+/// Constants of a scene that every stage reads.
+#[derive(Debug, Clone)]
+pub struct Params {
+    pub dx: f64,
+    pub h_factor: f64,
+    pub gravity: [f64; 2],
+    pub g_abs: f64,
+    pub rho_fresh: f64,
+    pub rho_salt: f64,
+    pub mu_fresh: f64,
+    pub mu_salt: f64,
+    pub domain_min: [f64; 2],
+    pub domain_max: [f64; 2],
+    pub walls: [WallKind; 4],
+    pub dt: TimeStep,
+    pub sweeps: u32,
+    pub drag: Drag,
+    pub free_surface: FreeSurface,
+    /// Largest smoothing length anywhere.
+    pub h_max: f64,
+    /// Spacing of the virtual wall particles (dx/2) and the LJ cut-off r_c = 0.8 of it.
+    pub wall_spacing: f64,
+    pub r_c: f64,
+    /// Floor on V_L (m^2/s^2).
+    pub lj_floor: f64,
+    /// Water depth H (m) used by the open-water and porous time-step limits.
+    pub water_depth: f64,
+    /// Whether the scene has open water (eps = 1) or porous particles at the start.
+    pub has_open_water: bool,
+    pub has_porous: bool,
+}
+
+impl Params {
+    #[inline]
+    pub fn density(&self, c: f64) -> f64 {
+        self.rho_fresh + c * (self.rho_salt - self.rho_fresh)
+    }
+    #[inline]
+    pub fn viscosity(&self, c: f64) -> f64 {
+        self.mu_fresh + c * (self.mu_salt - self.mu_fresh)
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub case: Case,
+    pub params: Params,
+    pub materials: MaterialMap,
+    pub particles: Particles,
+    pub zones: Vec<InflowZone>,
+    pub time: f64,
+    pub step: u64,
+    pub next_id: u32,
+    /// Budgets in f64: volume added by inflow and removed by deletion (m^2).
+    pub inflow_volume: f64,
+    pub deleted_volume: f64,
+    pub deleted_count: u64,
+    pub converted_count: u64,
+    /// Fluid volume at the start (m^2).
+    pub initial_volume: f64,
+    /// Time step of the last step (s).
+    pub last_dt: f64,
+}
+
+/// Bytes per particle the CPU path needs: the state arrays, the step's work arrays and the
+/// sort's copies (about 40 f64 in all, rounded up).
+pub const BYTES_PER_PARTICLE: u64 = 400;
+
+/// Memory the machine has available (bytes), from /proc/meminfo; 8 GiB when unknown.
+pub fn available_memory() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("MemAvailable:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|v| v.parse::<u64>().ok())
+        })
+        .map(|kb| kb * 1024)
+        .unwrap_or(8 << 30)
+}
+
+fn lattice_range(lo: f64, hi: f64, origin: f64, s: f64) -> std::ops::RangeInclusive<i64> {
+    let i0 = ((lo - origin) / s - 0.5).floor() as i64;
+    let i1 = ((hi - origin) / s - 0.5).ceil() as i64;
+    i0.max(0)..=i1
+}
+
+impl Scene {
+    /// Builds the particles of a validated case. Refuses a scene that would not fit in
+    /// memory before allocating anything.
+    pub fn from_case(case: &Case) -> Result<Scene> {
+        Self::from_case_with_memory(case, available_memory())
+    }
+
+    pub fn from_case_with_memory(case: &Case, available: u64) -> Result<Scene> {
+        let n = &case.numerics;
+        let dx = n.dx_m;
+        let g_abs = (case.gravity[0].powi(2) + case.gravity[1].powi(2)).sqrt();
+        let d = case.domain;
+        // Upper bound of the particle count: water area / dx^2 (porous media hold fewer).
+        let mut area = 0.0;
+        for w in &case.water {
+            area += match (&w.box_, &w.polygon) {
+                (Some(b), _) => (b.max[0] - b.min[0]) * (b.max[1] - b.min[1]),
+                (_, Some(p)) => crate::geometry::polygon_area(p).abs(),
+                _ => 0.0,
+            };
+        }
+        for z in &case.inflows {
+            let [a, b] = z.segment;
+            area += ((b[0] - a[0]).hypot(b[1] - a[1])) * z.thickness_m * 2.0;
+        }
+        let estimate = (area / (dx * dx)).ceil();
+        let needed = estimate * BYTES_PER_PARTICLE as f64;
+        if estimate > u32::MAX as f64 / 2.0 || needed > 0.8 * available as f64 {
+            return Err(Error::TooLarge {
+                particles: estimate.min(u64::MAX as f64) as u64,
+                needed_gib: needed / (1u64 << 30) as f64,
+                available_gib: available as f64 / (1u64 << 30) as f64,
+            });
+        }
+
+        let materials = MaterialMap::from_case(case);
+        let rho_f = case.fluids.fresh.density;
+        let rho_s = case.fluids.salt.density;
+        let density = |c: f64| rho_f + c * (rho_s - rho_f);
+
+        // Inflow zones first, so that water regions leave their strips empty.
+        let mut zones = Vec::new();
+        for z in &case.inflows {
+            let [a, b] = z.segment;
+            let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+            let t = [(b[0] - a[0]) / len, (b[1] - a[1]) / len];
+            let mut nrm = [-t[1], t[0]];
+            if nrm[0] * z.velocity_m_s[0] + nrm[1] * z.velocity_m_s[1] < 0.0 {
+                nrm = [-nrm[0], -nrm[1]];
+            }
+            let mid = [
+                (a[0] + b[0]) / 2.0 - nrm[0] * z.thickness_m / 2.0,
+                (a[1] + b[1]) / 2.0 - nrm[1] * z.thickness_m / 2.0,
+            ];
+            let eps = materials.at(mid).eps;
+            let s = dx / eps.sqrt();
+            let cols = ((len / s).round() as usize).max(1);
+            let rows = ((z.thickness_m / s).round() as usize).max(2);
+            let vn = z.velocity_m_s[0] * nrm[0] + z.velocity_m_s[1] * nrm[1];
+            zones.push(InflowZone {
+                a,
+                b,
+                n: nrm,
+                thickness: z.thickness_m,
+                v: z.velocity_m_s,
+                salinity: z.salinity,
+                rho: density(z.salinity),
+                pressure: z.pressure,
+                cols,
+                rows,
+                vp: (len / cols as f64) * (z.thickness_m / rows as f64) * eps,
+                rate: vn * len,
+            });
+        }
+        for (k, z) in zones.iter().enumerate() {
+            let tan_speed = {
+                let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
+                let t = [(z.b[0] - z.a[0]) / len, (z.b[1] - z.a[1]) / len];
+                (z.v[0] * t[0] + z.v[1] * t[1]).abs()
+            };
+            if tan_speed > 1e-9 * (z.v[0].hypot(z.v[1])) {
+                return Err(Error::Invalid {
+                    field: format!("inflows[{k}].velocity_m_s"),
+                    reason: "must be normal to the segment (an oblique inflow would carry particles out of the zone sideways)".into(),
+                });
+            }
+        }
+        let in_zone = |p: [f64; 2]| {
+            zones.iter().any(|z| {
+                let (rx, ry) = (p[0] - z.a[0], p[1] - z.a[1]);
+                let along = {
+                    let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
+                    (rx * (z.b[0] - z.a[0]) + ry * (z.b[1] - z.a[1])) / len
+                };
+                let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
+                let normal = rx * z.n[0] + ry * z.n[1];
+                along >= 0.0 && along <= len && normal <= 0.0 && normal >= -z.thickness
+            })
+        };
+
+        let mut parts = Particles::default();
+        let mut next_id = 0u32;
+        // One lattice for open water and one per medium, all aligned to the domain corner
+        // so the first row sits half a spacing from a wall.
+        let mut lattices: Vec<(Option<usize>, [f64; 2])> = vec![(None, materials.open_lattice)];
+        for (k, m) in materials.media.iter().enumerate() {
+            lattices.push((Some(k), m.lattice));
+        }
+        for w in &case.water {
+            let (lo, hi) = match (&w.box_, &w.polygon) {
+                (Some(b), _) => (b.min, b.max),
+                (_, Some(p)) => (
+                    [p.iter().map(|v| v[0]).fold(f64::INFINITY, f64::min), p.iter().map(|v| v[1]).fold(f64::INFINITY, f64::min)],
+                    [p.iter().map(|v| v[0]).fold(f64::NEG_INFINITY, f64::max), p.iter().map(|v| v[1]).fold(f64::NEG_INFINITY, f64::max)],
+                ),
+                _ => unreachable!("validated"),
+            };
+            let top = w.fill_level_m.unwrap_or(hi[1]).min(hi[1]);
+            let inside = |p: [f64; 2]| match (&w.box_, &w.polygon) {
+                (Some(b), _) => p[0] >= b.min[0] && p[0] < b.max[0] && p[1] >= b.min[1] && p[1] < b.max[1],
+                (_, Some(poly)) => point_in_polygon(p, poly),
+                _ => false,
+            };
+            let rho = density(w.salinity);
+            for &(medium, [sx, sy]) in &lattices {
+                for i in lattice_range(lo[0], hi[0], d.min[0], sx) {
+                    let x = d.min[0] + (i as f64 + 0.5) * sx;
+                    if x <= d.min[0] || x >= d.max[0] {
+                        continue;
+                    }
+                    for j in lattice_range(lo[1], top, d.min[1], sy) {
+                        let y = d.min[1] + (j as f64 + 0.5) * sy;
+                        if y >= top || y <= d.min[1] || y >= d.max[1] {
+                            continue;
+                        }
+                        let p = [x, y];
+                        if !inside(p) || materials.medium_index(p) != medium || in_zone(p) {
+                            continue;
+                        }
+                        let eps = materials.at(p).eps;
+                        // fluid volume: the lattice cell times eps (about dx^2 on every lattice)
+                        parts.push(x, y, [0.0, 0.0], 0.0, w.salinity, rho, sx * sy * eps, FLUID, 0, next_id);
+                        next_id += 1;
+                    }
+                }
+            }
+        }
+        // Inflow particles on a lattice aligned with their segment.
+        for (k, z) in zones.iter().enumerate() {
+            let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
+            let t = [(z.b[0] - z.a[0]) / len, (z.b[1] - z.a[1]) / len];
+            let (st, sn) = (len / z.cols as f64, z.thickness / z.rows as f64);
+            for r in 0..z.rows {
+                for c in 0..z.cols {
+                    let along = (c as f64 + 0.5) * st;
+                    let back = (r as f64 + 0.5) * sn;
+                    let x = z.a[0] + t[0] * along - z.n[0] * back;
+                    let y = z.a[1] + t[1] * along - z.n[1] * back;
+                    parts.push(x, y, z.v, 0.0, z.salinity, z.rho, z.vp, INFLOW, k as u32, next_id);
+                    next_id += 1;
+                }
+            }
+        }
+        if !parts.kind.contains(&FLUID) {
+            return Err(Error::Empty);
+        }
+        for i in 0..parts.len() {
+            let loc = materials.at([parts.x[i], parts.y[i]]);
+            parts.eps[i] = loc.eps;
+            parts.inv_kappa[i] = loc.inv_kappa;
+            parts.h[i] = materials.h(loc.eps);
+        }
+
+        // Water depth and the initial hydrostatic pressure: each particle's pressure from the
+        // water above it in its own column (the top of the fluid within one spacing in x).
+        let fluid_idx: Vec<usize> = (0..parts.len()).filter(|&i| parts.kind[i] == FLUID).collect();
+        let ymin = fluid_idx.iter().map(|&i| parts.y[i]).fold(f64::INFINITY, f64::min);
+        let ymax = fluid_idx.iter().map(|&i| parts.y[i]).fold(f64::NEG_INFINITY, f64::max);
+        let has_open_water = fluid_idx.iter().any(|&i| parts.eps[i] >= 1.0);
+        let has_porous = fluid_idx.iter().any(|&i| parts.eps[i] < 1.0);
+        // p = 0 at the water's geometric surface, half a row spacing above the top row
+        // (starting from the threshold-free rule's own Jacobi zero, about 1 spacing up,
+        // kicked the top rows harder: the incomplete support there pushes outward too)
+        let surface = surface_heights(&parts, &fluid_idx, d.min[0], d.max[0], dx);
+        for &i in &fluid_idx {
+            let half = 0.5 * materials.lattice_at([parts.x[i], parts.y[i]])[1];
+            let top = surface.at(parts.x[i]) + half;
+            parts.p[i] = parts.rho[i] * g_abs * (top - parts.y[i]).max(0.0);
+        }
+        for i in 0..parts.len() {
+            if parts.kind[i] == INFLOW {
+                parts.p[i] = zones[parts.zone[i] as usize].pressure_at(parts.y[i], g_abs);
+            }
+        }
+        let water_depth = (ymax - ymin + dx).max(dx);
+        let h_max = materials.h(materials.min_eps());
+        let wall_spacing = dx / 2.0;
+        let params = Params {
+            dx,
+            h_factor: n.h_factor,
+            gravity: case.gravity,
+            g_abs,
+            rho_fresh: rho_f,
+            rho_salt: rho_s,
+            mu_fresh: case.fluids.fresh.viscosity,
+            mu_salt: case.fluids.salt.viscosity,
+            domain_min: d.min,
+            domain_max: d.max,
+            walls: [case.walls.left, case.walls.right, case.walls.bottom, case.walls.top],
+            dt: n.dt,
+            sweeps: n.pressure_sweeps,
+            drag: n.drag,
+            free_surface: n.free_surface,
+            h_max,
+            wall_spacing,
+            r_c: 0.8 * wall_spacing,
+            lj_floor: n.wall_force_floor_gh * g_abs * water_depth,
+            water_depth,
+            has_open_water,
+            has_porous,
+        };
+        let initial_volume = fluid_idx.iter().map(|&i| parts.vp[i]).sum();
+        Ok(Scene {
+            case: case.clone(),
+            params,
+            materials,
+            particles: parts,
+            zones,
+            time: case.run.start_time_s,
+            step: 0,
+            next_id,
+            inflow_volume: 0.0,
+            deleted_volume: 0.0,
+            deleted_count: 0,
+            converted_count: 0,
+            initial_volume,
+            last_dt: 0.0,
+        })
+    }
+
+    /// Number of fluid particles.
+    pub fn fluid_count(&self) -> usize {
+        self.particles.kind.iter().filter(|&&k| k == FLUID).count()
+    }
+
+    /// Fluid volume sum Vp of the fluid particles, in f64.
+    pub fn fluid_volume(&self) -> f64 {
+        let p = &self.particles;
+        (0..p.len()).filter(|&i| p.kind[i] == FLUID).map(|i| p.vp[i]).sum()
+    }
+}
+
+/// Height of the highest fluid particle per column of width dx, for the initial pressure and
+/// the water-table diagnostic.
+pub struct Surface {
+    x0: f64,
+    w: f64,
+    top: Vec<f64>,
+}
+
+impl Surface {
+    pub fn at(&self, x: f64) -> f64 {
+        let k = (((x - self.x0) / self.w).floor() as isize).clamp(0, self.top.len() as isize - 1) as usize;
+        // the highest of the column and its neighbours: columns in porous media are wider
+        // than dx, so a column may hold no particle of its own
+        let lo = k.saturating_sub(1);
+        let hi = (k + 1).min(self.top.len() - 1);
+        self.top[lo..=hi].iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+pub fn surface_heights(p: &Particles, idx: &[usize], xmin: f64, xmax: f64, dx: f64) -> Surface {
+    let n = (((xmax - xmin) / dx).ceil() as usize).max(1);
+    let mut top = vec![f64::NEG_INFINITY; n];
+    for &i in idx {
+        let k = (((p.x[i] - xmin) / dx).floor() as isize).clamp(0, n as isize - 1) as usize;
+        top[k] = top[k].max(p.y[i]);
+    }
+    Surface { x0: xmin, w: dx, top }
+}
