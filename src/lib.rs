@@ -9,6 +9,8 @@ pub mod error;
 pub mod geometry;
 pub mod kernel;
 pub mod material;
+pub mod output;
+pub mod run;
 
 
 pub mod scene;

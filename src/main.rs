@@ -1,1 +1,116 @@
-fn main() {}
+//! The `eisph` command: run, validate.
+
+use clap::{Parser, Subcommand};
+use eisph::run::{prepare, Backend, Overrides};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "eisph", version, about = "EISPH for fresh and salt groundwater in porous media")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a scene and write diagnostics.csv, VTK particle files and PNG pictures.
+    Run {
+        /// The case file (JSON).
+        case: PathBuf,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// End time (s), overriding the case's run.end_time_s.
+        #[arg(long)]
+        end_time: Option<f64>,
+        /// Particle spacing in open water (m), overriding numerics.dx_m.
+        #[arg(long)]
+        dx: Option<f64>,
+        /// Replace an output directory that holds a different earlier run.
+        #[arg(long)]
+        force: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Check a case file (schema, physical ranges, geometry, memory) without running it.
+    Validate {
+        case: PathBuf,
+        /// Particle spacing (m) to check with, overriding numerics.dx_m.
+        #[arg(long)]
+        dx: Option<f64>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match real_main(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn real_main(cli: Cli) -> eisph::Result<()> {
+    match cli.cmd {
+        Cmd::Validate { case, dx } => {
+            let (c, scene) = prepare(&case, Overrides { end_time_s: None, dx_m: dx })?;
+            println!(
+                "{}: valid ({} fluid particles, {} inflow particles, dx = {} m)",
+                c.name,
+                scene.fluid_count(),
+                scene.particles.len() - scene.fluid_count(),
+                c.numerics.dx_m
+            );
+            Ok(())
+        }
+        Cmd::Run {
+            case,
+            out,
+            end_time,
+            dx,
+            force,
+            quiet,
+        } => {
+            let (c, scene) = prepare(&case, Overrides { end_time_s: end_time, dx_m: dx })?;
+            let n = scene.particles.len();
+            let mut backend: Box<dyn Backend> = Box::new(eisph::cpu::CpuSim::new(scene));
+            eprintln!("{}: {} particles on the {} backend", c.name, n, backend.name());
+            let bar = if quiet {
+                indicatif::ProgressBar::hidden()
+            } else {
+                indicatif::ProgressBar::new(1000)
+            };
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{bar:30} {msg}")
+                    .expect("a valid template"),
+            );
+            let wall0 = std::time::Instant::now();
+            let summary = eisph::run::run(&c, backend.as_mut(), &out, force, &mut |p| {
+                let frac = ((p.time - p.start) / (p.end - p.start)).clamp(0.0, 1.0);
+                bar.set_position((frac * 1000.0) as u64);
+                let el = wall0.elapsed().as_secs_f64();
+                let left = if frac > 0.0 { el * (1.0 - frac) / frac } else { 0.0 };
+                bar.set_message(format!(
+                    "t = {:.3} / {:.3} s, {} steps, {:.0} steps/s, {} particles, {:.0} s left",
+                    p.time, p.end, p.steps, p.steps_per_s, p.particles, left
+                ));
+            });
+            bar.finish_and_clear();
+            let s = summary?;
+            eprintln!(
+                "done: {} steps in {:.1} s ({:.0} steps/s, {:.3e} particle-steps/s) on {}; results in {}",
+                s.steps,
+                s.wall_s,
+                s.steps as f64 / s.wall_s.max(1e-9),
+                s.steps as f64 * s.particles as f64 / s.wall_s.max(1e-9),
+                s.backend,
+                s.dir.display()
+            );
+            Ok(())
+        }
+    }
+}

@@ -2,10 +2,11 @@
 //!
 //! An inflow particle that has crossed its zone's face becomes a fluid particle, and a new
 //! inflow particle enters exactly one zone thickness behind it, so the zone's lattice is
-//! kept. Fluid particles above a deletion zone's level inside its x-range are removed
-//! (marked dead; the next sort drops them). Both keep f64 budgets of the fluid volume.
+//! kept. Fluid particles above a deletion zone's level inside its x-range, and those that
+//! have left the domain through an open side, are removed (marked dead; the next sort
+//! drops them). Both keep f64 budgets of the fluid volume.
 
-use crate::scene::{Scene, DEAD, FLUID, INFLOW};
+use crate::scene::{Scene, BOTTOM, DEAD, FLUID, INFLOW, LEFT, RIGHT, TOP};
 
 pub fn run(scene: &mut Scene, _dt: f64) {
     let g_abs = scene.params.g_abs;
@@ -44,11 +45,18 @@ pub fn run(scene: &mut Scene, _dt: f64) {
             continue;
         }
         let (x, y) = (pt.x[i], pt.y[i]);
-        if scene
-            .case
-            .deletions
-            .iter()
-            .any(|d| x >= d.x_range_m[0] && x <= d.x_range_m[1] && y > d.above_y_m)
+        let prm = &scene.params;
+        use crate::case::WallKind::Open;
+        let out_open = (prm.walls[LEFT] == Open && x < prm.domain_min[0])
+            || (prm.walls[RIGHT] == Open && x > prm.domain_max[0])
+            || (prm.walls[BOTTOM] == Open && y < prm.domain_min[1])
+            || (prm.walls[TOP] == Open && y > prm.domain_max[1]);
+        if out_open
+            || scene
+                .case
+                .deletions
+                .iter()
+                .any(|d| x >= d.x_range_m[0] && x <= d.x_range_m[1] && y > d.above_y_m)
         {
             pt.kind[i] = DEAD;
             scene.deleted_volume += pt.vp[i];

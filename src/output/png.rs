@@ -1,0 +1,151 @@
+//! PNG pictures of a particle field (pressure, salinity): each particle a filled square of
+//! its lattice spacing, coloured by value on a viridis-like map, with a colour bar whose
+//! ends are labelled with the range.
+
+use super::write_atomic;
+use crate::error::{Error, Result};
+use crate::scene::{Scene, FLUID, INFLOW};
+use std::path::Path;
+
+/// Viridis, sampled at 9 points.
+const MAP: [[u8; 3]; 9] = [
+    [68, 1, 84],
+    [71, 44, 122],
+    [59, 81, 139],
+    [44, 113, 142],
+    [33, 144, 141],
+    [39, 173, 129],
+    [92, 200, 99],
+    [170, 220, 50],
+    [253, 231, 37],
+];
+
+pub fn colour(t: f64) -> [u8; 3] {
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let x = t * (MAP.len() - 1) as f64;
+    let k = (x.floor() as usize).min(MAP.len() - 2);
+    let f = x - k as f64;
+    let mut c = [0u8; 3];
+    for (ch, out) in c.iter_mut().enumerate() {
+        *out = (MAP[k][ch] as f64 * (1.0 - f) + MAP[k + 1][ch] as f64 * f).round() as u8;
+    }
+    c
+}
+
+/// 3x5 glyphs for the labels.
+fn glyph(ch: char) -> [u8; 5] {
+    match ch {
+        '0' => [7, 5, 5, 5, 7],
+        '1' => [2, 6, 2, 2, 7],
+        '2' => [7, 1, 7, 4, 7],
+        '3' => [7, 1, 7, 1, 7],
+        '4' => [5, 5, 7, 1, 1],
+        '5' => [7, 4, 7, 1, 7],
+        '6' => [7, 4, 7, 5, 7],
+        '7' => [7, 1, 1, 1, 1],
+        '8' => [7, 5, 7, 5, 7],
+        '9' => [7, 5, 7, 1, 7],
+        '.' => [0, 0, 0, 0, 2],
+        '-' => [0, 0, 7, 0, 0],
+        '+' => [0, 2, 7, 2, 0],
+        'e' => [0, 7, 7, 4, 7],
+        _ => [0, 0, 0, 0, 0],
+    }
+}
+
+struct Canvas {
+    w: u32,
+    h: u32,
+    px: Vec<u8>,
+}
+
+impl Canvas {
+    fn set(&mut self, x: i64, y: i64, c: [u8; 3]) {
+        if x >= 0 && y >= 0 && (x as u32) < self.w && (y as u32) < self.h {
+            let k = ((y as u32 * self.w + x as u32) * 3) as usize;
+            self.px[k..k + 3].copy_from_slice(&c);
+        }
+    }
+    fn text(&mut self, x: i64, y: i64, s: &str, scale: i64) {
+        for (n, ch) in s.chars().enumerate() {
+            let g = glyph(ch);
+            for (row, bits) in g.iter().enumerate() {
+                for col in 0..3 {
+                    if bits & (4 >> col) != 0 {
+                        for a in 0..scale {
+                            for b in 0..scale {
+                                self.set(x + (n as i64 * 4 + col) * scale + a, y + row as i64 * scale + b, [0, 0, 0]);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Renders `value(i)` of the fluid and inflow particles to a PNG at `path`.
+pub fn write_field(path: &Path, scene: &Scene, width: u32, value: impl Fn(usize) -> f64) -> Result<()> {
+    let p = &scene.params;
+    let (lx, ly) = (p.domain_max[0] - p.domain_min[0], p.domain_max[1] - p.domain_min[1]);
+    let plot_w = width;
+    let plot_h = ((width as f64) * ly / lx).round().clamp(16.0, 8192.0) as u32;
+    let bar = 110u32;
+    let mut cv = Canvas {
+        w: plot_w + bar,
+        h: plot_h,
+        px: vec![255; ((plot_w + bar) * plot_h * 3) as usize],
+    };
+    let pt = &scene.particles;
+    let idx: Vec<usize> = (0..pt.len()).filter(|&i| pt.kind[i] == FLUID || pt.kind[i] == INFLOW).collect();
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &i in &idx {
+        let v = value(i);
+        if v.is_finite() {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    if !lo.is_finite() {
+        lo = 0.0;
+        hi = 1.0;
+    }
+    if hi - lo < 1e-12 * (1.0 + hi.abs()) {
+        hi = lo + 1.0;
+    }
+    let scale = plot_w as f64 / lx;
+    for &i in &idx {
+        let c = colour((value(i) - lo) / (hi - lo));
+        let s = (pt.vp[i] / pt.eps[i]).sqrt() * scale;
+        let half = (s / 2.0).max(0.5);
+        let cx = (pt.x[i] - p.domain_min[0]) * scale;
+        let cy = plot_h as f64 - (pt.y[i] - p.domain_min[1]) * scale;
+        for x in (cx - half).floor() as i64..(cx + half).ceil() as i64 {
+            for y in (cy - half).floor() as i64..(cy + half).ceil() as i64 {
+                if x < plot_w as i64 {
+                    cv.set(x, y, c);
+                }
+            }
+        }
+    }
+    // colour bar with the range at its ends
+    let top = 14i64;
+    let bottom = plot_h as i64 - 14;
+    for y in top..bottom.max(top + 1) {
+        let t = 1.0 - (y - top) as f64 / ((bottom - top).max(1)) as f64;
+        for x in 0..14 {
+            cv.set(plot_w as i64 + 6 + x, y, colour(t));
+        }
+    }
+    cv.text(plot_w as i64 + 24, top, &format!("{hi:.3e}"), 2);
+    cv.text(plot_w as i64 + 24, bottom - 10, &format!("{lo:.3e}"), 2);
+    let mut png = Vec::new();
+    let enc = image::codecs::png::PngEncoder::new(&mut png);
+    use image::ImageEncoder;
+    enc.write_image(&cv.px, cv.w, cv.h, image::ExtendedColorType::Rgb8)
+        .map_err(|e| Error::Io {
+            what: format!("cannot encode {}", path.display()),
+            source: std::io::Error::other(e.to_string()),
+        })?;
+    write_atomic(path, &png)
+}

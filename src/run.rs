@@ -1,0 +1,296 @@
+//! Running a scene: the backend loop, output times, and the output directory.
+//!
+//! A run's directory holds `eisph-run.json` (the case as run, the backend, and a status of
+//! running, complete or failed), `diagnostics.csv`, `particles_NNNN.vtp` with
+//! `particles.pvd`, and `pressure_NNNN.png` / `salinity_NNNN.png`. A run refuses a directory
+//! that holds a different earlier run (or files that are no run at all) unless forced.
+//! When the directory holds an earlier run, the new run is written beside it (`DIR.new`)
+//! and replaces it only once it completes, so a failing run never destroys results already
+//! written.
+
+use crate::case::{Case, TimeStep};
+use crate::cpu::CpuSim;
+use crate::diagnostics;
+use crate::error::{Error, Result};
+use crate::output::{csv::CsvSeries, png, vtk, write_atomic};
+use crate::scene::Scene;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// A backend advances a scene by steps and hands back its state at output times.
+pub trait Backend {
+    /// A short name, with the adapter for the GPU: "cpu", "gpu (llvmpipe ...)".
+    fn name(&self) -> String;
+    /// Advances one step; returns dt. `max_dt` caps it (to land on output times).
+    fn step(&mut self, max_dt: f64) -> Result<f64>;
+    /// Advances whole steps up to (not past) time `until`, at most `max_steps`; returns
+    /// the steps taken. A GPU backend does this in one submission.
+    fn advance(&mut self, until: f64, max_steps: u64) -> Result<u64> {
+        let mut n = 0;
+        while n < max_steps && self.time() < until - 1e-12 * until.abs().max(1.0) {
+            self.step(until - self.time())?;
+            n += 1;
+        }
+        Ok(n)
+    }
+    fn time(&self) -> f64;
+    /// The scene's state, brought up to date (a GPU backend reads back here).
+    fn scene(&mut self) -> Result<&Scene>;
+}
+
+impl Backend for CpuSim {
+    fn name(&self) -> String {
+        "cpu".into()
+    }
+    fn step(&mut self, max_dt: f64) -> Result<f64> {
+        let natural = crate::cpu::timestep::dt(&self.scene);
+        let dt = if matches!(self.scene.params.dt, TimeStep::Adaptive(_)) {
+            natural.min(max_dt.max(1e-12))
+        } else {
+            natural
+        };
+        self.step_with(dt);
+        // report the step the limits allow, not one shortened to land on an output time
+        self.scene.last_dt = natural;
+        self.check()?;
+        Ok(dt)
+    }
+    fn time(&self) -> f64 {
+        self.scene.time
+    }
+    fn scene(&mut self) -> Result<&Scene> {
+        Ok(&self.scene)
+    }
+}
+
+/// Overrides from the command line.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Overrides {
+    pub end_time_s: Option<f64>,
+    pub dx_m: Option<f64>,
+}
+
+/// Loads, overrides and validates a case, and builds its scene. Nothing is written.
+pub fn prepare(path: &Path, ov: Overrides) -> Result<(Case, Scene)> {
+    let mut case = Case::load(path)?;
+    if let Some(t) = ov.end_time_s {
+        case.run.end_time_s = t;
+    }
+    if let Some(dx) = ov.dx_m {
+        case.numerics.dx_m = dx;
+    }
+    case.validate().map_err(|e| match e {
+        Error::Invalid { field, reason } => Error::Invalid {
+            field: match field.as_str() {
+                "run.end_time_s" if ov.end_time_s.is_some() => "--end-time".into(),
+                "numerics.dx_m" if ov.dx_m.is_some() => "--dx".into(),
+                _ => field,
+            },
+            reason,
+        },
+        e => e,
+    })?;
+    let scene = Scene::from_case(&case)?;
+    crate::cpu::timestep::check_fixed(&scene)?;
+    Ok((case, scene))
+}
+
+/// What the progress callback is told after each batch of steps.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    pub time: f64,
+    pub start: f64,
+    pub end: f64,
+    pub steps: u64,
+    pub steps_per_s: f64,
+    pub particles: usize,
+}
+
+/// Summary of a finished run.
+#[derive(Debug, Clone)]
+pub struct Summary {
+    pub dir: PathBuf,
+    pub steps: u64,
+    pub wall_s: f64,
+    pub particles: usize,
+    pub backend: String,
+}
+
+const MANIFEST: &str = "eisph-run.json";
+
+fn io_err(what: String) -> impl FnOnce(std::io::Error) -> Error {
+    move |e| Error::Io { what, source: e }
+}
+
+/// Decides where a run writes: `dir` itself when it is new or empty, or a staging
+/// directory beside it when it holds an earlier run that may be replaced.
+pub fn claim_output(dir: &Path, case_json: &str, force: bool) -> Result<PathBuf> {
+    if !dir.exists() {
+        return Ok(dir.to_path_buf());
+    }
+    if !dir.is_dir() {
+        return Err(Error::OutputExists {
+            dir: dir.display().to_string(),
+            reason: "it is a file, not a directory".into(),
+        });
+    }
+    let empty = std::fs::read_dir(dir).map_err(io_err(format!("cannot read {}", dir.display())))?.next().is_none();
+    if empty {
+        return Ok(dir.to_path_buf());
+    }
+    if !force {
+        let manifest = std::fs::read_to_string(dir.join(MANIFEST)).ok();
+        let earlier = manifest
+            .as_deref()
+            .and_then(|m| serde_json::from_str::<serde_json::Value>(m).ok())
+            .and_then(|v| v.get("case").map(|c| c.to_string()));
+        match earlier {
+            None => {
+                return Err(Error::OutputExists {
+                    dir: dir.display().to_string(),
+                    reason: "it holds files that are not an eisph run".into(),
+                })
+            }
+            Some(c) if c != case_json => {
+                return Err(Error::OutputExists {
+                    dir: dir.display().to_string(),
+                    reason: "that run had a different case".into(),
+                })
+            }
+            Some(_) => {}
+        }
+    }
+    let mut staging = dir.as_os_str().to_owned();
+    staging.push(".new");
+    let staging = PathBuf::from(staging);
+    if staging.exists() {
+        std::fs::remove_dir_all(&staging).map_err(io_err(format!("cannot clear {}", staging.display())))?;
+    }
+    Ok(staging)
+}
+
+fn write_manifest(dir: &Path, case: &Case, backend: &str, status: &str, message: &str, steps: u64, wall: f64) -> Result<()> {
+    let v = serde_json::json!({
+        "program": concat!("eisph ", env!("CARGO_PKG_VERSION")),
+        "status": status,
+        "message": message,
+        "backend": backend,
+        "steps": steps,
+        "wall_s": wall,
+        "case": serde_json::to_value(case).expect("a case serialises"),
+    });
+    write_atomic(&dir.join(MANIFEST), serde_json::to_string_pretty(&v).expect("json").as_bytes())
+}
+
+/// Runs a prepared scene on a backend, writing into `dir`.
+pub fn run(
+    case: &Case,
+    backend: &mut dyn Backend,
+    dir: &Path,
+    force: bool,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Summary> {
+    let case_json = serde_json::to_value(case).expect("a case serialises").to_string();
+    let target = claim_output(dir, &case_json, force)?;
+    std::fs::create_dir_all(&target).map_err(io_err(format!("cannot create {}", target.display())))?;
+    let name = backend.name();
+    write_manifest(&target, case, &name, "running", "", 0, 0.0)?;
+    let t0 = Instant::now();
+    let result = run_into(case, backend, &target, progress, t0);
+    let wall = t0.elapsed().as_secs_f64();
+    match result {
+        Ok((steps, particles)) => {
+            write_manifest(&target, case, &name, "complete", "", steps, wall)?;
+            if target != dir {
+                let mut old = dir.as_os_str().to_owned();
+                old.push(".old");
+                let old = PathBuf::from(old);
+                if old.exists() {
+                    std::fs::remove_dir_all(&old).map_err(io_err(format!("cannot clear {}", old.display())))?;
+                }
+                std::fs::rename(dir, &old).map_err(io_err(format!("cannot move {} aside", dir.display())))?;
+                std::fs::rename(&target, dir).map_err(io_err(format!("cannot move the new run into {}", dir.display())))?;
+                std::fs::remove_dir_all(&old).map_err(io_err(format!("cannot remove {}", old.display())))?;
+            }
+            Ok(Summary {
+                dir: dir.to_path_buf(),
+                steps,
+                wall_s: wall,
+                particles,
+                backend: name,
+            })
+        }
+        Err(e) => {
+            let msg = if target != dir {
+                format!("{e} (the earlier run in {} is untouched; this run's partial output is in {})", dir.display(), target.display())
+            } else {
+                e.to_string()
+            };
+            write_manifest(&target, case, &name, "failed", &msg, 0, wall)?;
+            Err(match e {
+                Error::Unstable { time, step, reason } => Error::Unstable {
+                    time,
+                    step,
+                    reason: if target != dir {
+                        format!("{reason}; the earlier run in {} is untouched, this run's partial output is in {}", dir.display(), target.display())
+                    } else {
+                        reason
+                    },
+                },
+                e => e,
+            })
+        }
+    }
+}
+
+fn run_into(
+    case: &Case,
+    backend: &mut dyn Backend,
+    dir: &Path,
+    progress: &mut dyn FnMut(Progress),
+    t0: Instant,
+) -> Result<(u64, usize)> {
+    let (start, end, every) = (case.run.start_time_s, case.run.end_time_s, case.run.output_every_s);
+    let header = diagnostics::header(backend.scene()?);
+    let mut csv = CsvSeries::new(dir.join("diagnostics.csv"), &header);
+    let mut frames: Vec<(f64, String)> = Vec::new();
+    let mut steps = 0u64;
+    let mut k = 0u64;
+    let mut particles;
+    loop {
+        let scene = backend.scene()?;
+        particles = scene.fluid_count();
+        csv.push(&diagnostics::row(scene))?;
+        if case.outputs.vtk {
+            let f = format!("particles_{k:04}.vtp");
+            vtk::write_vtp(&dir.join(&f), scene)?;
+            frames.push((scene.time, f));
+            vtk::write_pvd(&dir.join("particles.pvd"), &frames)?;
+        }
+        if case.outputs.png {
+            let w = case.outputs.png_width_px;
+            png::write_field(&dir.join(format!("pressure_{k:04}.png")), scene, w, |i| scene.particles.p[i])?;
+            png::write_field(&dir.join(format!("salinity_{k:04}.png")), scene, w, |i| scene.particles.c[i])?;
+        }
+        if backend.time() >= end - 1e-9 * every {
+            break;
+        }
+        k += 1;
+        let next = (start + k as f64 * every).min(end);
+        while backend.time() < next - 1e-9 * every {
+            // a fixed step may overshoot `next`: the output is then written at the first
+            // step past it
+            steps += backend.advance(next, 200)?;
+            let wall = t0.elapsed().as_secs_f64();
+            progress(Progress {
+                time: backend.time(),
+                start,
+                end,
+                steps,
+                steps_per_s: steps as f64 / wall.max(1e-9),
+                particles,
+            });
+        }
+    }
+    Ok((steps, particles))
+}
