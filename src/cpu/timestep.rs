@@ -5,19 +5,21 @@
 //! miss: a prototype blew up above about 0.7); explicit drag drag 2/lambda; porous media
 //! porous eps s^2/(K H) = porous dx^2/(K H), the explicit limit of Boussinesq water-table
 //! diffusion with diffusivity K H / eps at spacing s (prototype: at 8 mm dt = 2e-2 s held,
-//! at 4 mm 1e-2 s blew up and 5e-3 s held; the hard limit lies between 0.54 and 1.08 of
-//! this scale).
+//! at 4 mm 1e-2 s blew up and 5e-3 s held, so the hard limit lies between 0.54 and 1.08 of
+//! this scale; measured here: held at 0.72, failed at 1.08).
 
 use crate::case::{AdaptiveDt, Drag, TimeStep};
 use crate::scene::{Params, Scene, FLUID};
 
 /// The blow-up thresholds, as factors on each scale, against which a fixed dt is refused.
+/// Measured here (tests/physics.rs, dx = 5 mm, H = 0.1 m): open water held at 0.6 and blew
+/// up at 0.66; a porous box held at 0.72 and lost its rest state at 1.08.
 pub const HARD: AdaptiveDt = AdaptiveDt {
     cfl: 0.5,
     viscous: 0.25,
-    open_water: 0.7,
+    open_water: 0.6,
     drag: 1.0,
-    porous: 0.6,
+    porous: 0.9,
     max_s: f64::INFINITY,
 };
 

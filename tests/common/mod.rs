@@ -1,0 +1,55 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use eisph::case::Case;
+use serde_json::Value;
+use std::path::PathBuf;
+
+pub fn case_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("cases").join(name)
+}
+
+/// Loads a case from cases/ with edits applied at JSON pointers ("/numerics/dt").
+pub fn case_with(name: &str, edits: &[(&str, Value)]) -> Case {
+    let text = std::fs::read_to_string(case_path(name)).expect("case file");
+    let mut v: Value = serde_json::from_str(&text).expect("json");
+    for (ptr, val) in edits {
+        let (parent, key) = ptr.rsplit_once('/').expect("pointer");
+        let obj = if parent.is_empty() { &mut v } else { v.pointer_mut(parent).unwrap_or_else(|| panic!("no {parent}")) };
+        match obj {
+            Value::Object(m) => {
+                m.insert(key.to_string(), val.clone());
+            }
+            Value::Array(a) => {
+                a[key.parse::<usize>().expect("index")] = val.clone();
+            }
+            _ => panic!("cannot edit {ptr}"),
+        }
+    }
+    let case = Case::parse(&v.to_string(), name).expect("parse");
+    case.validate().expect("valid");
+    case
+}
+
+/// Relative L2 error of the pressure against rho g (surface - y), the surface of each
+/// column being the highest particle within one spacing in x plus half a row spacing
+/// (where the lattice's water ends and where the initial p = 0 was put).
+pub fn hydrostatic_error(scene: &eisph::Scene) -> f64 {
+    let pt = &scene.particles;
+    let g = scene.params.g_abs;
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in 0..pt.len() {
+        if pt.kind[i] != eisph::scene::FLUID {
+            continue;
+        }
+        let s = (pt.vp[i] / pt.eps[i]).sqrt();
+        let top = (0..pt.len())
+            .filter(|&j| pt.kind[j] == eisph::scene::FLUID && (pt.x[j] - pt.x[i]).abs() < s)
+            .map(|j| pt.y[j])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let expect = pt.rho[i] * g * (top + 0.5 * s - pt.y[i]);
+        num += (pt.p[i] - expect).powi(2);
+        den += expect * expect;
+    }
+    (num / den).sqrt()
+}

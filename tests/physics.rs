@@ -1,0 +1,184 @@
+//! The CPU step held to physics: hydrostatics, Darcy's law, time-step limits and volume
+//! budgets. Run with `cargo test --release` (they step thousands of times).
+
+mod common;
+
+use common::{case_with, hydrostatic_error};
+use eisph::cpu::timestep::{check_fixed, max_speed};
+use eisph::cpu::CpuSim;
+use eisph::diagnostics::{particles_outside, row};
+use eisph::run::Backend;
+use eisph::{Error, Scene};
+use serde_json::json;
+
+fn run_to(case: &eisph::Case, t: f64) -> CpuSim {
+    let scene = Scene::from_case(case).expect("scene");
+    check_fixed(&scene).expect("dt within limits");
+    let mut sim = CpuSim::new(scene);
+    sim.advance(t, u64::MAX).expect("stable run");
+    sim
+}
+
+fn rest_checks(name: &str) {
+    let case = case_with(name, &[]);
+    let sim0 = CpuSim::new(Scene::from_case(&case).unwrap());
+    let v0 = sim0.scene.fluid_volume();
+    let sim = run_to(&case, 2.0);
+    let s = &sim.scene;
+    let err = hydrostatic_error(s);
+    let u = max_speed(s);
+    eprintln!("{name}: pressure L2 error {err:.4}, max speed {u:.3e} m/s, {} steps", s.step);
+    // 2 %: the bound; the SPH gradient reads a linear field about 0.8-0.9 % off on
+    // a lattice (NUMERICS.md), and the top rows' p = 0 sits within a row of the surface.
+    assert!(err < 0.02, "{name}: pressure error {err}");
+    // 1e-4 m/s: the bound for water at rest (intrinsic speed |u|/eps).
+    assert!(u < 1e-4, "{name}: max speed {u}");
+    assert_eq!(particles_outside(s), 0, "{name}: particles outside the walls");
+    // No inflow or deletion: the fluid volume is a sum of constants, so only the order of
+    // summation can change it (the sort reorders): 1e-12 relative.
+    assert!((s.fluid_volume() - v0).abs() < 1e-12 * v0, "{name}: volume changed");
+}
+
+#[test]
+fn hydrostatic_free_water_stays_at_rest() {
+    rest_checks("hydrostatic_free.json");
+}
+
+#[test]
+fn hydrostatic_porous_box_stays_at_rest() {
+    rest_checks("hydrostatic_porous.json");
+}
+
+/// Mean vertical Darcy velocity of the fluid particles in a horizontal band.
+fn mean_v(scene: &Scene, y0: f64, y1: f64) -> f64 {
+    let pt = &scene.particles;
+    let (mut s, mut n) = (0.0, 0);
+    for i in 0..pt.len() {
+        if pt.kind[i] == eisph::scene::FLUID && pt.y[i] > y0 && pt.y[i] < y1 {
+            s += pt.uy[i];
+            n += 1;
+        }
+    }
+    s / n as f64
+}
+
+/// A saturated column drains through its open bottom under gravity alone: p = 0 at the
+/// free surface and at the seepage face, head gradient 1, so the Darcy velocity is K.
+#[test]
+fn darcy_drainage_column_reaches_k() {
+    for drag in ["semi_implicit", "explicit"] {
+        let case = case_with("darcy_column.json", &[("/numerics/drag", json!(drag))]);
+        let sim = run_to(&case, 2.0);
+        let v = mean_v(&sim.scene, 0.1, 0.2);
+        let k = 4.5e-3;
+        eprintln!("drainage column, {drag} drag: v = {v:.5e}, K = {k:.3e}, ratio {:.4}", -v / k);
+        // 3 %: the bound for Darcy flow
+        assert!((-v / k - 1.0).abs() < 0.03, "{drag}: v {v} against K {k}");
+    }
+}
+
+/// A column under a draining pond: the head gradient (L + H)/L comes from the pressure,
+/// not from gravity alone; the Darcy velocity must follow K (L + H)/L as H falls.
+#[test]
+fn ponded_column_follows_darcy() {
+    for drag in ["semi_implicit", "explicit"] {
+        let case = case_with("darcy_ponded.json", &[("/numerics/drag", json!(drag))]);
+        let scene = Scene::from_case(&case).unwrap();
+        let mut sim = CpuSim::new(scene);
+        let (l, k, top) = (0.25, 4.5e-3, 0.25);
+        let mut ratios = Vec::new();
+        let mut t = 1.0;
+        sim.advance(t, u64::MAX).unwrap();
+        while t < 4.0 - 1e-9 {
+            t += 0.5;
+            sim.advance(t, u64::MAX).unwrap();
+            let s = &sim.scene;
+            let table = eisph::diagnostics::water_table(s, 0.04);
+            let v = mean_v(s, 0.05, 0.15);
+            let expect = k * (l + (table - top)) / l;
+            ratios.push(-v / expect);
+        }
+        let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+        eprintln!("ponded column, {drag} drag: v / (K i) = {ratios:.4?}, mean {mean:.4}");
+        // 3 %: the bound; the free surface lags the pressure beneath it by 2-3 mm
+        // (NUMERICS.md), about 1 % of the 0.28 m head here.
+        assert!((mean - 1.0).abs() < 0.03, "{drag}: mean ratio {mean}");
+        assert!(ratios.iter().all(|r| (r - 1.0).abs() < 0.05), "{drag}: {ratios:?}");
+    }
+}
+
+#[test]
+fn fixed_dt_above_a_limit_is_refused() {
+    let cases = [
+        ("hydrostatic_free.json", "semi_implicit", 0.01, "open water"),
+        ("hydrostatic_porous.json", "semi_implicit", 0.2, "porous"),
+        ("hydrostatic_porous.json", "explicit", 0.01, "explicit drag"),
+    ];
+    for (name, drag, dt, limit) in cases {
+        let case = case_with(name, &[("/numerics/dt", json!({ "fixed_s": dt })), ("/numerics/drag", json!(drag))]);
+        let scene = Scene::from_case(&case).unwrap();
+        match check_fixed(&scene) {
+            Err(Error::Invalid { field, reason }) => {
+                assert_eq!(field, "numerics.dt.fixed_s");
+                assert!(reason.contains(limit), "{name}: {reason}");
+            }
+            other => panic!("{name} at dt {dt}: expected a refusal, got {other:?}"),
+        }
+    }
+}
+
+/// The limits are real: just above them the runs fail, and the adaptive step (the
+/// hydrostatic tests above) holds.
+#[test]
+fn stability_limits_are_where_the_runs_fail() {
+    // open water: h/sqrt(g H) = 6.06e-3 s here; 0.8 of it must blow up (0.6 held)
+    let case = case_with("hydrostatic_free.json", &[("/numerics/dt", json!({ "fixed_s": 0.8 * 6.06e-3 }))]);
+    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+    assert!(check_fixed(&sim.scene).is_err());
+    match sim.advance(2.0, u64::MAX) {
+        Err(Error::Unstable { .. }) => {}
+        other => panic!("free water at 0.8 h/sqrt(gH) did not blow up: {other:?}"),
+    }
+    // porous: dx^2/(K H) = 0.0556 s; at 1.8 of it the box at rest falls apart
+    let case = case_with("hydrostatic_porous.json", &[("/numerics/dt", json!({ "fixed_s": 0.1 }))]);
+    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+    assert!(check_fixed(&sim.scene).is_err());
+    let failed = match sim.advance(2.0, u64::MAX) {
+        Err(Error::Unstable { .. }) => true,
+        Err(e) => panic!("{e}"),
+        Ok(_) => particles_outside(&sim.scene) > 0 || hydrostatic_error(&sim.scene) > 0.1,
+    };
+    assert!(failed, "porous box at 1.8 dx^2/(K H) stayed at rest");
+}
+
+#[test]
+fn inflow_adds_its_rate_and_deletion_removes_what_it_counts() {
+    let case = case_with("recharge_box.json", &[]);
+    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+    let v0 = sim.scene.fluid_volume();
+    let zone = sim.scene.zones[0].clone();
+    let row_volume = zone.cols as f64 * zone.vp;
+    for t in [1.0, 2.0, 3.0, 4.0] {
+        sim.advance(t, u64::MAX).unwrap();
+        let s = &sim.scene;
+        // f64 budgets: what entered and left are sums of the same constants as the fluid
+        // volume, so the balance closes to round-off
+        let balance = s.fluid_volume() - (v0 + s.inflow_volume - s.deleted_volume);
+        assert!(balance.abs() < 1e-12 * v0, "t {t}: balance {balance}");
+        // a sum of converted volumes: equal to count x vp to summation round-off
+        let conv = s.converted_count as f64 * zone.vp;
+        assert!((s.inflow_volume - conv).abs() < 1e-12 * conv.max(v0));
+        // inflow arrives a row at a time: within one row of rate x time
+        let expect = zone.rate * (s.time - case.run.start_time_s);
+        assert!(
+            (s.inflow_volume - expect).abs() <= row_volume * (1.0 + 1e-9),
+            "t {t}: inflow {} against rate x time {expect} (row {row_volume})",
+            s.inflow_volume
+        );
+        let r = row(s);
+        assert!(r[7].abs() < 1e-12 * v0, "diagnostic balance column {}", r[7]);
+    }
+    let s = &sim.scene;
+    assert!(s.converted_count > 0 && s.deleted_count > 0, "the scene must both add and delete");
+    assert!((s.deleted_volume - s.deleted_count as f64 * zone.vp).abs() < 1e-15 * s.deleted_volume.max(1.0) + 1e-18);
+}
