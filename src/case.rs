@@ -362,11 +362,16 @@ impl Default for Outputs {
 #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Diagnostic {
-    /// Height (m) of the free surface (the highest fluid particle plus half a spacing)
-    /// within one smoothing length of x. Column `water_table_m_x<X>`.
+    /// Height (m) of the free surface at x: the top of the water column standing on the
+    /// lowest fluid particle within one smoothing length of x (particles above a gap of
+    /// more than two spacings, such as falling recharge, do not count), plus half a
+    /// spacing. Column `water_table_m_x<X>`.
     WaterTable { x_m: f64 },
     /// SPH-interpolated pressure (Pa) at a point. Column `pressure_pa_<X>_<Y>`.
     PressureAt { point: [f64; 2] },
+    /// Piezometric head y + p / (rho |g|) (m) at a point, from the SPH-interpolated
+    /// pressure: what a piezometer there reads. Column `head_m_<X>_<Y>`.
+    Head { point: [f64; 2] },
     /// Mean Darcy velocity (m/s) of the fluid particles inside a box. Columns
     /// `mean_u_m_s_<i>`, `mean_v_m_s_<i>`.
     MeanVelocity { min: [f64; 2], max: [f64; 2] },
@@ -406,12 +411,18 @@ impl Case {
         finite("domain.min", &d.min)?;
         finite("domain.max", &d.max)?;
         if d.max[0] <= d.min[0] || d.max[1] <= d.min[1] {
-            return bad("domain", format!("max {:?} must exceed min {:?} in x and y", d.max, d.min));
+            return bad(
+                "domain",
+                format!("max {:?} must exceed min {:?} in x and y", d.max, d.min),
+            );
         }
         finite("gravity", &self.gravity)?;
         let g = (self.gravity[0].powi(2) + self.gravity[1].powi(2)).sqrt();
         if g <= 0.0 {
-            return bad("gravity", "must not be zero (the scheme is gravity-driven)".into());
+            return bad(
+                "gravity",
+                "must not be zero (the scheme is gravity-driven)".into(),
+            );
         }
         for (name, f) in [("fresh", &self.fluids.fresh), ("salt", &self.fluids.salt)] {
             positive(&format!("fluids.{name}.density"), f.density)?;
@@ -432,15 +443,19 @@ impl Case {
             let f = format!("media[{k}]");
             check_polygon(&format!("{f}.polygon"), &m.polygon, d, tol)?;
             if !(m.porosity > 0.0 && m.porosity <= 1.0) {
-                return bad(&format!("{f}.porosity"), format!("{} is outside (0, 1]", m.porosity));
+                return bad(
+                    &format!("{f}.porosity"),
+                    format!("{} is outside (0, 1]", m.porosity),
+                );
             }
             match (m.conductivity_m_s, m.permeability_m2) {
                 (Some(_), Some(_)) => {
-                    return bad(&f, "give conductivity_m_s or permeability_m2, not both".into())
+                    return bad(
+                        &f,
+                        "give conductivity_m_s or permeability_m2, not both".into(),
+                    )
                 }
-                (None, None) => {
-                    return bad(&f, "needs conductivity_m_s or permeability_m2".into())
-                }
+                (None, None) => return bad(&f, "needs conductivity_m_s or permeability_m2".into()),
                 (Some(k), None) => positive(&format!("{f}.conductivity_m_s"), k)?,
                 (None, Some(k)) => positive(&format!("{f}.permeability_m2"), k)?,
             }
@@ -448,7 +463,10 @@ impl Case {
                 non_negative(&format!("{f}.dispersivity_m.longitudinal"), dd.longitudinal)?;
                 non_negative(&format!("{f}.dispersivity_m.transverse"), dd.transverse)?;
             }
-            non_negative(&format!("{f}.molecular_diffusion_m2_s"), m.molecular_diffusion_m2_s)?;
+            non_negative(
+                &format!("{f}.molecular_diffusion_m2_s"),
+                m.molecular_diffusion_m2_s,
+            )?;
             non_negative(&format!("{f}.ramp_width_m"), m.ramp_width_m)?;
         }
         if self.water.is_empty() {
@@ -478,7 +496,10 @@ impl Case {
         let n = &self.numerics;
         positive("numerics.dx_m", n.dx_m)?;
         if !(1.0..=2.0).contains(&n.h_factor) {
-            return bad("numerics.h_factor", format!("{} is outside [1, 2]", n.h_factor));
+            return bad(
+                "numerics.h_factor",
+                format!("{} is outside [1, 2]", n.h_factor),
+            );
         }
         match n.dt {
             TimeStep::FixedS(dt) => positive("numerics.dt.fixed_s", dt)?,
@@ -503,7 +524,10 @@ impl Case {
         }
         if let FreeSurface::Threshold(t) = n.free_surface {
             if !(t > 0.0 && t < 1.0) {
-                return bad("numerics.free_surface.threshold", format!("{t} is outside (0, 1)"));
+                return bad(
+                    "numerics.free_surface.threshold",
+                    format!("{t} is outside (0, 1)"),
+                );
             }
         }
         non_negative("numerics.wall_force_floor_gh", n.wall_force_floor_gh)?;
@@ -513,7 +537,10 @@ impl Case {
         if r.end_time_s <= r.start_time_s {
             return bad(
                 "run.end_time_s",
-                format!("{} s is not after the start time {} s", r.end_time_s, r.start_time_s),
+                format!(
+                    "{} s is not after the start time {} s",
+                    r.end_time_s, r.start_time_s
+                ),
             );
         }
         positive("run.output_every_s", r.output_every_s)?;
@@ -525,7 +552,15 @@ impl Case {
         }
         for (k, inf) in self.inflows.iter().enumerate() {
             let f = format!("inflows[{k}]");
-            finite(&format!("{f}.segment"), &[inf.segment[0][0], inf.segment[0][1], inf.segment[1][0], inf.segment[1][1]])?;
+            finite(
+                &format!("{f}.segment"),
+                &[
+                    inf.segment[0][0],
+                    inf.segment[0][1],
+                    inf.segment[1][0],
+                    inf.segment[1][1],
+                ],
+            )?;
             finite(&format!("{f}.velocity_m_s"), &inf.velocity_m_s)?;
             unit_interval(&format!("{f}.salinity"), inf.salinity)?;
             let [a, b] = inf.segment;
@@ -544,12 +579,18 @@ impl Case {
             positive(&format!("{f}.thickness_m"), inf.thickness_m)?;
             let nrm = if vn > 0.0 { nrm } else { [-nrm[0], -nrm[1]] };
             for p in [a, b] {
-                let back = [p[0] - nrm[0] * inf.thickness_m, p[1] - nrm[1] * inf.thickness_m];
+                let back = [
+                    p[0] - nrm[0] * inf.thickness_m,
+                    p[1] - nrm[1] * inf.thickness_m,
+                ];
                 if !d.contains(p, tol) || !d.contains(back, tol) {
-                    return bad(&format!("{f}"), "its zone lies outside the domain".into());
+                    return bad(&f, "its zone lies outside the domain".into());
                 }
             }
-            let mid = [(a[0] + b[0]) / 2.0 - nrm[0] * inf.thickness_m / 2.0, (a[1] + b[1]) / 2.0 - nrm[1] * inf.thickness_m / 2.0];
+            let mid = [
+                (a[0] + b[0]) / 2.0 - nrm[0] * inf.thickness_m / 2.0,
+                (a[1] + b[1]) / 2.0 - nrm[1] * inf.thickness_m / 2.0,
+            ];
             let eps = self.porosity_at(mid);
             let h = n.h_factor * n.dx_m / eps.sqrt();
             if inf.thickness_m < 2.0 * h * (1.0 - 1e-9) {
@@ -570,7 +611,10 @@ impl Case {
             let f = format!("deletions[{k}]");
             finite(&format!("{f}.x_range_m"), &del.x_range_m)?;
             if del.x_range_m[1] <= del.x_range_m[0] {
-                return bad(&format!("{f}.x_range_m"), "must be [low, high] with low < high".into());
+                return bad(
+                    &format!("{f}.x_range_m"),
+                    "must be [low, high] with low < high".into(),
+                );
             }
             finite(&format!("{f}.above_y_m"), &[del.above_y_m])?;
         }
@@ -582,7 +626,7 @@ impl Case {
                         return bad(&format!("{f}.x_m"), "lies outside the domain".into());
                     }
                 }
-                Diagnostic::PressureAt { point } => {
+                Diagnostic::PressureAt { point } | Diagnostic::Head { point } => {
                     if !d.contains(point, tol) {
                         return bad(&format!("{f}.point"), "lies outside the domain".into());
                     }
@@ -655,19 +699,28 @@ fn unit_interval(field: &str, v: f64) -> Result<()> {
 
 fn check_polygon(field: &str, p: &[[f64; 2]], d: &Domain, tol: f64) -> Result<()> {
     if p.len() < 3 {
-        return bad(field, format!("has {} vertices; a polygon needs at least 3", p.len()));
+        return bad(
+            field,
+            format!("has {} vertices; a polygon needs at least 3", p.len()),
+        );
     }
     for (i, v) in p.iter().enumerate() {
         finite(&format!("{field}[{i}]"), v)?;
         if !d.contains(*v, tol) {
             return bad(
                 &format!("{field}[{i}]"),
-                format!("vertex {v:?} lies outside the domain {:?} to {:?}", d.min, d.max),
+                format!(
+                    "vertex {v:?} lies outside the domain {:?} to {:?}",
+                    d.min, d.max
+                ),
             );
         }
     }
     if let Some((a, b)) = polygon_self_intersects(p) {
-        return bad(field, format!("is self-intersecting (edges {a} and {b} cross)"));
+        return bad(
+            field,
+            format!("is self-intersecting (edges {a} and {b} cross)"),
+        );
     }
     let area = crate::geometry::polygon_area(p).abs();
     if area <= 0.0 {

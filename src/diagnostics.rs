@@ -24,7 +24,10 @@ pub fn header(scene: &Scene) -> Vec<String> {
     for (k, d) in scene.case.diagnostics.iter().enumerate() {
         match d {
             Diagnostic::WaterTable { x_m } => h.push(format!("water_table_m_x{x_m}")),
-            Diagnostic::PressureAt { point } => h.push(format!("pressure_pa_{}_{}", point[0], point[1])),
+            Diagnostic::PressureAt { point } => {
+                h.push(format!("pressure_pa_{}_{}", point[0], point[1]))
+            }
+            Diagnostic::Head { point } => h.push(format!("head_m_{}_{}", point[0], point[1])),
             Diagnostic::MeanVelocity { .. } => {
                 h.push(format!("mean_u_m_s_{k}"));
                 h.push(format!("mean_v_m_s_{k}"));
@@ -50,18 +53,27 @@ pub fn particles_outside(scene: &Scene) -> usize {
         .count()
 }
 
-/// Free-surface height near x: the highest fluid particle within one smoothing length
-/// of x, plus half its spacing (the lattice surface lies half a spacing above the top row).
+/// Free-surface height near x: the top of the contiguous water column within one
+/// smoothing length of x, walking up from its lowest particle while the gaps stay under two
+/// spacings, plus half a spacing (the lattice's surface lies half a row above the top row).
 pub fn water_table(scene: &Scene, x: f64) -> f64 {
     let pt = &scene.particles;
-    let dx = scene.params.dx;
-    let mut best = f64::NEG_INFINITY;
-    for i in 0..pt.len() {
-        if pt.kind[i] == FLUID && (pt.x[i] - x).abs() <= pt.h[i] {
-            best = best.max(pt.y[i] + 0.5 * dx / pt.eps[i].sqrt());
-        }
+    let mut col: Vec<(f64, f64)> = (0..pt.len())
+        .filter(|&i| pt.kind[i] == FLUID && (pt.x[i] - x).abs() <= pt.h[i])
+        .map(|i| (pt.y[i], (pt.vp[i] / pt.eps[i]).sqrt()))
+        .collect();
+    if col.is_empty() {
+        return f64::NAN;
     }
-    best
+    col.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut top = col[0];
+    for &(y, s) in &col[1..] {
+        if y - top.0 > 2.0 * s.max(top.1) {
+            break;
+        }
+        top = (y, s);
+    }
+    top.0 + 0.5 * top.1
 }
 
 /// Shepard-normalised SPH pressure at a point.
@@ -103,10 +115,19 @@ pub fn row(scene: &Scene) -> Vec<f64> {
         match *d {
             Diagnostic::WaterTable { x_m } => r.push(water_table(scene, x_m)),
             Diagnostic::PressureAt { point } => r.push(pressure_at(scene, point)),
+            Diagnostic::Head { point } => r.push(
+                point[1]
+                    + pressure_at(scene, point) / (scene.params.rho_fresh * scene.params.g_abs),
+            ),
             Diagnostic::MeanVelocity { min, max } => {
                 let (mut su, mut sv, mut n) = (0.0, 0.0, 0usize);
                 for i in 0..pt.len() {
-                    if pt.kind[i] == FLUID && pt.x[i] >= min[0] && pt.x[i] <= max[0] && pt.y[i] >= min[1] && pt.y[i] <= max[1] {
+                    if pt.kind[i] == FLUID
+                        && pt.x[i] >= min[0]
+                        && pt.x[i] <= max[0]
+                        && pt.y[i] >= min[1]
+                        && pt.y[i] <= max[1]
+                    {
                         su += pt.ux[i];
                         sv += pt.uy[i];
                         n += 1;

@@ -32,7 +32,11 @@ pub enum Error {
     #[error("output directory {dir} holds a different earlier run ({reason}); choose another --out or pass --force")]
     OutputExists { dir: String, reason: String },
     #[error("the run became unstable at t = {time:.6} s (step {step}): {reason}. Outputs written before this point are kept")]
-    Unstable { time: f64, step: u64, reason: String },
+    Unstable {
+        time: f64,
+        step: u64,
+        reason: String,
+    },
     #[error("GPU: {0}")]
     Gpu(String),
 }

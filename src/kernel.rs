@@ -92,7 +92,10 @@ mod tests {
             assert!((sum - 1.0).abs() < 5e-3, "eps {eps}: kernel sum {sum}");
             // The gradient of a constant, made dimensionless by h: lattice symmetry breaks
             // only by the off-centre shift; 1e-2 of the scale 1 of h |grad W| sums.
-            assert!(gx.abs() < 1e-2 && gy.abs() < 1e-2, "eps {eps}: grad sum {gx} {gy}");
+            assert!(
+                gx.abs() < 1e-2 && gy.abs() < 1e-2,
+                "eps {eps}: grad sum {gx} {gy}"
+            );
         }
     }
 
@@ -118,7 +121,11 @@ mod tests {
             let r = k as f64 * 0.05 * h;
             let fd = (w(r + 1e-9, h) - w(r - 1e-9, h)) / 2e-9;
             let d = dw_dr(r, h);
-            assert!((fd - d).abs() < 1e-4 * w(0.0, h) / h, "r/h {} fd {fd} d {d}", r / h);
+            assert!(
+                (fd - d).abs() < 1e-4 * w(0.0, h) / h,
+                "r/h {} fd {fd} d {d}",
+                r / h
+            );
         }
     }
 }

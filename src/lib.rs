@@ -2,6 +2,10 @@
 //! media. A scene (`case::Case`) becomes particles (`scene::Scene`) that a backend advances:
 //! the CPU reference path in `cpu`, or the GPU path in `gpu`.
 
+// The particle state is a structure of arrays indexed in parallel by the particle index,
+// as the GPU kernels index it by invocation; loops over that index read clearer than zips.
+#![allow(clippy::needless_range_loop)]
+
 pub mod case;
 pub mod cpu;
 pub mod diagnostics;
@@ -11,7 +15,6 @@ pub mod kernel;
 pub mod material;
 pub mod output;
 pub mod run;
-
 
 pub mod scene;
 

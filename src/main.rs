@@ -6,7 +6,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "eisph", version, about = "EISPH for fresh and salt groundwater in porous media")]
+#[command(
+    name = "eisph",
+    version,
+    about = "EISPH for fresh and salt groundwater in porous media"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -57,7 +61,13 @@ fn main() -> ExitCode {
 fn real_main(cli: Cli) -> eisph::Result<()> {
     match cli.cmd {
         Cmd::Validate { case, dx } => {
-            let (c, scene) = prepare(&case, Overrides { end_time_s: None, dx_m: dx })?;
+            let (c, scene) = prepare(
+                &case,
+                Overrides {
+                    end_time_s: None,
+                    dx_m: dx,
+                },
+            )?;
             println!(
                 "{}: valid ({} fluid particles, {} inflow particles, dx = {} m)",
                 c.name,
@@ -75,10 +85,21 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
             force,
             quiet,
         } => {
-            let (c, scene) = prepare(&case, Overrides { end_time_s: end_time, dx_m: dx })?;
+            let (c, scene) = prepare(
+                &case,
+                Overrides {
+                    end_time_s: end_time,
+                    dx_m: dx,
+                },
+            )?;
             let n = scene.particles.len();
             let mut backend: Box<dyn Backend> = Box::new(eisph::cpu::CpuSim::new(scene));
-            eprintln!("{}: {} particles on the {} backend", c.name, n, backend.name());
+            eprintln!(
+                "{}: {} particles on the {} backend",
+                c.name,
+                n,
+                backend.name()
+            );
             let bar = if quiet {
                 indicatif::ProgressBar::hidden()
             } else {
@@ -93,7 +114,11 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                 let frac = ((p.time - p.start) / (p.end - p.start)).clamp(0.0, 1.0);
                 bar.set_position((frac * 1000.0) as u64);
                 let el = wall0.elapsed().as_secs_f64();
-                let left = if frac > 0.0 { el * (1.0 - frac) / frac } else { 0.0 };
+                let left = if frac > 0.0 {
+                    el * (1.0 - frac) / frac
+                } else {
+                    0.0
+                };
                 bar.set_message(format!(
                     "t = {:.3} / {:.3} s, {} steps, {:.0} steps/s, {} particles, {:.0} s left",
                     p.time, p.end, p.steps, p.steps_per_s, p.particles, left

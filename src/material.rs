@@ -90,7 +90,10 @@ impl MaterialMap {
                     ys.fold(f64::NEG_INFINITY, f64::max),
                 ];
                 let s = case.numerics.dx_m / m.porosity.sqrt();
-                let lattice = [fitted(s, d.max[0] - d.min[0]), fitted(s, d.max[1] - d.min[1])];
+                let lattice = [
+                    fitted(s, d.max[0] - d.min[0]),
+                    fitted(s, d.max[1] - d.min[1]),
+                ];
                 let h = case.numerics.h_factor * s;
                 Medium {
                     lattice,
@@ -110,14 +113,20 @@ impl MaterialMap {
             })
             .collect();
         let s = case.numerics.dx_m;
-        let open_lattice = [fitted(s, d.max[0] - d.min[0]), fitted(s, d.max[1] - d.min[1])];
+        let open_lattice = [
+            fitted(s, d.max[0] - d.min[0]),
+            fitted(s, d.max[1] - d.min[1]),
+        ];
         let h = case.numerics.h_factor * s;
         MaterialMap {
             media,
             h_factor: case.numerics.h_factor,
             dx: case.numerics.dx_m,
             open_lattice,
-            open_g_full_h2: crate::kernel::full_geometric_sum_h2(open_lattice[0] / h, open_lattice[1] / h),
+            open_g_full_h2: crate::kernel::full_geometric_sum_h2(
+                open_lattice[0] / h,
+                open_lattice[1] / h,
+            ),
         }
     }
 

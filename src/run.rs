@@ -134,7 +134,10 @@ pub fn claim_output(dir: &Path, case_json: &str, force: bool) -> Result<PathBuf>
             reason: "it is a file, not a directory".into(),
         });
     }
-    let empty = std::fs::read_dir(dir).map_err(io_err(format!("cannot read {}", dir.display())))?.next().is_none();
+    let empty = std::fs::read_dir(dir)
+        .map_err(io_err(format!("cannot read {}", dir.display())))?
+        .next()
+        .is_none();
     if empty {
         return Ok(dir.to_path_buf());
     }
@@ -164,12 +167,21 @@ pub fn claim_output(dir: &Path, case_json: &str, force: bool) -> Result<PathBuf>
     staging.push(".new");
     let staging = PathBuf::from(staging);
     if staging.exists() {
-        std::fs::remove_dir_all(&staging).map_err(io_err(format!("cannot clear {}", staging.display())))?;
+        std::fs::remove_dir_all(&staging)
+            .map_err(io_err(format!("cannot clear {}", staging.display())))?;
     }
     Ok(staging)
 }
 
-fn write_manifest(dir: &Path, case: &Case, backend: &str, status: &str, message: &str, steps: u64, wall: f64) -> Result<()> {
+fn write_manifest(
+    dir: &Path,
+    case: &Case,
+    backend: &str,
+    status: &str,
+    message: &str,
+    steps: u64,
+    wall: f64,
+) -> Result<()> {
     let v = serde_json::json!({
         "program": concat!("eisph ", env!("CARGO_PKG_VERSION")),
         "status": status,
@@ -179,7 +191,10 @@ fn write_manifest(dir: &Path, case: &Case, backend: &str, status: &str, message:
         "wall_s": wall,
         "case": serde_json::to_value(case).expect("a case serialises"),
     });
-    write_atomic(&dir.join(MANIFEST), serde_json::to_string_pretty(&v).expect("json").as_bytes())
+    write_atomic(
+        &dir.join(MANIFEST),
+        serde_json::to_string_pretty(&v).expect("json").as_bytes(),
+    )
 }
 
 /// Runs a prepared scene on a backend, writing into `dir`.
@@ -190,9 +205,12 @@ pub fn run(
     force: bool,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Summary> {
-    let case_json = serde_json::to_value(case).expect("a case serialises").to_string();
+    let case_json = serde_json::to_value(case)
+        .expect("a case serialises")
+        .to_string();
     let target = claim_output(dir, &case_json, force)?;
-    std::fs::create_dir_all(&target).map_err(io_err(format!("cannot create {}", target.display())))?;
+    std::fs::create_dir_all(&target)
+        .map_err(io_err(format!("cannot create {}", target.display())))?;
     let name = backend.name();
     write_manifest(&target, case, &name, "running", "", 0, 0.0)?;
     let t0 = Instant::now();
@@ -206,11 +224,17 @@ pub fn run(
                 old.push(".old");
                 let old = PathBuf::from(old);
                 if old.exists() {
-                    std::fs::remove_dir_all(&old).map_err(io_err(format!("cannot clear {}", old.display())))?;
+                    std::fs::remove_dir_all(&old)
+                        .map_err(io_err(format!("cannot clear {}", old.display())))?;
                 }
-                std::fs::rename(dir, &old).map_err(io_err(format!("cannot move {} aside", dir.display())))?;
-                std::fs::rename(&target, dir).map_err(io_err(format!("cannot move the new run into {}", dir.display())))?;
-                std::fs::remove_dir_all(&old).map_err(io_err(format!("cannot remove {}", old.display())))?;
+                std::fs::rename(dir, &old)
+                    .map_err(io_err(format!("cannot move {} aside", dir.display())))?;
+                std::fs::rename(&target, dir).map_err(io_err(format!(
+                    "cannot move the new run into {}",
+                    dir.display()
+                )))?;
+                std::fs::remove_dir_all(&old)
+                    .map_err(io_err(format!("cannot remove {}", old.display())))?;
             }
             Ok(Summary {
                 dir: dir.to_path_buf(),
@@ -222,7 +246,11 @@ pub fn run(
         }
         Err(e) => {
             let msg = if target != dir {
-                format!("{e} (the earlier run in {} is untouched; this run's partial output is in {})", dir.display(), target.display())
+                format!(
+                    "{e} (the earlier run in {} is untouched; this run's partial output is in {})",
+                    dir.display(),
+                    target.display()
+                )
             } else {
                 e.to_string()
             };
@@ -250,7 +278,11 @@ fn run_into(
     progress: &mut dyn FnMut(Progress),
     t0: Instant,
 ) -> Result<(u64, usize)> {
-    let (start, end, every) = (case.run.start_time_s, case.run.end_time_s, case.run.output_every_s);
+    let (start, end, every) = (
+        case.run.start_time_s,
+        case.run.end_time_s,
+        case.run.output_every_s,
+    );
     let header = diagnostics::header(backend.scene()?);
     let mut csv = CsvSeries::new(dir.join("diagnostics.csv"), &header);
     let mut frames: Vec<(f64, String)> = Vec::new();
@@ -269,8 +301,12 @@ fn run_into(
         }
         if case.outputs.png {
             let w = case.outputs.png_width_px;
-            png::write_field(&dir.join(format!("pressure_{k:04}.png")), scene, w, |i| scene.particles.p[i])?;
-            png::write_field(&dir.join(format!("salinity_{k:04}.png")), scene, w, |i| scene.particles.c[i])?;
+            png::write_field(&dir.join(format!("pressure_{k:04}.png")), scene, w, |i| {
+                scene.particles.p[i]
+            })?;
+            png::write_field(&dir.join(format!("salinity_{k:04}.png")), scene, w, |i| {
+                scene.particles.c[i]
+            })?;
         }
         if backend.time() >= end - 1e-9 * every {
             break;

@@ -51,7 +51,19 @@ impl Particles {
     }
 
     #[allow(clippy::too_many_arguments)]
-    pub fn push(&mut self, x: f64, y: f64, u: [f64; 2], p: f64, c: f64, rho: f64, vp: f64, kind: u32, zone: u32, id: u32) {
+    pub fn push(
+        &mut self,
+        x: f64,
+        y: f64,
+        u: [f64; 2],
+        p: f64,
+        c: f64,
+        rho: f64,
+        vp: f64,
+        kind: u32,
+        zone: u32,
+        id: u32,
+    ) {
         self.x.push(x);
         self.y.push(y);
         self.ux.push(u[0]);
@@ -323,14 +335,22 @@ impl Scene {
             let (lo, hi) = match (&w.box_, &w.polygon) {
                 (Some(b), _) => (b.min, b.max),
                 (_, Some(p)) => (
-                    [p.iter().map(|v| v[0]).fold(f64::INFINITY, f64::min), p.iter().map(|v| v[1]).fold(f64::INFINITY, f64::min)],
-                    [p.iter().map(|v| v[0]).fold(f64::NEG_INFINITY, f64::max), p.iter().map(|v| v[1]).fold(f64::NEG_INFINITY, f64::max)],
+                    [
+                        p.iter().map(|v| v[0]).fold(f64::INFINITY, f64::min),
+                        p.iter().map(|v| v[1]).fold(f64::INFINITY, f64::min),
+                    ],
+                    [
+                        p.iter().map(|v| v[0]).fold(f64::NEG_INFINITY, f64::max),
+                        p.iter().map(|v| v[1]).fold(f64::NEG_INFINITY, f64::max),
+                    ],
                 ),
                 _ => unreachable!("validated"),
             };
             let top = w.fill_level_m.unwrap_or(hi[1]).min(hi[1]);
             let inside = |p: [f64; 2]| match (&w.box_, &w.polygon) {
-                (Some(b), _) => p[0] >= b.min[0] && p[0] < b.max[0] && p[1] >= b.min[1] && p[1] < b.max[1],
+                (Some(b), _) => {
+                    p[0] >= b.min[0] && p[0] < b.max[0] && p[1] >= b.min[1] && p[1] < b.max[1]
+                }
                 (_, Some(poly)) => point_in_polygon(p, poly),
                 _ => false,
             };
@@ -352,7 +372,18 @@ impl Scene {
                         }
                         let eps = materials.at(p).eps;
                         // fluid volume: the lattice cell times eps (about dx^2 on every lattice)
-                        parts.push(x, y, [0.0, 0.0], 0.0, w.salinity, rho, sx * sy * eps, FLUID, 0, next_id);
+                        parts.push(
+                            x,
+                            y,
+                            [0.0, 0.0],
+                            0.0,
+                            w.salinity,
+                            rho,
+                            sx * sy * eps,
+                            FLUID,
+                            0,
+                            next_id,
+                        );
                         next_id += 1;
                     }
                 }
@@ -369,7 +400,9 @@ impl Scene {
                     let back = (r as f64 + 0.5) * sn;
                     let x = z.a[0] + t[0] * along - z.n[0] * back;
                     let y = z.a[1] + t[1] * along - z.n[1] * back;
-                    parts.push(x, y, z.v, 0.0, z.salinity, z.rho, z.vp, INFLOW, k as u32, next_id);
+                    parts.push(
+                        x, y, z.v, 0.0, z.salinity, z.rho, z.vp, INFLOW, k as u32, next_id,
+                    );
                     next_id += 1;
                 }
             }
@@ -386,9 +419,17 @@ impl Scene {
 
         // Water depth and the initial hydrostatic pressure: each particle's pressure from the
         // water above it in its own column (the top of the fluid within one spacing in x).
-        let fluid_idx: Vec<usize> = (0..parts.len()).filter(|&i| parts.kind[i] == FLUID).collect();
-        let ymin = fluid_idx.iter().map(|&i| parts.y[i]).fold(f64::INFINITY, f64::min);
-        let ymax = fluid_idx.iter().map(|&i| parts.y[i]).fold(f64::NEG_INFINITY, f64::max);
+        let fluid_idx: Vec<usize> = (0..parts.len())
+            .filter(|&i| parts.kind[i] == FLUID)
+            .collect();
+        let ymin = fluid_idx
+            .iter()
+            .map(|&i| parts.y[i])
+            .fold(f64::INFINITY, f64::min);
+        let ymax = fluid_idx
+            .iter()
+            .map(|&i| parts.y[i])
+            .fold(f64::NEG_INFINITY, f64::max);
         let has_open_water = fluid_idx.iter().any(|&i| parts.eps[i] >= 1.0);
         let has_porous = fluid_idx.iter().any(|&i| parts.eps[i] < 1.0);
         // p = 0 at the water's geometric surface, half a row spacing above the top row
@@ -419,7 +460,12 @@ impl Scene {
             mu_salt: case.fluids.salt.viscosity,
             domain_min: d.min,
             domain_max: d.max,
-            walls: [case.walls.left, case.walls.right, case.walls.bottom, case.walls.top],
+            walls: [
+                case.walls.left,
+                case.walls.right,
+                case.walls.bottom,
+                case.walls.top,
+            ],
             dt: n.dt,
             sweeps: n.pressure_sweeps,
             drag: n.drag,
@@ -459,7 +505,10 @@ impl Scene {
     /// Fluid volume sum Vp of the fluid particles, in f64.
     pub fn fluid_volume(&self) -> f64 {
         let p = &self.particles;
-        (0..p.len()).filter(|&i| p.kind[i] == FLUID).map(|i| p.vp[i]).sum()
+        (0..p.len())
+            .filter(|&i| p.kind[i] == FLUID)
+            .map(|i| p.vp[i])
+            .sum()
     }
 }
 
@@ -473,12 +522,16 @@ pub struct Surface {
 
 impl Surface {
     pub fn at(&self, x: f64) -> f64 {
-        let k = (((x - self.x0) / self.w).floor() as isize).clamp(0, self.top.len() as isize - 1) as usize;
+        let k = (((x - self.x0) / self.w).floor() as isize).clamp(0, self.top.len() as isize - 1)
+            as usize;
         // the highest of the column and its neighbours: columns in porous media are wider
         // than dx, so a column may hold no particle of its own
         let lo = k.saturating_sub(1);
         let hi = (k + 1).min(self.top.len() - 1);
-        self.top[lo..=hi].iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        self.top[lo..=hi]
+            .iter()
+            .cloned()
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 }
 
@@ -489,5 +542,9 @@ pub fn surface_heights(p: &Particles, idx: &[usize], xmin: f64, xmax: f64, dx: f
         let k = (((p.x[i] - xmin) / dx).floor() as isize).clamp(0, n as isize - 1) as usize;
         top[k] = top[k].max(p.y[i]);
     }
-    Surface { x0: xmin, w: dx, top }
+    Surface {
+        x0: xmin,
+        w: dx,
+        top,
+    }
 }

@@ -19,12 +19,19 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn base() -> Value {
-    serde_json::from_str(&std::fs::read_to_string(common::case_path("hydrostatic_porous.json")).unwrap()).unwrap()
+    serde_json::from_str(
+        &std::fs::read_to_string(common::case_path("hydrostatic_porous.json")).unwrap(),
+    )
+    .unwrap()
 }
 
 fn edit(mut v: Value, ptr: &str, val: Value) -> Value {
     let (parent, key) = ptr.rsplit_once('/').unwrap();
-    let obj = if parent.is_empty() { &mut v } else { v.pointer_mut(parent).unwrap() };
+    let obj = if parent.is_empty() {
+        &mut v
+    } else {
+        v.pointer_mut(parent).unwrap()
+    };
     match obj {
         Value::Object(m) => {
             m.insert(key.into(), val);
@@ -40,7 +47,12 @@ fn run_case(dir: &Path, text: &str, extra: &[&str]) -> (Output, PathBuf) {
     std::fs::write(&file, text).unwrap();
     let out = dir.join("out");
     let mut cmd = bin();
-    cmd.arg("run").arg(&file).arg("--out").arg(&out).arg("--quiet").args(extra);
+    cmd.arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .args(extra);
     (cmd.output().unwrap(), out)
 }
 
@@ -52,26 +64,126 @@ fn broken_scenes_get_clear_errors() {
     let inflow = json!([{ "segment": [[0.0, 0.12], [0.1, 0.12]], "thickness_m": 0.01,
         "velocity_m_s": [0.0, -1e-3], "pressure": { "fixed": { "pa": 0.0 } } }]);
     let cases: Vec<(&str, String, Vec<&str>)> = vec![
-        ("unknown field", pretty(edit(base(), "/domian", json!(1))), vec!["unknown field `domian`", "case.json:"]),
-        ("wrong type", pretty(edit(base(), "/numerics/dx_m", json!("five"))), vec!["field `numerics.dx_m`", "invalid type"]),
-        ("porosity above 1", pretty(edit(base(), "/media/0/porosity", json!(1.5))), vec!["media[0].porosity", "outside (0, 1]"]),
-        ("porosity zero", pretty(edit(base(), "/media/0/porosity", json!(0.0))), vec!["media[0].porosity"]),
-        ("negative permeability", pretty(edit(edit(base(), "/media/0/conductivity_m_s", Value::Null), "/media/0/permeability_m2", json!(-1e-10))), vec!["media[0].permeability_m2", "positive"]),
-        ("both K and kappa", pretty(edit(base(), "/media/0/permeability_m2", json!(1e-10))), vec!["media[0]", "not both"]),
-        ("zero dx", pretty(edit(base(), "/numerics/dx_m", json!(0.0))), vec!["numerics.dx_m", "positive"]),
-        ("negative dx", pretty(edit(base(), "/numerics/dx_m", json!(-0.01))), vec!["numerics.dx_m"]),
-        ("zero dt", pretty(edit(base(), "/numerics/dt", json!({ "fixed_s": 0.0 }))), vec!["numerics.dt.fixed_s", "positive"]),
-        ("polygon outside", pretty(edit(base(), "/media/0/polygon", json!([[0.0, 0.0], [0.3, 0.0], [0.1, 0.15]]))), vec!["media[0].polygon[1]", "outside the domain"]),
-        ("self-intersecting polygon", pretty(edit(base(), "/media/0/polygon", json!([[0.0, 0.0], [0.1, 0.15], [0.1, 0.0], [0.0, 0.15]]))), vec!["media[0].polygon", "self-intersecting"]),
-        ("inflow thinner than 2h", pretty(edit(base(), "/inflows", inflow)), vec!["inflows[0].thickness_m", "thinner than the kernel support"]),
-        ("end before start", pretty(edit(base(), "/run/end_time_s", json!(-1.0))), vec!["run.end_time_s", "not after the start"]),
-        ("salinity above 1", pretty(edit(base(), "/water/0/salinity", json!(2.0))), vec!["water[0].salinity", "outside [0, 1]"]),
-        ("unknown wall kind", pretty(edit(base(), "/walls/left", json!("sticky"))), vec!["walls.left", "unknown variant `sticky`"]),
-        ("water outside the domain", pretty(edit(base(), "/water/0/box", json!({ "min": [0.0, 0.0], "max": [0.5, 0.1] }))), vec!["water[0].box", "outside the domain"]),
-        ("fixed dt above a limit", pretty(edit(base(), "/numerics/dt", json!({ "fixed_s": 1.0 }))), vec!["numerics.dt.fixed_s", "stability limit"]),
-        ("syntax error", "{ \"name\": \"x\",\n  \"domain\": { \"min\": [0, 0], }\n}".to_string(), vec!["case.json:2:"]),
-        ("dx too small for memory", pretty(edit(base(), "/numerics/dx_m", json!(1e-6))), vec!["too large", "particles would need about", "GiB"]),
-        ("missing field", pretty({ let mut v = base(); v.as_object_mut().unwrap().remove("numerics"); v }), vec!["missing field `numerics`"]),
+        (
+            "unknown field",
+            pretty(edit(base(), "/domian", json!(1))),
+            vec!["unknown field `domian`", "case.json:"],
+        ),
+        (
+            "wrong type",
+            pretty(edit(base(), "/numerics/dx_m", json!("five"))),
+            vec!["field `numerics.dx_m`", "invalid type"],
+        ),
+        (
+            "porosity above 1",
+            pretty(edit(base(), "/media/0/porosity", json!(1.5))),
+            vec!["media[0].porosity", "outside (0, 1]"],
+        ),
+        (
+            "porosity zero",
+            pretty(edit(base(), "/media/0/porosity", json!(0.0))),
+            vec!["media[0].porosity"],
+        ),
+        (
+            "negative permeability",
+            pretty(edit(
+                edit(base(), "/media/0/conductivity_m_s", Value::Null),
+                "/media/0/permeability_m2",
+                json!(-1e-10),
+            )),
+            vec!["media[0].permeability_m2", "positive"],
+        ),
+        (
+            "both K and kappa",
+            pretty(edit(base(), "/media/0/permeability_m2", json!(1e-10))),
+            vec!["media[0]", "not both"],
+        ),
+        (
+            "zero dx",
+            pretty(edit(base(), "/numerics/dx_m", json!(0.0))),
+            vec!["numerics.dx_m", "positive"],
+        ),
+        (
+            "negative dx",
+            pretty(edit(base(), "/numerics/dx_m", json!(-0.01))),
+            vec!["numerics.dx_m"],
+        ),
+        (
+            "zero dt",
+            pretty(edit(base(), "/numerics/dt", json!({ "fixed_s": 0.0 }))),
+            vec!["numerics.dt.fixed_s", "positive"],
+        ),
+        (
+            "polygon outside",
+            pretty(edit(
+                base(),
+                "/media/0/polygon",
+                json!([[0.0, 0.0], [0.3, 0.0], [0.1, 0.15]]),
+            )),
+            vec!["media[0].polygon[1]", "outside the domain"],
+        ),
+        (
+            "self-intersecting polygon",
+            pretty(edit(
+                base(),
+                "/media/0/polygon",
+                json!([[0.0, 0.0], [0.1, 0.15], [0.1, 0.0], [0.0, 0.15]]),
+            )),
+            vec!["media[0].polygon", "self-intersecting"],
+        ),
+        (
+            "inflow thinner than 2h",
+            pretty(edit(base(), "/inflows", inflow)),
+            vec!["inflows[0].thickness_m", "thinner than the kernel support"],
+        ),
+        (
+            "end before start",
+            pretty(edit(base(), "/run/end_time_s", json!(-1.0))),
+            vec!["run.end_time_s", "not after the start"],
+        ),
+        (
+            "salinity above 1",
+            pretty(edit(base(), "/water/0/salinity", json!(2.0))),
+            vec!["water[0].salinity", "outside [0, 1]"],
+        ),
+        (
+            "unknown wall kind",
+            pretty(edit(base(), "/walls/left", json!("sticky"))),
+            vec!["walls.left", "unknown variant `sticky`"],
+        ),
+        (
+            "water outside the domain",
+            pretty(edit(
+                base(),
+                "/water/0/box",
+                json!({ "min": [0.0, 0.0], "max": [0.5, 0.1] }),
+            )),
+            vec!["water[0].box", "outside the domain"],
+        ),
+        (
+            "fixed dt above a limit",
+            pretty(edit(base(), "/numerics/dt", json!({ "fixed_s": 1.0 }))),
+            vec!["numerics.dt.fixed_s", "stability limit"],
+        ),
+        (
+            "syntax error",
+            "{ \"name\": \"x\",\n  \"domain\": { \"min\": [0, 0], }\n}".to_string(),
+            vec!["case.json:2:"],
+        ),
+        (
+            "dx too small for memory",
+            pretty(edit(base(), "/numerics/dx_m", json!(1e-6))),
+            vec!["too large", "particles would need about", "GiB"],
+        ),
+        (
+            "missing field",
+            pretty({
+                let mut v = base();
+                v.as_object_mut().unwrap().remove("numerics");
+                v
+            }),
+            vec!["missing field `numerics`"],
+        ),
     ];
     assert!(cases.len() >= 15);
     for (what, text, needles) in &cases {
@@ -81,16 +193,30 @@ fn broken_scenes_get_clear_errors() {
         for n in needles {
             assert!(err.contains(n), "{what}: message {err:?} lacks {n:?}");
         }
-        assert!(!err.contains("panicked") && !err.contains("backtrace"), "{what}: {err}");
+        assert!(
+            !err.contains("panicked") && !err.contains("backtrace"),
+            "{what}: {err}"
+        );
         assert!(!outdir.exists(), "{what}: an output directory was created");
         // validate says the same
-        let v = bin().arg("validate").arg(dir.join("case.json")).output().unwrap();
+        let v = bin()
+            .arg("validate")
+            .arg(dir.join("case.json"))
+            .output()
+            .unwrap();
         assert!(!v.status.success(), "{what}: validate accepted it");
     }
     // a missing file
-    let out = bin().args(["run", "/nonexistent/case.json", "--out"]).arg(dir.join("o")).output().unwrap();
+    let out = bin()
+        .args(["run", "/nonexistent/case.json", "--out"])
+        .arg(dir.join("o"))
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("cannot read case file /nonexistent/case.json"), "{err}");
+    assert!(
+        !out.status.success() && err.contains("cannot read case file /nonexistent/case.json"),
+        "{err}"
+    );
     assert!(!dir.join("o").exists());
 }
 
@@ -102,7 +228,12 @@ fn validate_accepts_every_shipped_case() {
         let p = e.unwrap().path();
         if p.extension().and_then(|s| s.to_str()) == Some("json") {
             let out = bin().arg("validate").arg(&p).output().unwrap();
-            assert!(out.status.success(), "{}: {}", p.display(), String::from_utf8_lossy(&out.stderr));
+            assert!(
+                out.status.success(),
+                "{}: {}",
+                p.display(),
+                String::from_utf8_lossy(&out.stderr)
+            );
             n += 1;
         }
     }
@@ -116,9 +247,22 @@ fn run_outputs_and_directory_protection() {
     let dir = scratch("outputs");
     let text = serde_json::to_string(&edit(base(), "/run/end_time_s", json!(0.3))).unwrap();
     let (out, outdir) = run_case(&dir, &text, &[]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let (header, rows) = eisph::output::csv::read(&outdir.join("diagnostics.csv")).unwrap();
-    assert_eq!(&header[..5], &["time_s", "step", "particles", "max_speed_m_s", "fluid_volume_m2"]);
+    assert_eq!(
+        &header[..5],
+        &[
+            "time_s",
+            "step",
+            "particles",
+            "max_speed_m_s",
+            "fluid_volume_m2"
+        ]
+    );
     assert_eq!(rows.len(), 4, "outputs at 0, 0.1, 0.2, 0.3 s");
     assert!((rows[3][0] - 0.3).abs() < 1e-9);
     // the VTK frames read back with the particle count of the CSV
@@ -127,7 +271,9 @@ fn run_outputs_and_directory_protection() {
     let f = eisph::output::vtk::read_vtp(&outdir.join("particles_0003.vtp")).unwrap();
     assert_eq!(f.points.len() as f64, rows[3][2]);
     let names: Vec<&str> = f.arrays.iter().map(|a| a.0.as_str()).collect();
-    for want in ["velocity", "pressure", "salinity", "density", "porosity", "kind"] {
+    for want in [
+        "velocity", "pressure", "salinity", "density", "porosity", "kind",
+    ] {
         assert!(names.contains(&want), "{want} missing from {names:?}");
     }
     let p = &f.arrays.iter().find(|a| a.0 == "pressure").unwrap().2;
@@ -138,29 +284,71 @@ fn run_outputs_and_directory_protection() {
     }
     let manifest = std::fs::read_to_string(outdir.join("eisph-run.json")).unwrap();
     assert!(manifest.contains("\"complete\""));
-    assert!(std::fs::read_dir(&outdir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".partial")));
+    assert!(std::fs::read_dir(&outdir).unwrap().all(|e| !e
+        .unwrap()
+        .file_name()
+        .to_string_lossy()
+        .ends_with(".partial")));
 
     // the same case again: allowed (it replaces the run)
     let (again, _) = run_case(&dir, &text, &[]);
-    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
 
     // a different case: refused, the earlier run untouched
     let other = serde_json::to_string(&edit(base(), "/run/end_time_s", json!(0.2))).unwrap();
     let (refused, _) = run_case(&dir, &other, &[]);
     let err = String::from_utf8_lossy(&refused.stderr);
-    assert!(!refused.status.success() && err.contains("different earlier run") && err.contains("--force"), "{err}");
-    assert_eq!(eisph::output::csv::read(&outdir.join("diagnostics.csv")).unwrap().1.len(), 4);
+    assert!(
+        !refused.status.success()
+            && err.contains("different earlier run")
+            && err.contains("--force"),
+        "{err}"
+    );
+    assert_eq!(
+        eisph::output::csv::read(&outdir.join("diagnostics.csv"))
+            .unwrap()
+            .1
+            .len(),
+        4
+    );
 
     // a run that blows up, forced into the directory: fails, and the earlier run survives
     let unstable = edit(
-        edit(serde_json::from_str(&std::fs::read_to_string(common::case_path("hydrostatic_free.json")).unwrap()).unwrap(),
-            "/numerics/dt", json!({ "adaptive": { "open_water": 0.8 } })),
-        "/run/end_time_s", json!(2.0));
-    let (failed, _) = run_case(&dir, &serde_json::to_string(&unstable).unwrap(), &["--force"]);
+        edit(
+            serde_json::from_str(
+                &std::fs::read_to_string(common::case_path("hydrostatic_free.json")).unwrap(),
+            )
+            .unwrap(),
+            "/numerics/dt",
+            json!({ "adaptive": { "open_water": 0.8 } }),
+        ),
+        "/run/end_time_s",
+        json!(2.0),
+    );
+    let (failed, _) = run_case(
+        &dir,
+        &serde_json::to_string(&unstable).unwrap(),
+        &["--force"],
+    );
     let err = String::from_utf8_lossy(&failed.stderr);
-    assert!(!failed.status.success() && err.contains("unstable") && err.contains("untouched"), "{err}");
-    assert_eq!(eisph::output::csv::read(&outdir.join("diagnostics.csv")).unwrap().1.len(), 4);
-    assert!(std::fs::read_to_string(outdir.join("eisph-run.json")).unwrap().contains("\"complete\""));
+    assert!(
+        !failed.status.success() && err.contains("unstable") && err.contains("untouched"),
+        "{err}"
+    );
+    assert_eq!(
+        eisph::output::csv::read(&outdir.join("diagnostics.csv"))
+            .unwrap()
+            .1
+            .len(),
+        4
+    );
+    assert!(std::fs::read_to_string(outdir.join("eisph-run.json"))
+        .unwrap()
+        .contains("\"complete\""));
 
     // a directory holding other files is refused
     let foreign = dir.join("foreign");
@@ -168,7 +356,19 @@ fn run_outputs_and_directory_protection() {
     std::fs::write(foreign.join("notes.txt"), "mine").unwrap();
     let file = dir.join("case.json");
     std::fs::write(&file, &text).unwrap();
-    let out = bin().arg("run").arg(&file).arg("--out").arg(&foreign).arg("--quiet").output().unwrap();
-    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("not an eisph run"));
-    assert_eq!(std::fs::read_to_string(foreign.join("notes.txt")).unwrap(), "mine");
+    let out = bin()
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&foreign)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(
+        !out.status.success() && String::from_utf8_lossy(&out.stderr).contains("not an eisph run")
+    );
+    assert_eq!(
+        std::fs::read_to_string(foreign.join("notes.txt")).unwrap(),
+        "mine"
+    );
 }

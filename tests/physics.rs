@@ -27,16 +27,26 @@ fn rest_checks(name: &str) {
     let s = &sim.scene;
     let err = hydrostatic_error(s);
     let u = max_speed(s);
-    eprintln!("{name}: pressure L2 error {err:.4}, max speed {u:.3e} m/s, {} steps", s.step);
+    eprintln!(
+        "{name}: pressure L2 error {err:.4}, max speed {u:.3e} m/s, {} steps",
+        s.step
+    );
     // 2 %: the bound; the SPH gradient reads a linear field about 0.8-0.9 % off on
     // a lattice (NUMERICS.md), and the top rows' p = 0 sits within a row of the surface.
     assert!(err < 0.02, "{name}: pressure error {err}");
     // 1e-4 m/s: the bound for water at rest (intrinsic speed |u|/eps).
     assert!(u < 1e-4, "{name}: max speed {u}");
-    assert_eq!(particles_outside(s), 0, "{name}: particles outside the walls");
+    assert_eq!(
+        particles_outside(s),
+        0,
+        "{name}: particles outside the walls"
+    );
     // No inflow or deletion: the fluid volume is a sum of constants, so only the order of
     // summation can change it (the sort reorders): 1e-12 relative.
-    assert!((s.fluid_volume() - v0).abs() < 1e-12 * v0, "{name}: volume changed");
+    assert!(
+        (s.fluid_volume() - v0).abs() < 1e-12 * v0,
+        "{name}: volume changed"
+    );
 }
 
 #[test]
@@ -71,7 +81,10 @@ fn darcy_drainage_column_reaches_k() {
         let sim = run_to(&case, 2.0);
         let v = mean_v(&sim.scene, 0.1, 0.2);
         let k = 4.5e-3;
-        eprintln!("drainage column, {drag} drag: v = {v:.5e}, K = {k:.3e}, ratio {:.4}", -v / k);
+        eprintln!(
+            "drainage column, {drag} drag: v = {v:.5e}, K = {k:.3e}, ratio {:.4}",
+            -v / k
+        );
         // 3 %: the bound for Darcy flow
         assert!((-v / k - 1.0).abs() < 0.03, "{drag}: v {v} against K {k}");
     }
@@ -103,7 +116,10 @@ fn ponded_column_follows_darcy() {
         // 3 %: the bound; the free surface lags the pressure beneath it by 2-3 mm
         // (NUMERICS.md), about 1 % of the 0.28 m head here.
         assert!((mean - 1.0).abs() < 0.03, "{drag}: mean ratio {mean}");
-        assert!(ratios.iter().all(|r| (r - 1.0).abs() < 0.05), "{drag}: {ratios:?}");
+        assert!(
+            ratios.iter().all(|r| (r - 1.0).abs() < 0.05),
+            "{drag}: {ratios:?}"
+        );
     }
 }
 
@@ -115,7 +131,13 @@ fn fixed_dt_above_a_limit_is_refused() {
         ("hydrostatic_porous.json", "explicit", 0.01, "explicit drag"),
     ];
     for (name, drag, dt, limit) in cases {
-        let case = case_with(name, &[("/numerics/dt", json!({ "fixed_s": dt })), ("/numerics/drag", json!(drag))]);
+        let case = case_with(
+            name,
+            &[
+                ("/numerics/dt", json!({ "fixed_s": dt })),
+                ("/numerics/drag", json!(drag)),
+            ],
+        );
         let scene = Scene::from_case(&case).unwrap();
         match check_fixed(&scene) {
             Err(Error::Invalid { field, reason }) => {
@@ -132,7 +154,10 @@ fn fixed_dt_above_a_limit_is_refused() {
 #[test]
 fn stability_limits_are_where_the_runs_fail() {
     // open water: h/sqrt(g H) = 6.06e-3 s here; 0.8 of it must blow up (0.6 held)
-    let case = case_with("hydrostatic_free.json", &[("/numerics/dt", json!({ "fixed_s": 0.8 * 6.06e-3 }))]);
+    let case = case_with(
+        "hydrostatic_free.json",
+        &[("/numerics/dt", json!({ "fixed_s": 0.8 * 6.06e-3 }))],
+    );
     let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
     assert!(check_fixed(&sim.scene).is_err());
     match sim.advance(2.0, u64::MAX) {
@@ -140,7 +165,10 @@ fn stability_limits_are_where_the_runs_fail() {
         other => panic!("free water at 0.8 h/sqrt(gH) did not blow up: {other:?}"),
     }
     // porous: dx^2/(K H) = 0.0556 s; at 1.8 of it the box at rest falls apart
-    let case = case_with("hydrostatic_porous.json", &[("/numerics/dt", json!({ "fixed_s": 0.1 }))]);
+    let case = case_with(
+        "hydrostatic_porous.json",
+        &[("/numerics/dt", json!({ "fixed_s": 0.1 }))],
+    );
     let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
     assert!(check_fixed(&sim.scene).is_err());
     let failed = match sim.advance(2.0, u64::MAX) {
@@ -176,9 +204,19 @@ fn inflow_adds_its_rate_and_deletion_removes_what_it_counts() {
             s.inflow_volume
         );
         let r = row(s);
-        assert!(r[7].abs() < 1e-12 * v0, "diagnostic balance column {}", r[7]);
+        assert!(
+            r[7].abs() < 1e-12 * v0,
+            "diagnostic balance column {}",
+            r[7]
+        );
     }
     let s = &sim.scene;
-    assert!(s.converted_count > 0 && s.deleted_count > 0, "the scene must both add and delete");
-    assert!((s.deleted_volume - s.deleted_count as f64 * zone.vp).abs() < 1e-15 * s.deleted_volume.max(1.0) + 1e-18);
+    assert!(
+        s.converted_count > 0 && s.deleted_count > 0,
+        "the scene must both add and delete"
+    );
+    assert!(
+        (s.deleted_volume - s.deleted_count as f64 * zone.vp).abs()
+            < 1e-15 * s.deleted_volume.max(1.0) + 1e-18
+    );
 }

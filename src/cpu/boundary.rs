@@ -20,7 +20,10 @@ pub fn run(scene: &mut Scene, _dt: f64) {
                 pt.kind[i] = FLUID;
                 scene.converted_count += 1;
                 scene.inflow_volume += pt.vp[i];
-                let (nx, ny) = (pt.x[i] - z.n[0] * z.thickness, pt.y[i] - z.n[1] * z.thickness);
+                let (nx, ny) = (
+                    pt.x[i] - z.n[0] * z.thickness,
+                    pt.y[i] - z.n[1] * z.thickness,
+                );
                 let p = z.pressure_at(ny, g_abs);
                 let zone = pt.zone[i];
                 let (v, c, rho, vp) = (z.v, z.salinity, z.rho, z.vp);

@@ -19,11 +19,17 @@ pub fn run(scene: &mut Scene, grid: &Grid, w: &Work, dt: f64) {
             }
             let pi = pt.p[i] / (pt.rho[i] * pt.rho[i]);
             let (mut gx, mut gy) = (0.0, 0.0);
-            let at = At { x: &w.xs, y: &w.ys, h: &w.h_s, fall: Some((&w.s, dt * dt)) };
+            let at = At {
+                x: &w.xs,
+                y: &w.ys,
+                h: &w.h_s,
+                fall: Some((&w.s, dt * dt)),
+            };
             for_neighbours(prm, grid, i, at, |nb| {
                 let (j, dx, dy, r, hij) = (nb.j, nb.dx, nb.dy, nb.r, nb.hij);
                 let pj = nb.pressure(pt.p[j], pt.rho[j]);
-                let c = pt.m[j] / w.eps_s[j] * (pi + pj / (pt.rho[j] * pt.rho[j])) * dw_dr(r, hij) / r;
+                let c =
+                    pt.m[j] / w.eps_s[j] * (pi + pj / (pt.rho[j] * pt.rho[j])) * dw_dr(r, hij) / r;
                 gx += c * dx;
                 gy += c * dy;
             });

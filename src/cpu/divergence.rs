@@ -24,7 +24,13 @@ use crate::scene::{Scene, FLUID};
 /// offset (see `ghost_pressure`), which removes gravity's increment at the wall, so the
 /// wall must not also see it as flow into the wall.
 #[inline]
-pub fn ghost_velocity(img: &crate::cpu::walls::Image, ux: f64, uy: f64, f: f64, g: [f64; 2]) -> (f64, f64) {
+pub fn ghost_velocity(
+    img: &crate::cpu::walls::Image,
+    ux: f64,
+    uy: f64,
+    f: f64,
+    g: [f64; 2],
+) -> (f64, f64) {
     if img.is_identity() {
         return (ux, uy);
     }
@@ -48,12 +54,23 @@ pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
         let vi = pt.m[i] / (w.eps_s[i] * pt.rho[i]);
         let mut ksum = vi * kw(0.0, w.h_s[i]);
         let sei = w.s[i] * w.eps_s[i];
-        let at = At { x: &w.xs, y: &w.ys, h: &w.h_s, fall: Some((&w.s, dt * dt)) };
+        let at = At {
+            x: &w.xs,
+            y: &w.ys,
+            h: &w.h_s,
+            fall: Some((&w.s, dt * dt)),
+        };
         for_neighbours(prm, grid, i, at, |nb| {
             let (j, img, dx, dy, r, hij) = (nb.j, nb.img, nb.dx, nb.dy, nb.r, nb.hij);
             let vj = pt.m[j] / (w.eps_s[j] * pt.rho[j]);
             let dwdr = dw_dr(r, hij);
-            let (ujx, ujy) = ghost_velocity(img, w.usx[j], w.usy[j], dt * w.s[j] * w.eps_s[j], prm.gravity);
+            let (ujx, ujy) = ghost_velocity(
+                img,
+                w.usx[j],
+                w.usy[j],
+                dt * w.s[j] * w.eps_s[j],
+                prm.gravity,
+            );
             div += vj * ((ujx - w.usx[i]) * dx + (ujy - w.usy[i]) * dy) * dwdr / r;
             let geo = -vj * r * dwdr / (r * r + 1e-6 * hij * hij);
             g += geo;

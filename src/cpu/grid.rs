@@ -42,8 +42,16 @@ impl Grid {
     pub fn coords(&self, x: f64, y: f64) -> (usize, usize) {
         let cx = ((x - self.origin[0]) / self.cell).floor();
         let cy = ((y - self.origin[1]) / self.cell).floor();
-        let cx = if cx.is_nan() { 0.0 } else { cx.clamp(0.0, (self.nx - 1) as f64) };
-        let cy = if cy.is_nan() { 0.0 } else { cy.clamp(0.0, (self.ny - 1) as f64) };
+        let cx = if cx.is_nan() {
+            0.0
+        } else {
+            cx.clamp(0.0, (self.nx - 1) as f64)
+        };
+        let cy = if cy.is_nan() {
+            0.0
+        } else {
+            cy.clamp(0.0, (self.ny - 1) as f64)
+        };
         (cx as usize, cy as usize)
     }
 
@@ -118,7 +126,9 @@ mod tests {
     use super::*;
 
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((*seed >> 11) as f64) / ((1u64 << 53) as f64)
     }
 
@@ -157,7 +167,9 @@ mod tests {
                     }
                 });
                 found.sort();
-                let brute: Vec<usize> = (0..n).filter(|&j| (sx[i] - sx[j]).hypot(sy[i] - sy[j]) < radius).collect();
+                let brute: Vec<usize> = (0..n)
+                    .filter(|&j| (sx[i] - sx[j]).hypot(sy[i] - sy[j]) < radius)
+                    .collect();
                 assert_eq!(found, brute, "particle {i}");
             }
         }

@@ -149,7 +149,11 @@ impl CpuSim {
                 continue;
             }
             let speed = pt.ux[i].hypot(pt.uy[i]) / pt.eps[i];
-            if !speed.is_finite() || !pt.p[i].is_finite() || !pt.x[i].is_finite() || !pt.y[i].is_finite() {
+            if !speed.is_finite()
+                || !pt.p[i].is_finite()
+                || !pt.x[i].is_finite()
+                || !pt.y[i].is_finite()
+            {
                 return Err(Error::Unstable {
                     time: s.time,
                     step: s.step,

@@ -17,7 +17,8 @@ pub fn wall_strength(scene: &Scene) -> f64 {
     let mut umax2: f64 = 0.0;
     for i in 0..pt.len() {
         if pt.kind[i] == FLUID {
-            umax2 = umax2.max((pt.ux[i] * pt.ux[i] + pt.uy[i] * pt.uy[i]) / (pt.eps[i] * pt.eps[i]));
+            umax2 =
+                umax2.max((pt.ux[i] * pt.ux[i] + pt.uy[i] * pt.uy[i]) / (pt.eps[i] * pt.eps[i]));
         }
     }
     umax2.max(scene.params.lj_floor)
@@ -33,14 +34,20 @@ pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
             FLUID => {
                 let mu_i = prm.viscosity(pt.c[i]);
                 let (mut vx, mut vy) = (0.0, 0.0);
-                let at = At { x: &pt.x, y: &pt.y, h: &pt.h, fall: None };
+                let at = At {
+                    x: &pt.x,
+                    y: &pt.y,
+                    h: &pt.h,
+                    fall: None,
+                };
                 for_neighbours(prm, grid, i, at, |nb| {
                     let (j, r, hij) = (nb.j, nb.r, nb.hij);
                     let mu_j = prm.viscosity(pt.c[j]);
                     let eta2 = 1e-6 * hij * hij;
                     let rs = pt.rho[i] + pt.rho[j];
                     // x_ij . grad W = r dW/dr
-                    let coef = 4.0 * pt.m[j] * (mu_i + mu_j) * r * dw_dr(r, hij) / (pt.eps[j] * rs * rs * (r * r + eta2));
+                    let coef = 4.0 * pt.m[j] * (mu_i + mu_j) * r * dw_dr(r, hij)
+                        / (pt.eps[j] * rs * rs * (r * r + eta2));
                     let (ujx, ujy) = nb.img.vel_visc(pt.ux[j], pt.uy[j]);
                     vx += coef * (pt.ux[i] - ujx);
                     vy += coef * (pt.uy[i] - ujy);

@@ -39,7 +39,12 @@ pub fn sweep(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
         }
         let sei = w.s[i] * w.eps_s[i];
         let mut sum = 0.0;
-        let at = At { x: &w.xs, y: &w.ys, h: &w.h_s, fall: Some((&w.s, dt * dt)) };
+        let at = At {
+            x: &w.xs,
+            y: &w.ys,
+            h: &w.h_s,
+            fall: Some((&w.s, dt * dt)),
+        };
         for_neighbours(prm, grid, i, at, |nb| {
             let (j, r, hij) = (nb.j, nb.r, nb.hij);
             let pj = nb.pressure(pt.p[j], pt.rho[j]);
@@ -48,6 +53,10 @@ pub fn sweep(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
             sum += (sei + w.s[j] * w.eps_s[j]) / pt.rho[i] * geo * pj;
         });
         let b = w.div[i] / dt;
-        w.p_next[i] = if w.a_diag[i] > 0.0 { (sum - b) / w.a_diag[i] } else { 0.0 };
+        w.p_next[i] = if w.a_diag[i] > 0.0 {
+            (sum - b) / w.a_diag[i]
+        } else {
+            0.0
+        };
     }
 }

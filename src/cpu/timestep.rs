@@ -30,7 +30,12 @@ pub struct Limit {
 }
 
 /// Limits that do not depend on the flow (all but CFL), with the given factors.
-pub fn static_limits(p: &Params, media: &crate::material::MaterialMap, f: &AdaptiveDt) -> Vec<Limit> {
+pub fn static_limits(
+    p: &Params,
+    media: &crate::material::MaterialMap,
+    f: &AdaptiveDt,
+    depth: f64,
+) -> Vec<Limit> {
     let mut out = Vec::new();
     let h_min = p.h_factor * p.dx;
     let nu = (p.mu_fresh / p.rho_fresh).max(p.mu_salt / p.rho_salt);
@@ -41,7 +46,7 @@ pub fn static_limits(p: &Params, media: &crate::material::MaterialMap, f: &Adapt
     if p.has_open_water {
         out.push(Limit {
             name: "open water (h/sqrt(g H))",
-            dt: f.open_water * h_min / (p.g_abs * p.water_depth).sqrt(),
+            dt: f.open_water * h_min / (p.g_abs * depth).sqrt(),
         });
     }
     if p.has_porous {
@@ -60,11 +65,25 @@ pub fn static_limits(p: &Params, media: &crate::material::MaterialMap, f: &Adapt
             let k = rho_max * p.g_abs / (mu_min * m.inv_kappa);
             out.push(Limit {
                 name: "porous water table (dx^2/(K H))",
-                dt: f.porous * p.dx * p.dx / (k * p.water_depth),
+                dt: f.porous * p.dx * p.dx / (k * depth),
             });
         }
     }
     out
+}
+
+/// Water depth H for the open-water and porous limits: the vertical extent of the fluid
+/// now, never less than at the start (a filling scene tightens its step as it deepens).
+pub fn water_depth(scene: &Scene) -> f64 {
+    let pt = &scene.particles;
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for i in 0..pt.len() {
+        if pt.kind[i] == FLUID {
+            lo = lo.min(pt.y[i]);
+            hi = hi.max(pt.y[i]);
+        }
+    }
+    (hi - lo + scene.params.dx).max(scene.params.water_depth)
 }
 
 /// Largest intrinsic speed |u|/eps of the fluid particles.
@@ -83,7 +102,7 @@ pub fn dt(scene: &Scene) -> f64 {
         TimeStep::FixedS(dt) => dt,
         TimeStep::Adaptive(f) => {
             let mut dt = f.max_s;
-            for l in static_limits(p, &scene.materials, &f) {
+            for l in static_limits(p, &scene.materials, &f, water_depth(scene)) {
                 dt = dt.min(l.dt);
             }
             let u = max_speed(scene);
@@ -98,7 +117,12 @@ pub fn dt(scene: &Scene) -> f64 {
 /// A fixed dt above a blow-up threshold is refused, naming the limit.
 pub fn check_fixed(scene: &Scene) -> crate::error::Result<()> {
     if let TimeStep::FixedS(dt) = scene.params.dt {
-        for l in static_limits(&scene.params, &scene.materials, &HARD) {
+        for l in static_limits(
+            &scene.params,
+            &scene.materials,
+            &HARD,
+            scene.params.water_depth,
+        ) {
             if dt > l.dt {
                 return Err(crate::error::Error::Invalid {
                     field: "numerics.dt.fixed_s".into(),

@@ -179,8 +179,16 @@ pub fn lennard_jones(p: &Params, x: f64, y: f64, v_l: f64) -> (f64, f64) {
             continue;
         }
         // corners belong to the bottom and top walls already, where those are closed
-        let kb = if p.walls[BOTTOM] == WallKind::Open { 0 } else { 1 };
-        let kt = if p.walls[TOP] == WallKind::Open { nyv } else { nyv - 1 };
+        let kb = if p.walls[BOTTOM] == WallKind::Open {
+            0
+        } else {
+            1
+        };
+        let kt = if p.walls[TOP] == WallKind::Open {
+            nyv
+        } else {
+            nyv - 1
+        };
         let k0 = (((y - rc - y0) / s).floor() as i64).max(kb);
         let k1 = (((y + rc - y0) / s).ceil() as i64).min(kt);
         for k in k0..=k1 {

@@ -21,7 +21,11 @@ const MAP: [[u8; 3]; 9] = [
 ];
 
 pub fn colour(t: f64) -> [u8; 3] {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let x = t * (MAP.len() - 1) as f64;
     let k = (x.floor() as usize).min(MAP.len() - 2);
     let f = x - k as f64;
@@ -74,7 +78,11 @@ impl Canvas {
                     if bits & (4 >> col) != 0 {
                         for a in 0..scale {
                             for b in 0..scale {
-                                self.set(x + (n as i64 * 4 + col) * scale + a, y + row as i64 * scale + b, [0, 0, 0]);
+                                self.set(
+                                    x + (n as i64 * 4 + col) * scale + a,
+                                    y + row as i64 * scale + b,
+                                    [0, 0, 0],
+                                );
                             }
                         }
                     }
@@ -85,9 +93,17 @@ impl Canvas {
 }
 
 /// Renders `value(i)` of the fluid and inflow particles to a PNG at `path`.
-pub fn write_field(path: &Path, scene: &Scene, width: u32, value: impl Fn(usize) -> f64) -> Result<()> {
+pub fn write_field(
+    path: &Path,
+    scene: &Scene,
+    width: u32,
+    value: impl Fn(usize) -> f64,
+) -> Result<()> {
     let p = &scene.params;
-    let (lx, ly) = (p.domain_max[0] - p.domain_min[0], p.domain_max[1] - p.domain_min[1]);
+    let (lx, ly) = (
+        p.domain_max[0] - p.domain_min[0],
+        p.domain_max[1] - p.domain_min[1],
+    );
     let plot_w = width;
     let plot_h = ((width as f64) * ly / lx).round().clamp(16.0, 8192.0) as u32;
     let bar = 110u32;
@@ -97,7 +113,9 @@ pub fn write_field(path: &Path, scene: &Scene, width: u32, value: impl Fn(usize)
         px: vec![255; ((plot_w + bar) * plot_h * 3) as usize],
     };
     let pt = &scene.particles;
-    let idx: Vec<usize> = (0..pt.len()).filter(|&i| pt.kind[i] == FLUID || pt.kind[i] == INFLOW).collect();
+    let idx: Vec<usize> = (0..pt.len())
+        .filter(|&i| pt.kind[i] == FLUID || pt.kind[i] == INFLOW)
+        .collect();
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for &i in &idx {
         let v = value(i);
@@ -117,7 +135,7 @@ pub fn write_field(path: &Path, scene: &Scene, width: u32, value: impl Fn(usize)
     for &i in &idx {
         let c = colour((value(i) - lo) / (hi - lo));
         let s = (pt.vp[i] / pt.eps[i]).sqrt() * scale;
-        let half = (s / 2.0).max(0.5);
+        let half = (0.6 * s).max(0.5);
         let cx = (pt.x[i] - p.domain_min[0]) * scale;
         let cy = plot_h as f64 - (pt.y[i] - p.domain_min[1]) * scale;
         for x in (cx - half).floor() as i64..(cx + half).ceil() as i64 {

@@ -22,16 +22,30 @@ pub const ARRAYS: [(&str, usize); 8] = [
 /// Writes the fluid and inflow particles of a scene to `path` (.vtp).
 pub fn write_vtp(path: &Path, scene: &Scene) -> Result<()> {
     let pt = &scene.particles;
-    let idx: Vec<usize> = (0..pt.len()).filter(|&i| pt.kind[i] <= crate::scene::INFLOW).collect();
+    let idx: Vec<usize> = (0..pt.len())
+        .filter(|&i| pt.kind[i] <= crate::scene::INFLOW)
+        .collect();
     let n = idx.len();
     let mut blocks: Vec<Vec<f32>> = Vec::new();
-    blocks.push(idx.iter().flat_map(|&i| [pt.x[i] as f32, pt.y[i] as f32, 0.0]).collect());
-    blocks.push(idx.iter().flat_map(|&i| [pt.ux[i] as f32, pt.uy[i] as f32, 0.0]).collect());
+    blocks.push(
+        idx.iter()
+            .flat_map(|&i| [pt.x[i] as f32, pt.y[i] as f32, 0.0])
+            .collect(),
+    );
+    blocks.push(
+        idx.iter()
+            .flat_map(|&i| [pt.ux[i] as f32, pt.uy[i] as f32, 0.0])
+            .collect(),
+    );
     blocks.push(idx.iter().map(|&i| pt.p[i] as f32).collect());
     blocks.push(idx.iter().map(|&i| pt.c[i] as f32).collect());
     blocks.push(idx.iter().map(|&i| pt.rho[i] as f32).collect());
     blocks.push(idx.iter().map(|&i| pt.eps[i] as f32).collect());
-    blocks.push(idx.iter().map(|&i| if pt.kind[i] == FLUID { 0.0 } else { 1.0 }).collect());
+    blocks.push(
+        idx.iter()
+            .map(|&i| if pt.kind[i] == FLUID { 0.0 } else { 1.0 })
+            .collect(),
+    );
     blocks.push(idx.iter().map(|&i| pt.id[i] as f32).collect());
     blocks.push(idx.iter().map(|&i| pt.vp[i] as f32).collect());
     // connectivity and offsets for one vertex per point
@@ -94,7 +108,9 @@ pub fn write_vtp(path: &Path, scene: &Scene) -> Result<()> {
 pub fn write_pvd(path: &Path, frames: &[(f64, String)]) -> Result<()> {
     let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n<Collection>\n");
     for (t, f) in frames {
-        s.push_str(&format!("<DataSet timestep=\"{t}\" group=\"\" part=\"0\" file=\"{f}\"/>\n"));
+        s.push_str(&format!(
+            "<DataSet timestep=\"{t}\" group=\"\" part=\"0\" file=\"{f}\"/>\n"
+        ));
     }
     s.push_str("</Collection>\n</VTKFile>\n");
     write_atomic(path, s.as_bytes())
@@ -135,8 +151,13 @@ pub fn read_vtp(path: &Path) -> std::io::Result<VtpData> {
         if ty != "Float32" {
             continue;
         }
-        let v: Vec<f32> = body.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap())).collect();
-        let comp: usize = attr("NumberOfComponents").and_then(|c| c.parse().ok()).unwrap_or(1);
+        let v: Vec<f32> = body
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect();
+        let comp: usize = attr("NumberOfComponents")
+            .and_then(|c| c.parse().ok())
+            .unwrap_or(1);
         if name == "Points" {
             out.points = v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         } else {

@@ -6,7 +6,9 @@ use serde_json::Value;
 use std::path::PathBuf;
 
 pub fn case_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("cases").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("cases")
+        .join(name)
 }
 
 /// Loads a case from cases/ with edits applied at JSON pointers ("/numerics/dt").
@@ -15,7 +17,12 @@ pub fn case_with(name: &str, edits: &[(&str, Value)]) -> Case {
     let mut v: Value = serde_json::from_str(&text).expect("json");
     for (ptr, val) in edits {
         let (parent, key) = ptr.rsplit_once('/').expect("pointer");
-        let obj = if parent.is_empty() { &mut v } else { v.pointer_mut(parent).unwrap_or_else(|| panic!("no {parent}")) };
+        let obj = if parent.is_empty() {
+            &mut v
+        } else {
+            v.pointer_mut(parent)
+                .unwrap_or_else(|| panic!("no {parent}"))
+        };
         match obj {
             Value::Object(m) => {
                 m.insert(key.to_string(), val.clone());
