@@ -11,9 +11,11 @@ pub mod cpu;
 pub mod diagnostics;
 pub mod error;
 pub mod geometry;
+pub mod gpu;
 pub mod kernel;
 pub mod material;
 pub mod output;
+pub mod params;
 pub mod run;
 
 pub mod scene;

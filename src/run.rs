@@ -316,7 +316,12 @@ fn run_into(
         while backend.time() < next - 1e-9 * every {
             // a fixed step may overshoot `next`: the output is then written at the first
             // step past it
-            steps += backend.advance(next, 200)?;
+            let n = backend.advance(next, 200)?;
+            if n == 0 {
+                // within round-off of the output time (the GPU clock is f32)
+                break;
+            }
+            steps += n;
             let wall = t0.elapsed().as_secs_f64();
             progress(Progress {
                 time: backend.time(),

@@ -1,0 +1,72 @@
+// Inflow refill, deletion zones and outflow through open sides (src/cpu/boundary.rs). New
+// inflow particles go to the slots after the current ones (a preallocated pool); the budgets
+// are integer atomics: converted counts per zone, and the deleted volume in fixed point
+// (two words with carry).
+
+fn inflow_pressure(z: Zone, y: f32) -> f32 {
+    if (z.p_mode == 0u) {
+        return max(z.rho * P.g_abs * (z.p_value - y), 0.0);
+    }
+    return z.p_value;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = index(wid, nwg, lid);
+    if (i >= atomicLoad(&state[S_N_LIVE]) || done()) {
+        return;
+    }
+    var q = dst[i];
+    if (q.kind == INFLOW) {
+        let z = zones[q.zone];
+        if (dot(q.pos - z.a, z.n) > 0.0) {
+            q.kind = FLUID;
+            atomicAdd(&state[S_ZONE0 + q.zone], 1u);
+            let slot = atomicLoad(&state[S_N_TOTAL]) + atomicAdd(&state[S_N_NEW], 1u);
+            if (slot < P.capacity) {
+                var nq = q;
+                nq.kind = INFLOW;
+                nq.pos = q.pos - z.n * z.thickness;
+                nq.vel = z.v;
+                nq.c = z.salinity;
+                nq.rho = z.rho;
+                nq.vp = z.vp;
+                nq.m = z.rho * z.vp;
+                nq.p = inflow_pressure(z, nq.pos.y);
+                // new ids continue the scene's sequence
+                nq.id = atomicAdd(&state[S_NEXT_ID], 1u);
+                let loc = material_at(nq.pos);
+                nq.eps = loc.eps;
+                nq.invk = loc.invk;
+                nq.h = h_of(loc.eps);
+                dst[slot] = nq;
+            } else {
+                atomicStore(&state[S_OVERFLOW], 1u);
+            }
+        } else {
+            q.p = inflow_pressure(z, q.pos.y);
+            dst[i] = q;
+            return;
+        }
+    }
+    if (q.kind != FLUID) {
+        return;
+    }
+    var out = (P.walls.x == 2u && q.pos.x < P.domain_min.x) || (P.walls.y == 2u && q.pos.x > P.domain_max.x) || (P.walls.z == 2u && q.pos.y < P.domain_min.y) || (P.walls.w == 2u && q.pos.y > P.domain_max.y);
+    for (var k = 0u; k < P.n_deletions; k = k + 1u) {
+        let d = deletions[k];
+        if (q.pos.x >= d.x0 && q.pos.x <= d.x1 && q.pos.y > d.above) {
+            out = true;
+        }
+    }
+    if (out) {
+        q.kind = DEAD;
+        let add = u32(round(q.vp / P.vol_unit));
+        let old = atomicAdd(&state[S_DEL_LO], add);
+        if (old + add < old) {
+            atomicAdd(&state[S_DEL_HI], 1u);
+        }
+        atomicAdd(&state[S_DEL_COUNT], 1u);
+    }
+    dst[i] = q;
+}

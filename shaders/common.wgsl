@@ -1,0 +1,461 @@
+// Shared by every stage of the step: structs (each has a #[repr(C)] twin in src/params.rs,
+// checked by a test with naga's layouter), bindings, the kernel, the material map, wall
+// images and the Lennard-Jones wall force. Prepended to each stage's file.
+
+struct Params {
+    domain_min: vec2<f32>,
+    domain_max: vec2<f32>,
+    gravity: vec2<f32>,
+    grid_origin: vec2<f32>,
+    cell: f32,
+    nx: u32,
+    ny: u32,
+    ncells: u32,
+    h_factor: f32,
+    dx: f32,
+    h_max: f32,
+    g_abs: f32,
+    rho_f: f32,
+    rho_s: f32,
+    mu_f: f32,
+    mu_s: f32,
+    // per side (left, right, bottom, top): 0 no-slip, 1 free-slip, 2 open
+    walls: vec4<u32>,
+    wall_spacing: f32,
+    r_c: f32,
+    lj_floor: f32,
+    sweeps: u32,
+    drag_semi: u32,
+    // 0 threshold-free, 1 threshold
+    fs_mode: u32,
+    fs_threshold: f32,
+    n_media: u32,
+    open_g_full_h2: f32,
+    n_zones: u32,
+    n_deletions: u32,
+    capacity: u32,
+    // 0 when adaptive
+    dt_fixed: f32,
+    cfl: f32,
+    // min of the limits that depend on nothing (viscous, explicit drag, max_s)
+    dt_static: f32,
+    // dt <= open_coef / sqrt(H) when > 0; dt <= porous_coef / H when > 0
+    open_coef: f32,
+    porous_coef: f32,
+    water_depth0: f32,
+    // fixed-point unit (m^2) of the deleted-volume budget
+    vol_unit: f32,
+    // blow-up threshold 10 sqrt(g H0)
+    speed_limit: f32,
+}
+
+struct Particle {
+    pos: vec2<f32>,
+    vel: vec2<f32>,
+    p: f32,
+    c: f32,
+    rho: f32,
+    m: f32,
+    vp: f32,
+    eps: f32,
+    invk: f32,
+    h: f32,
+    kind: u32,
+    zone: u32,
+    id: u32,
+    pad: u32,
+}
+
+struct Work {
+    xs: vec2<f32>,
+    us: vec2<f32>,
+    eps_s: f32,
+    invk_s: f32,
+    h_s: f32,
+    gfull_s: f32,
+    s: f32,
+    div: f32,
+    a_diag: f32,
+    ksum: f32,
+}
+
+// The predicted fields of a neighbour, read field by field: while a stage writes its own
+// particle's div, a_diag or ksum, the others read only these.
+struct Pred {
+    xs: vec2<f32>,
+    us: vec2<f32>,
+    s: f32,
+    eps_s: f32,
+    h_s: f32,
+}
+
+struct Medium {
+    bbox: vec4<f32>,
+    eps: f32,
+    invk: f32,
+    ramp_width: f32,
+    g_full_h2: f32,
+    vert_start: u32,
+    vert_count: u32,
+    edge_start: u32,
+    edge_count: u32,
+}
+
+struct Zone {
+    a: vec2<f32>,
+    n: vec2<f32>,
+    v: vec2<f32>,
+    thickness: f32,
+    salinity: f32,
+    rho: f32,
+    vp: f32,
+    // 0 hydrostatic from `level`, 1 fixed `value`
+    p_mode: u32,
+    p_value: f32,
+}
+
+struct Deletion {
+    x0: f32,
+    x1: f32,
+    above: f32,
+    pad: f32,
+}
+
+const FLUID: u32 = 0u;
+const INFLOW: u32 = 1u;
+const DEAD: u32 = 2u;
+const WG: u32 = 64u;
+
+// state words
+const S_N_TOTAL: u32 = 0u;
+const S_N_LIVE: u32 = 1u;
+const S_N_NEW: u32 = 2u;
+const S_OVERFLOW: u32 = 3u;
+const S_UMAX: u32 = 4u;
+const S_YMIN: u32 = 5u;
+const S_YMAX: u32 = 6u;
+const S_DEL_LO: u32 = 7u;
+const S_DEL_HI: u32 = 8u;
+const S_DEL_COUNT: u32 = 9u;
+const S_UNSTABLE: u32 = 10u;
+const S_UNSTABLE_ID: u32 = 11u;
+const S_STEPS: u32 = 12u;
+const S_DONE: u32 = 13u;
+const S_TIME: u32 = 14u;
+const S_DT: u32 = 15u;
+const S_TARGET: u32 = 16u;
+const S_DT_NATURAL: u32 = 17u;
+const S_NEXT_ID: u32 = 18u;
+const S_ZONE0: u32 = 32u;
+
+@group(0) @binding(0) var<uniform> P: Params;
+@group(0) @binding(1) var<storage, read_write> src: array<Particle>;
+@group(0) @binding(2) var<storage, read_write> dst: array<Particle>;
+@group(0) @binding(3) var<storage, read_write> work: array<Work>;
+@group(0) @binding(4) var<storage, read_write> p_next: array<f32>;
+@group(0) @binding(5) var<storage, read_write> cell_count: array<atomic<u32>>;
+@group(0) @binding(6) var<storage, read_write> cell_start: array<u32>;
+@group(0) @binding(7) var<storage, read_write> keyrank: array<vec2<u32>>;
+@group(0) @binding(8) var<storage, read_write> state: array<atomic<u32>>;
+@group(0) @binding(9) var<storage, read_write> media: array<Medium>;
+@group(0) @binding(10) var<storage, read_write> verts: array<vec2<f32>>;
+@group(0) @binding(11) var<storage, read_write> ramp_edges: array<vec4<f32>>;
+@group(0) @binding(12) var<storage, read_write> zones: array<Zone>;
+@group(0) @binding(13) var<storage, read_write> deletions: array<Deletion>;
+@group(0) @binding(14) var<storage, read_write> args: array<u32>;
+
+fn pred(j: u32) -> Pred {
+    return Pred(work[j].xs, work[j].us, work[j].s, work[j].eps_s, work[j].h_s);
+}
+
+fn index(wid: vec3<u32>, nwg: vec3<u32>, lid: vec3<u32>) -> u32 {
+    return (wid.y * nwg.x + wid.x) * WG + lid.x;
+}
+
+fn done() -> bool {
+    return atomicLoad(&state[S_DONE]) != 0u;
+}
+
+fn dt_now() -> f32 {
+    return bitcast<f32>(atomicLoad(&state[S_DT]));
+}
+
+// ---- kernel (eq 12), support 2h ----
+const PI: f32 = 3.14159265358979;
+
+fn kw(r: f32, h: f32) -> f32 {
+    let q = r / h;
+    let a = 15.0 / (7.0 * PI * h * h);
+    if (q < 1.0) {
+        return a * (2.0 / 3.0 - q * q + 0.5 * q * q * q);
+    } else if (q < 2.0) {
+        let t = 2.0 - q;
+        return a * t * t * t / 6.0;
+    }
+    return 0.0;
+}
+
+fn dw_dr(r: f32, h: f32) -> f32 {
+    let q = r / h;
+    let a = 15.0 / (7.0 * PI * h * h * h);
+    if (q < 1.0) {
+        return a * (-2.0 * q + 1.5 * q * q);
+    } else if (q < 2.0) {
+        let t = 2.0 - q;
+        return -a * 0.5 * t * t;
+    }
+    return 0.0;
+}
+
+fn density(c: f32) -> f32 {
+    return P.rho_f + c * (P.rho_s - P.rho_f);
+}
+
+fn viscosity(c: f32) -> f32 {
+    return P.mu_f + c * (P.mu_s - P.mu_f);
+}
+
+fn h_of(eps: f32) -> f32 {
+    return P.h_factor * P.dx / sqrt(eps);
+}
+
+// ---- material map ----
+struct Local {
+    eps: f32,
+    invk: f32,
+    g_full_h2: f32,
+}
+
+fn in_polygon(p: vec2<f32>, start: u32, count: u32) -> bool {
+    var inside = false;
+    var j = start + count - 1u;
+    for (var i = start; i < start + count; i = i + 1u) {
+        let a = verts[i];
+        let b = verts[j];
+        if ((a.y > p.y) != (b.y > p.y)) {
+            let x = a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y);
+            if (p.x < x) {
+                inside = !inside;
+            }
+        }
+        j = i;
+    }
+    return inside;
+}
+
+fn seg_dist(p: vec2<f32>, a: vec2<f32>, b: vec2<f32>) -> f32 {
+    let v = b - a;
+    let l2 = dot(v, v);
+    var t = 0.0;
+    if (l2 > 0.0) {
+        t = clamp(dot(p - a, v) / l2, 0.0, 1.0);
+    }
+    return length(p - a - t * v);
+}
+
+fn material_at(p: vec2<f32>) -> Local {
+    for (var k = 0u; k < P.n_media; k = k + 1u) {
+        let m = media[k];
+        if (p.x >= m.bbox.x && p.x <= m.bbox.z && p.y >= m.bbox.y && p.y <= m.bbox.w && in_polygon(p, m.vert_start, m.vert_count)) {
+            var t = 1.0;
+            if (m.ramp_width > 0.0 && m.edge_count > 0u) {
+                var d = 1e30;
+                for (var e = m.edge_start; e < m.edge_start + m.edge_count; e = e + 1u) {
+                    let ed = ramp_edges[e];
+                    d = min(d, seg_dist(p, ed.xy, ed.zw));
+                }
+                t = min(d / m.ramp_width, 1.0);
+            }
+            return Local(1.0 + t * (m.eps - 1.0), t * m.invk, m.g_full_h2);
+        }
+    }
+    return Local(1.0, 0.0, P.open_g_full_h2);
+}
+
+// ---- wall images (src/cpu/walls.rs) ----
+struct Image {
+    flip: vec2<f32>,
+    // wall position per axis (used where flipped)
+    w: vec2<f32>,
+    visc_sign: vec2<f32>,
+}
+
+struct Images {
+    m: array<Image, 9>,
+    n: u32,
+}
+
+fn sign_x(kind: u32) -> vec2<f32> {
+    if (kind == 0u) {
+        return vec2<f32>(-1.0, -1.0);
+    }
+    return vec2<f32>(-1.0, 1.0);
+}
+
+fn sign_y(kind: u32) -> vec2<f32> {
+    if (kind == 0u) {
+        return vec2<f32>(-1.0, -1.0);
+    }
+    return vec2<f32>(1.0, -1.0);
+}
+
+fn make_images(x: vec2<f32>, reach: f32) -> Images {
+    var out: Images;
+    out.m[0] = Image(vec2<f32>(0.0, 0.0), vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 1.0));
+    var n = 1u;
+    var xw: array<vec2<f32>, 2>;
+    var xs: array<vec2<f32>, 2>;
+    var nx = 0u;
+    var yw: array<vec2<f32>, 2>;
+    var ys: array<vec2<f32>, 2>;
+    var ny = 0u;
+    if (P.walls.x != 2u && x.x - P.domain_min.x < reach) {
+        xw[nx] = vec2<f32>(P.domain_min.x, 0.0);
+        xs[nx] = sign_x(P.walls.x);
+        nx = nx + 1u;
+    }
+    if (P.walls.y != 2u && P.domain_max.x - x.x < reach) {
+        xw[nx] = vec2<f32>(P.domain_max.x, 0.0);
+        xs[nx] = sign_x(P.walls.y);
+        nx = nx + 1u;
+    }
+    if (P.walls.z != 2u && x.y - P.domain_min.y < reach) {
+        yw[ny] = vec2<f32>(0.0, P.domain_min.y);
+        ys[ny] = sign_y(P.walls.z);
+        ny = ny + 1u;
+    }
+    if (P.walls.w != 2u && P.domain_max.y - x.y < reach) {
+        yw[ny] = vec2<f32>(0.0, P.domain_max.y);
+        ys[ny] = sign_y(P.walls.w);
+        ny = ny + 1u;
+    }
+    for (var a = 0u; a < nx; a = a + 1u) {
+        out.m[n] = Image(vec2<f32>(1.0, 0.0), xw[a], xs[a]);
+        n = n + 1u;
+    }
+    for (var b = 0u; b < ny; b = b + 1u) {
+        out.m[n] = Image(vec2<f32>(0.0, 1.0), yw[b], ys[b]);
+        n = n + 1u;
+    }
+    for (var a = 0u; a < nx; a = a + 1u) {
+        for (var b = 0u; b < ny; b = b + 1u) {
+            out.m[n] = Image(vec2<f32>(1.0, 1.0), vec2<f32>(xw[a].x, yw[b].y), xs[a] * ys[b]);
+            n = n + 1u;
+        }
+    }
+    out.n = n;
+    return out;
+}
+
+fn is_identity(im: Image) -> bool {
+    return im.flip.x == 0.0 && im.flip.y == 0.0;
+}
+
+fn img_point(im: Image, x: vec2<f32>) -> vec2<f32> {
+    return select(x, 2.0 * im.w - x, im.flip != vec2<f32>(0.0, 0.0));
+}
+
+fn img_vel_free(im: Image, u: vec2<f32>) -> vec2<f32> {
+    return select(u, -u, im.flip != vec2<f32>(0.0, 0.0));
+}
+
+// ---- grid ----
+fn cell_coords(x: vec2<f32>) -> vec2<u32> {
+    var c = floor((x - P.grid_origin) / P.cell);
+    // NaN-safe clamp: a NaN compares false, so it lands in cell 0
+    var cx = 0.0;
+    var cy = 0.0;
+    if (c.x > 0.0) {
+        cx = min(c.x, f32(P.nx - 1u));
+    }
+    if (c.y > 0.0) {
+        cy = min(c.y, f32(P.ny - 1u));
+    }
+    return vec2<u32>(u32(cx), u32(cy));
+}
+
+// The 3 contiguous index ranges (one per cell row) of the 3x3 block around q.
+struct Block {
+    lo: array<u32, 3>,
+    hi: array<u32, 3>,
+    rows: u32,
+}
+
+fn block(q: vec2<f32>) -> Block {
+    var b: Block;
+    let c = cell_coords(q);
+    let x0 = select(c.x - 1u, 0u, c.x == 0u);
+    let x1 = min(c.x + 1u, P.nx - 1u);
+    let y0 = select(c.y - 1u, 0u, c.y == 0u);
+    let y1 = min(c.y + 1u, P.ny - 1u);
+    var k = 0u;
+    for (var row = y0; row <= y1; row = row + 1u) {
+        b.lo[k] = cell_start[row * P.nx + x0];
+        b.hi[k] = cell_start[row * P.nx + x1 + 1u];
+        k = k + 1u;
+    }
+    b.rows = k;
+    return b;
+}
+
+// ---- Lennard-Jones wall force (eq 14) ----
+fn lj_add(d: vec2<f32>, v_l: f32) -> vec2<f32> {
+    let r2 = dot(d, d);
+    let rc2 = P.r_c * P.r_c;
+    if (r2 > 0.0 && r2 <= rc2) {
+        let q2 = rc2 / r2;
+        return v_l * (q2 * q2 - q2) / r2 * d;
+    }
+    return vec2<f32>(0.0, 0.0);
+}
+
+fn lennard_jones(x: vec2<f32>, v_l: f32) -> vec2<f32> {
+    var f = vec2<f32>(0.0, 0.0);
+    let s = P.wall_spacing;
+    let rc = P.r_c;
+    let nxv = i32(round((P.domain_max.x - P.domain_min.x) / s));
+    let nyv = i32(round((P.domain_max.y - P.domain_min.y) / s));
+    let wys = array<f32, 2>(P.domain_min.y, P.domain_max.y);
+    let wyk = array<u32, 2>(P.walls.z, P.walls.w);
+    for (var w = 0; w < 2; w = w + 1) {
+        if (wyk[w] == 2u || abs(x.y - wys[w]) > rc) {
+            continue;
+        }
+        let k0 = max(i32(floor((x.x - rc - P.domain_min.x) / s)), 0);
+        let k1 = min(i32(ceil((x.x + rc - P.domain_min.x) / s)), nxv);
+        for (var k = k0; k <= k1; k = k + 1) {
+            f = f + lj_add(vec2<f32>(x.x - (P.domain_min.x + f32(k) * s), x.y - wys[w]), v_l);
+        }
+    }
+    let wxs = array<f32, 2>(P.domain_min.x, P.domain_max.x);
+    let wxk = array<u32, 2>(P.walls.x, P.walls.y);
+    let kb = select(1, 0, P.walls.z == 2u);
+    let kt = select(nyv - 1, nyv, P.walls.w == 2u);
+    for (var w = 0; w < 2; w = w + 1) {
+        if (wxk[w] == 2u || abs(x.x - wxs[w]) > rc) {
+            continue;
+        }
+        let k0 = max(i32(floor((x.y - rc - P.domain_min.y) / s)), kb);
+        let k1 = min(i32(ceil((x.y + rc - P.domain_min.y) / s)), kt);
+        for (var k = k0; k <= k1; k = k + 1) {
+            f = f + lj_add(vec2<f32>(x.x - wxs[w], x.y - (P.domain_min.y + f32(k) * s)), v_l);
+        }
+    }
+    return f;
+}
+
+// ordered u32 encoding of an f32 (monotone for all finite values), for atomicMin/Max
+fn ord(v: f32) -> u32 {
+    let b = bitcast<u32>(v);
+    if ((b & 0x80000000u) != 0u) {
+        return ~b;
+    }
+    return b | 0x80000000u;
+}
+
+fn unord(u: u32) -> f32 {
+    if ((u & 0x80000000u) != 0u) {
+        return bitcast<f32>(u & 0x7fffffffu);
+    }
+    return bitcast<f32>(~u);
+}

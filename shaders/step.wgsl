@@ -1,0 +1,108 @@
+// Per-step bookkeeping on the GPU, so that no step needs the CPU: dispatch sizes, the
+// reductions the time step needs (largest speed, fluid extent, blow-up check), the time
+// step itself (the limits of src/cpu/timestep.rs), and the clock.
+
+fn set_args(n: u32) {
+    let groups = (n + WG - 1u) / WG;
+    let x = max(min(groups, 65535u), 1u);
+    args[0] = x;
+    args[1] = max((groups + x - 1u) / x, 1u);
+    args[2] = 1u;
+}
+
+// before the sort: the dispatch covers every particle, dead and new included
+@compute @workgroup_size(1)
+fn args_total() {
+    set_args(atomicLoad(&state[S_N_TOTAL]));
+}
+
+// after the sort: only the live particles remain
+@compute @workgroup_size(1)
+fn args_live() {
+    let n = cell_start[P.ncells];
+    atomicStore(&state[S_N_TOTAL], n);
+    atomicStore(&state[S_N_LIVE], n);
+    set_args(n);
+}
+
+@compute @workgroup_size(1)
+fn reduce_clear() {
+    atomicStore(&state[S_UMAX], 0u);
+    atomicStore(&state[S_YMIN], ord(1e30));
+    atomicStore(&state[S_YMAX], ord(-1e30));
+}
+
+// over the (sorted, live) particles of the previous step's end
+@compute @workgroup_size(64)
+fn reduce(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = index(wid, nwg, lid);
+    if (i >= atomicLoad(&state[S_N_TOTAL])) {
+        return;
+    }
+    let q = src[i];
+    if (q.kind != FLUID) {
+        return;
+    }
+    let speed = length(q.vel) / q.eps;
+    let finite = speed == speed && abs(q.pos.x) < 1e30 && abs(q.pos.y) < 1e30 && abs(q.p) < 1e30 && speed < 1e30;
+    if (!finite || speed > P.speed_limit) {
+        atomicStore(&state[S_UNSTABLE], 1u);
+        atomicStore(&state[S_UNSTABLE_ID], q.id);
+        return;
+    }
+    atomicMax(&state[S_UMAX], bitcast<u32>(speed));
+    atomicMin(&state[S_YMIN], ord(q.pos.y));
+    atomicMax(&state[S_YMAX], ord(q.pos.y));
+}
+
+@compute @workgroup_size(1)
+fn step_begin() {
+    if (done()) {
+        return;
+    }
+    if (atomicLoad(&state[S_UNSTABLE]) != 0u) {
+        atomicStore(&state[S_DONE], 1u);
+        return;
+    }
+    let time = bitcast<f32>(atomicLoad(&state[S_TIME]));
+    let target_t = bitcast<f32>(atomicLoad(&state[S_TARGET]));
+    let remaining = target_t - time;
+    if (remaining <= 1e-6 * abs(target_t) + 1e-12) {
+        atomicStore(&state[S_DONE], 1u);
+        return;
+    }
+    var dt = P.dt_fixed;
+    if (dt <= 0.0) {
+        dt = P.dt_static;
+        let ymin = unord(atomicLoad(&state[S_YMIN]));
+        let ymax = unord(atomicLoad(&state[S_YMAX]));
+        let depth = max(ymax - ymin + P.dx, P.water_depth0);
+        if (P.open_coef > 0.0) {
+            dt = min(dt, P.open_coef / sqrt(depth));
+        }
+        if (P.porous_coef > 0.0) {
+            dt = min(dt, P.porous_coef / depth);
+        }
+        let u = bitcast<f32>(atomicLoad(&state[S_UMAX]));
+        if (u > 0.0) {
+            dt = min(dt, P.cfl * P.h_factor * P.dx / u);
+        }
+        atomicStore(&state[S_DT_NATURAL], bitcast<u32>(dt));
+        dt = min(dt, remaining);
+    } else {
+        atomicStore(&state[S_DT_NATURAL], bitcast<u32>(dt));
+    }
+    atomicStore(&state[S_DT], bitcast<u32>(dt));
+}
+
+@compute @workgroup_size(1)
+fn step_end() {
+    if (done()) {
+        return;
+    }
+    let time = bitcast<f32>(atomicLoad(&state[S_TIME]));
+    atomicStore(&state[S_TIME], bitcast<u32>(time + dt_now()));
+    atomicAdd(&state[S_STEPS], 1u);
+    let added = atomicExchange(&state[S_N_NEW], 0u);
+    atomicAdd(&state[S_N_TOTAL], added);
+}

@@ -1,0 +1,769 @@
+//! The GPU path: the CPU step's stages as WGSL compute passes on wgpu.
+//!
+//! Particles live in two storage buffers that swap roles every step (the counting sort
+//! scatters from one into the other). dt, the clock, counters and budgets live in a GPU
+//! state buffer, so many steps go into one submission; the CPU reads back the small state
+//! after a batch (to learn whether the batch reached its target time) and the particles
+//! only at output times. The scene decides which passes run: no ghosts without walls (the
+//! image list is empty), no inflow or deletion work without zones.
+
+pub mod context;
+pub mod scan;
+
+pub use context::GpuContext;
+
+use crate::case::{Drag, FreeSurface, InflowPressure, TimeStep, WallKind};
+use crate::cpu::grid::Grid;
+use crate::cpu::timestep::static_limits;
+use crate::cpu::CELL_MARGIN;
+use crate::error::{Error, Result};
+use crate::params::{self, state, Deletion, Medium, Particle, Work, Zone};
+use crate::scene::{Scene, DEAD};
+use scan::Scan;
+use wgpu::util::DeviceExt;
+
+/// The stage shaders, each prefixed by `common.wgsl` (the prefix sum stands alone).
+pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
+pub const STAGES: &[(&str, &str)] = &[
+    ("grid_clear", include_str!("../../shaders/grid_clear.wgsl")),
+    ("grid_count", include_str!("../../shaders/grid_count.wgsl")),
+    ("grid_scatter", include_str!("../../shaders/grid_scatter.wgsl")),
+    ("step", include_str!("../../shaders/step.wgsl")),
+    ("predictor", include_str!("../../shaders/predictor.wgsl")),
+    ("divergence", include_str!("../../shaders/divergence.wgsl")),
+    ("pressure", include_str!("../../shaders/pressure.wgsl")),
+    ("correct", include_str!("../../shaders/correct.wgsl")),
+    ("boundary", include_str!("../../shaders/boundary.wgsl")),
+];
+pub const PREFIX_SUM: &str = include_str!("../../shaders/prefix_sum.wgsl");
+
+/// The full source of a stage: common.wgsl then the stage.
+pub fn stage_source(name: &str) -> Option<String> {
+    STAGES.iter().find(|(n, _)| *n == name).map(|(_, s)| format!("{COMMON}\n{s}"))
+}
+
+/// How far into a step to go (for the stage-by-stage comparison with the CPU).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Stage {
+    Sort,
+    Predictor,
+    Divergence,
+    Pressure,
+    Correct,
+    Full,
+}
+
+struct Pipelines {
+    args_total: wgpu::ComputePipeline,
+    args_live: wgpu::ComputePipeline,
+    reduce_clear: wgpu::ComputePipeline,
+    reduce: wgpu::ComputePipeline,
+    step_begin: wgpu::ComputePipeline,
+    step_end: wgpu::ComputePipeline,
+    grid_clear: wgpu::ComputePipeline,
+    grid_count: wgpu::ComputePipeline,
+    grid_scatter: wgpu::ComputePipeline,
+    predictor: wgpu::ComputePipeline,
+    divergence: wgpu::ComputePipeline,
+    sweep: wgpu::ComputePipeline,
+    commit: wgpu::ComputePipeline,
+    gradient: wgpu::ComputePipeline,
+    advance: wgpu::ComputePipeline,
+    boundary: wgpu::ComputePipeline,
+}
+
+const BINDINGS: u32 = 15;
+
+fn layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let entries: Vec<wgpu::BindGroupLayoutEntry> = (0..BINDINGS)
+        .map(|b| wgpu::BindGroupLayoutEntry {
+            binding: b,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: if b == 0 {
+                    wgpu::BufferBindingType::Uniform
+                } else {
+                    wgpu::BufferBindingType::Storage { read_only: false }
+                },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        })
+        .collect();
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("eisph step"),
+        entries: &entries,
+    })
+}
+
+impl Pipelines {
+    fn new(device: &wgpu::Device, bgl: &wgpu::BindGroupLayout) -> Pipelines {
+        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("eisph step"),
+            bind_group_layouts: &[Some(bgl)],
+            immediate_size: 0,
+        });
+        let module = |name: &str| {
+            device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(name),
+                source: wgpu::ShaderSource::Wgsl(stage_source(name).expect("a stage").into()),
+            })
+        };
+        let mk = |m: &wgpu::ShaderModule, entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&pl),
+                module: m,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let step = module("step");
+        let pressure = module("pressure");
+        let correct = module("correct");
+        Pipelines {
+            args_total: mk(&step, "args_total"),
+            args_live: mk(&step, "args_live"),
+            reduce_clear: mk(&step, "reduce_clear"),
+            reduce: mk(&step, "reduce"),
+            step_begin: mk(&step, "step_begin"),
+            step_end: mk(&step, "step_end"),
+            grid_clear: mk(&module("grid_clear"), "main"),
+            grid_count: mk(&module("grid_count"), "main"),
+            grid_scatter: mk(&module("grid_scatter"), "main"),
+            predictor: mk(&module("predictor"), "main"),
+            divergence: mk(&module("divergence"), "main"),
+            sweep: mk(&pressure, "sweep"),
+            commit: mk(&pressure, "commit"),
+            gradient: mk(&correct, "gradient"),
+            advance: mk(&correct, "advance"),
+            boundary: mk(&module("boundary"), "main"),
+        }
+    }
+}
+
+/// Workgroup counts (x, y) for n invocations of 64, 2D above 65 535 groups.
+pub fn groups_2d(n: usize) -> (u32, u32) {
+    let g = n.div_ceil(64).max(1);
+    let x = g.min(65_535);
+    (x as u32, g.div_ceil(x) as u32)
+}
+
+/// The GPU backend.
+pub struct GpuSim {
+    ctx: GpuContext,
+    pipes: Pipelines,
+    scan: Scan,
+    bind: [wgpu::BindGroup; 2],
+    particles: [wgpu::Buffer; 2],
+    work: wgpu::Buffer,
+    state: wgpu::Buffer,
+    cell_count: wgpu::Buffer,
+    cell_start: wgpu::Buffer,
+    args: wgpu::Buffer,
+    indirect: wgpu::Buffer,
+    staging: wgpu::Buffer,
+    ncells: usize,
+    capacity: usize,
+    sweeps: u32,
+    vol_unit: f64,
+    /// Steps recorded so far: the current particles are in particles[recorded % 2] after
+    /// an even count... see `current`.
+    recorded: u64,
+    /// The host copy: constants, and the state as of the last sync.
+    pub scene: Scene,
+    synced: bool,
+    /// Absolute time (f64) at the start of the current batch; the GPU clock is relative.
+    time0: f64,
+    /// Steps taken as of the last state read.
+    steps0: u64,
+    last_dt: f64,
+}
+
+fn to_gpu(scene: &Scene, i: usize) -> Particle {
+    let pt = &scene.particles;
+    Particle {
+        pos: [pt.x[i] as f32, pt.y[i] as f32],
+        vel: [pt.ux[i] as f32, pt.uy[i] as f32],
+        p: pt.p[i] as f32,
+        c: pt.c[i] as f32,
+        rho: pt.rho[i] as f32,
+        m: pt.m[i] as f32,
+        vp: pt.vp[i] as f32,
+        eps: pt.eps[i] as f32,
+        invk: pt.inv_kappa[i] as f32,
+        h: pt.h[i] as f32,
+        kind: pt.kind[i],
+        zone: pt.zone[i],
+        id: pt.id[i],
+        pad: 0,
+    }
+}
+
+/// GPU parameters of a scene; `capacity` is the particle pool's size.
+pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) -> params::Params {
+    let p = &scene.params;
+    let wall = |w: WallKind| match w {
+        WallKind::NoSlip => 0,
+        WallKind::FreeSlip => 1,
+        WallKind::Open => 2,
+    };
+    let (dt_fixed, factors) = match p.dt {
+        TimeStep::FixedS(dt) => (dt as f32, crate::case::AdaptiveDt::default()),
+        TimeStep::Adaptive(f) => (0.0, f),
+    };
+    // the depth-free limits, and the coefficients of those that scale with the depth
+    let mut dt_static = factors.max_s;
+    let (mut open_coef, mut porous_coef) = (0.0f64, f64::INFINITY);
+    for l in static_limits(p, &scene.materials, &factors, 1.0) {
+        if l.name.starts_with("open water") {
+            open_coef = l.dt;
+        } else if l.name.starts_with("porous") {
+            porous_coef = porous_coef.min(l.dt);
+        } else {
+            dt_static = dt_static.min(l.dt);
+        }
+    }
+    if !porous_coef.is_finite() {
+        porous_coef = 0.0;
+    }
+    params::Params {
+        domain_min: [p.domain_min[0] as f32, p.domain_min[1] as f32],
+        domain_max: [p.domain_max[0] as f32, p.domain_max[1] as f32],
+        gravity: [p.gravity[0] as f32, p.gravity[1] as f32],
+        grid_origin: [grid.origin[0] as f32, grid.origin[1] as f32],
+        cell: grid.cell as f32,
+        nx: grid.nx as u32,
+        ny: grid.ny as u32,
+        ncells: grid.cells() as u32,
+        h_factor: p.h_factor as f32,
+        dx: p.dx as f32,
+        h_max: p.h_max as f32,
+        g_abs: p.g_abs as f32,
+        rho_f: p.rho_fresh as f32,
+        rho_s: p.rho_salt as f32,
+        mu_f: p.mu_fresh as f32,
+        mu_s: p.mu_salt as f32,
+        walls: [wall(p.walls[0]), wall(p.walls[1]), wall(p.walls[2]), wall(p.walls[3])],
+        wall_spacing: p.wall_spacing as f32,
+        r_c: p.r_c as f32,
+        lj_floor: p.lj_floor as f32,
+        sweeps: p.sweeps,
+        drag_semi: (p.drag == Drag::SemiImplicit) as u32,
+        fs_mode: match p.free_surface {
+            FreeSurface::ThresholdFree => 0,
+            FreeSurface::Threshold(_) => 1,
+        },
+        fs_threshold: match p.free_surface {
+            FreeSurface::Threshold(t) => t as f32,
+            FreeSurface::ThresholdFree => 0.0,
+        },
+        n_media: scene.materials.media.len() as u32,
+        open_g_full_h2: scene.materials.open_g_full_h2 as f32,
+        n_zones: scene.zones.len() as u32,
+        n_deletions: scene.case.deletions.len() as u32,
+        capacity: capacity as u32,
+        dt_fixed,
+        cfl: factors.cfl as f32,
+        dt_static: dt_static as f32,
+        open_coef: open_coef as f32,
+        porous_coef: porous_coef as f32,
+        water_depth0: p.water_depth as f32,
+        vol_unit: vol_unit as f32,
+        speed_limit: (10.0 * (p.g_abs * p.water_depth).sqrt()) as f32,
+    }
+}
+
+impl GpuSim {
+    /// Uploads a scene. `end_time` sizes the inflow pool (the particles inflow zones can
+    /// add by then).
+    pub fn new(ctx: GpuContext, scene: Scene, end_time: f64) -> Result<GpuSim> {
+        if scene.zones.len() > state::MAX_ZONES {
+            return Err(Error::Invalid {
+                field: "inflows".into(),
+                reason: format!("the GPU path takes at most {} inflow zones", state::MAX_ZONES),
+            });
+        }
+        let device = &ctx.device;
+        let p = &scene.params;
+        let grid = Grid::new(p.domain_min, p.domain_max, 2.0 * p.h_max * CELL_MARGIN);
+        let n = scene.particles.len();
+        let span = (end_time - scene.time).max(0.0);
+        let extra: f64 = scene
+            .zones
+            .iter()
+            .map(|z| z.rate * span / z.vp * 1.05 + (z.cols * z.rows) as f64 + 16.0)
+            .sum();
+        let capacity = n + extra.ceil() as usize + 64;
+        let limits = device.limits();
+        let bytes = (capacity * std::mem::size_of::<Particle>()) as u64;
+        if bytes > limits.max_storage_buffer_binding_size as u64 || bytes > limits.max_buffer_size {
+            return Err(Error::Gpu(format!(
+                "{capacity} particles need {} MiB per particle buffer, above this adapter's {} MiB per binding",
+                bytes >> 20,
+                limits.max_storage_buffer_binding_size >> 20
+            )));
+        }
+        if grid.cells() + 2 > 16_000_000 {
+            return Err(Error::Gpu(format!("{} grid cells exceed the prefix sum's 16 million", grid.cells())));
+        }
+        let vol_unit = p.dx * p.dx / (1u64 << 20) as f64;
+        let gp = gpu_params(&scene, &grid, capacity, vol_unit);
+        let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC;
+        let mk = |label: &str, size: usize| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(256) as u64,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        let init = |label: &str, data: &[u8]| {
+            let mut bytes = data.to_vec();
+            // at least one element of any struct, for empty tables
+            bytes.resize(bytes.len().max(256), 0);
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: &bytes,
+                usage,
+            })
+        };
+        let mut host: Vec<Particle> = (0..n).map(|i| to_gpu(&scene, i)).collect();
+        host.resize(capacity, Particle { kind: DEAD, ..Default::default() });
+        let pa = init("particles a", bytemuck::cast_slice(&host));
+        let pb = init("particles b", bytemuck::cast_slice(&host));
+        let work = mk("work", capacity * std::mem::size_of::<Work>());
+        let p_next = mk("p_next", capacity * 4);
+        let cell_count = mk("cell_count", (grid.cells() + 2) * 4);
+        let cell_start = mk("cell_start", (grid.cells() + 2) * 4);
+        let keyrank = mk("keyrank", capacity * 8);
+        let mut words = vec![0u32; state::WORDS];
+        words[state::N_TOTAL] = n as u32;
+        words[state::NEXT_ID] = scene.next_id;
+        let state_buf = init("state", bytemuck::cast_slice(&words));
+        // media, polygon vertices and ramp edges
+        let mut media = Vec::new();
+        let mut verts: Vec<[f32; 2]> = Vec::new();
+        let mut edges: Vec<[f32; 4]> = Vec::new();
+        for m in &scene.materials.media {
+            media.push(Medium {
+                bbox: [m.bbox[0] as f32, m.bbox[1] as f32, m.bbox[2] as f32, m.bbox[3] as f32],
+                eps: m.eps as f32,
+                invk: m.inv_kappa as f32,
+                ramp_width: m.ramp_width as f32,
+                g_full_h2: m.g_full_h2 as f32,
+                vert_start: verts.len() as u32,
+                vert_count: m.polygon.len() as u32,
+                edge_start: edges.len() as u32,
+                edge_count: m.ramp_edges.len() as u32,
+            });
+            verts.extend(m.polygon.iter().map(|v| [v[0] as f32, v[1] as f32]));
+            edges.extend(m.ramp_edges.iter().map(|e| [e[0][0] as f32, e[0][1] as f32, e[1][0] as f32, e[1][1] as f32]));
+        }
+        let zones: Vec<Zone> = scene
+            .zones
+            .iter()
+            .map(|z| Zone {
+                a: [z.a[0] as f32, z.a[1] as f32],
+                n: [z.n[0] as f32, z.n[1] as f32],
+                v: [z.v[0] as f32, z.v[1] as f32],
+                thickness: z.thickness as f32,
+                salinity: z.salinity as f32,
+                rho: z.rho as f32,
+                vp: z.vp as f32,
+                p_mode: match z.pressure {
+                    InflowPressure::Hydrostatic { .. } => 0,
+                    InflowPressure::Fixed { .. } => 1,
+                },
+                p_value: match z.pressure {
+                    InflowPressure::Hydrostatic { level_m } => level_m as f32,
+                    InflowPressure::Fixed { pa } => pa as f32,
+                },
+            })
+            .collect();
+        let dels: Vec<Deletion> = scene
+            .case
+            .deletions
+            .iter()
+            .map(|d| Deletion {
+                x0: d.x_range_m[0] as f32,
+                x1: d.x_range_m[1] as f32,
+                above: d.above_y_m as f32,
+                pad: 0.0,
+            })
+            .collect();
+        let media_buf = init("media", bytemuck::cast_slice(&media));
+        let verts_buf = init("verts", bytemuck::cast_slice(&verts));
+        let edges_buf = init("ramp edges", bytemuck::cast_slice(&edges));
+        let zones_buf = init("zones", bytemuck::cast_slice(&zones));
+        let dels_buf = init("deletions", bytemuck::cast_slice(&dels));
+        let args = mk("args", 16);
+        let indirect = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("indirect"),
+            size: 16,
+            usage: wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("params"),
+            contents: bytemuck::bytes_of(&gp),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let bgl = layout(device);
+        let pipes = Pipelines::new(device, &bgl);
+        let make_bg = |s: &wgpu::Buffer, d: &wgpu::Buffer| {
+            let bufs: [&wgpu::Buffer; BINDINGS as usize] = [
+                &uniform, s, d, &work, &p_next, &cell_count, &cell_start, &keyrank, &state_buf, &media_buf, &verts_buf, &edges_buf, &zones_buf,
+                &dels_buf, &args,
+            ];
+            let entries: Vec<wgpu::BindGroupEntry> = bufs
+                .iter()
+                .enumerate()
+                .map(|(k, b)| wgpu::BindGroupEntry {
+                    binding: k as u32,
+                    resource: b.as_entire_binding(),
+                })
+                .collect();
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("eisph step"),
+                layout: &bgl,
+                entries: &entries,
+            })
+        };
+        let bind = [make_bg(&pa, &pb), make_bg(&pb, &pa)];
+        let scan = Scan::new(&ctx, grid.cells() + 2);
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("staging"),
+            size: (capacity * std::mem::size_of::<Particle>()).max(state::WORDS * 4) as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let time0 = scene.time;
+        let steps0 = scene.step;
+        Ok(GpuSim {
+            pipes,
+            scan,
+            bind,
+            particles: [pa, pb],
+            work,
+            state: state_buf,
+            cell_count,
+            cell_start,
+            args,
+            indirect,
+            staging,
+            ncells: grid.cells(),
+            capacity,
+            sweeps: p.sweeps,
+            vol_unit,
+            recorded: 0,
+            scene,
+            synced: true,
+            time0,
+            steps0,
+            last_dt: 0.0,
+            ctx,
+        })
+    }
+
+    pub fn adapter(&self) -> String {
+        self.ctx.describe()
+    }
+
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// The buffer that holds the current particles.
+    fn current(&self) -> &wgpu::Buffer {
+        // step k (0-based) scatters from particles[k % 2] into particles[(k + 1) % 2]
+        &self.particles[(self.recorded % 2) as usize]
+    }
+
+    fn dispatch_fixed(pass: &mut wgpu::ComputePass, pipe: &wgpu::ComputePipeline, n: usize) {
+        pass.set_pipeline(pipe);
+        let (x, y) = groups_2d(n);
+        pass.dispatch_workgroups(x, y, 1);
+    }
+
+    fn single(pass: &mut wgpu::ComputePass, pipe: &wgpu::ComputePipeline) {
+        pass.set_pipeline(pipe);
+        pass.dispatch_workgroups(1, 1, 1);
+    }
+
+    fn indirect(&self, pass: &mut wgpu::ComputePass, pipe: &wgpu::ComputePipeline) {
+        pass.set_pipeline(pipe);
+        pass.dispatch_workgroups_indirect(&self.indirect, 0);
+    }
+
+    /// Records one step (or its first stages) into the encoder.
+    fn record_step(&mut self, enc: &mut wgpu::CommandEncoder, upto: Stage) {
+        let bg = &self.bind[(self.recorded % 2) as usize];
+        let p = &self.pipes;
+        fn begin<'e>(enc: &'e mut wgpu::CommandEncoder, bg: &wgpu::BindGroup, label: &'static str) -> wgpu::ComputePass<'e> {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some(label),
+                timestamp_writes: None,
+            });
+            pass.set_bind_group(0, bg, &[]);
+            pass
+        }
+        {
+            let mut pass = begin(enc, bg, "args");
+            Self::single(&mut pass, &p.args_total);
+        }
+        enc.copy_buffer_to_buffer(&self.args, 0, &self.indirect, 0, 12);
+        {
+            let mut pass = begin(enc, bg, "reduce and count");
+            Self::single(&mut pass, &p.reduce_clear);
+            self.indirect(&mut pass, &p.reduce);
+            Self::single(&mut pass, &p.step_begin);
+            Self::dispatch_fixed(&mut pass, &p.grid_clear, self.ncells + 2);
+            self.indirect(&mut pass, &p.grid_count);
+        }
+        self.scan.record(enc, &self.cell_count, &self.cell_start);
+        {
+            let mut pass = begin(enc, bg, "scatter");
+            self.indirect(&mut pass, &p.grid_scatter);
+            Self::single(&mut pass, &p.args_live);
+        }
+        enc.copy_buffer_to_buffer(&self.args, 0, &self.indirect, 0, 12);
+        {
+            let mut pass = begin(enc, bg, "physics");
+            if upto >= Stage::Predictor {
+                self.indirect(&mut pass, &p.predictor);
+            }
+            if upto >= Stage::Divergence {
+                self.indirect(&mut pass, &p.divergence);
+            }
+            if upto >= Stage::Pressure {
+                for _ in 0..self.sweeps {
+                    self.indirect(&mut pass, &p.sweep);
+                    self.indirect(&mut pass, &p.commit);
+                }
+            }
+            if upto >= Stage::Correct {
+                self.indirect(&mut pass, &p.gradient);
+                self.indirect(&mut pass, &p.advance);
+            }
+            if upto >= Stage::Full {
+                self.indirect(&mut pass, &p.boundary);
+                Self::single(&mut pass, &p.step_end);
+            }
+        }
+        self.recorded += 1;
+        self.synced = false;
+    }
+
+    fn write_words(&self, at: usize, words: &[u32]) {
+        self.ctx.queue.write_buffer(&self.state, (at * 4) as u64, bytemuck::cast_slice(words));
+    }
+
+    fn read(&self, buf: &wgpu::Buffer, bytes: usize) -> Result<Vec<u8>> {
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(buf, 0, &self.staging, 0, bytes as u64);
+        self.ctx.queue.submit(Some(enc.finish()));
+        let slice = self.staging.slice(..bytes as u64);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.ctx
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))?;
+        rx.recv()
+            .map_err(|_| Error::Gpu("the read-back was dropped".into()))?
+            .map_err(|e| Error::Gpu(format!("mapping the read-back: {e}")))?;
+        let out = {
+            let view = slice.get_mapped_range().map_err(|e| Error::Gpu(format!("mapped range: {e}")))?;
+            view.to_vec()
+        };
+        self.staging.unmap();
+        Ok(out)
+    }
+
+    fn read_state(&self) -> Result<Vec<u32>> {
+        Ok(bytemuck::cast_slice(&self.read(&self.state, state::WORDS * 4)?).to_vec())
+    }
+
+    /// Reads the current particles (all slots in use, dead ones included).
+    pub fn read_particles(&self) -> Result<Vec<Particle>> {
+        let st = self.read_state()?;
+        let n = (st[state::N_TOTAL] as usize).min(self.capacity);
+        let bytes = self.read(self.current(), n * std::mem::size_of::<Particle>())?;
+        Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+
+    /// Reads the per-particle work arrays (for the stage comparison).
+    pub fn read_work(&self) -> Result<Vec<Work>> {
+        let st = self.read_state()?;
+        let n = (st[state::N_LIVE] as usize).min(self.capacity);
+        let bytes = self.read(&self.work, n * std::mem::size_of::<Work>())?;
+        Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+
+    /// Reads the cell starts of the last sort.
+    pub fn read_cell_start(&self) -> Result<Vec<u32>> {
+        let bytes = self.read(&self.cell_start, (self.ncells + 2) * 4)?;
+        Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+
+    fn check_state(&self, st: &[u32]) -> Result<()> {
+        if st[state::OVERFLOW] != 0 {
+            return Err(Error::Gpu(format!(
+                "the inflow pool of {} particles is full; the run added more inflow than its end time allows for",
+                self.capacity
+            )));
+        }
+        if st[state::UNSTABLE] != 0 {
+            return Err(Error::Unstable {
+                time: self.time0 + f32::from_bits(st[state::TIME]) as f64,
+                step: self.steps0 + st[state::STEPS] as u64,
+                reason: format!("particle {} has a non-finite state or moves faster than 10 sqrt(g H)", st[state::UNSTABLE_ID]),
+            });
+        }
+        Ok(())
+    }
+
+    /// Starts a batch: the GPU clock restarts at 0 with the given target.
+    fn start_batch(&mut self, target: f64) {
+        let rel = if target.is_finite() { (target - self.time0) as f32 } else { f32::MAX };
+        self.write_words(state::STEPS, &[0, 0, 0f32.to_bits(), 0, rel.to_bits()]);
+    }
+
+    /// Ends a batch: folds the GPU clock into the f64 time.
+    fn end_batch(&mut self, st: &[u32]) {
+        self.time0 += f32::from_bits(st[state::TIME]) as f64;
+        self.steps0 += st[state::STEPS] as u64;
+        self.last_dt = f32::from_bits(st[state::DT_NATURAL]) as f64;
+    }
+
+    /// Runs exactly `n` steps (no target time), in one submission.
+    pub fn step_n(&mut self, n: u64) -> Result<()> {
+        self.start_batch(f64::INFINITY);
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        for _ in 0..n {
+            self.record_step(&mut enc, Stage::Full);
+        }
+        self.ctx.queue.submit(Some(enc.finish()));
+        let st = self.read_state()?;
+        self.end_batch(&st);
+        self.check_state(&st)
+    }
+
+    /// Runs one step up to a stage (for comparisons); the clock does not advance unless
+    /// the stage is Full.
+    pub fn partial_step(&mut self, upto: Stage) -> Result<()> {
+        self.start_batch(f64::INFINITY);
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        self.record_step(&mut enc, upto);
+        self.ctx.queue.submit(Some(enc.finish()));
+        let st = self.read_state()?;
+        self.end_batch(&st);
+        self.check_state(&st)
+    }
+
+    /// Brings the host scene up to date with the GPU.
+    pub fn sync(&mut self) -> Result<()> {
+        if self.synced {
+            return Ok(());
+        }
+        let st = self.read_state()?;
+        let parts = self.read_particles()?;
+        let s = &mut self.scene;
+        let mut np = crate::scene::Particles::default();
+        for q in parts.iter().filter(|q| q.kind != DEAD) {
+            np.push(
+                q.pos[0] as f64,
+                q.pos[1] as f64,
+                [q.vel[0] as f64, q.vel[1] as f64],
+                q.p as f64,
+                q.c as f64,
+                q.rho as f64,
+                q.vp as f64,
+                q.kind,
+                q.zone,
+                q.id,
+            );
+            let k = np.len() - 1;
+            np.m[k] = q.m as f64;
+            np.eps[k] = q.eps as f64;
+            np.inv_kappa[k] = q.invk as f64;
+            np.h[k] = q.h as f64;
+        }
+        s.particles = np;
+        s.time = self.time0;
+        s.step = self.steps0;
+        s.last_dt = self.last_dt;
+        s.next_id = st[state::NEXT_ID];
+        s.converted_count = 0;
+        s.inflow_volume = 0.0;
+        for (z, zone) in s.zones.iter().enumerate() {
+            let c = st[state::ZONE0 + z] as u64;
+            s.converted_count += c;
+            s.inflow_volume += c as f64 * zone.vp;
+        }
+        s.deleted_count = st[state::DEL_COUNT] as u64;
+        s.deleted_volume = ((st[state::DEL_HI] as u64) << 32 | st[state::DEL_LO] as u64) as f64 * self.vol_unit;
+        self.synced = true;
+        Ok(())
+    }
+}
+
+impl crate::run::Backend for GpuSim {
+    fn name(&self) -> String {
+        format!("gpu ({})", self.ctx.describe())
+    }
+
+    fn step(&mut self, max_dt: f64) -> Result<f64> {
+        let target = if max_dt.is_finite() { self.time0 + max_dt } else { f64::INFINITY };
+        self.start_batch(target);
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        self.record_step(&mut enc, Stage::Full);
+        self.ctx.queue.submit(Some(enc.finish()));
+        let st = self.read_state()?;
+        self.end_batch(&st);
+        self.check_state(&st)?;
+        Ok(f32::from_bits(st[state::DT]) as f64)
+    }
+
+    fn advance(&mut self, until: f64, max_steps: u64) -> Result<u64> {
+        let mut taken = 0u64;
+        while taken < max_steps && self.time0 < until - 1e-9 * until.abs().max(1.0) {
+            // batch size from the last step; the GPU stops by itself at the target
+            let guess = match self.scene.params.dt {
+                TimeStep::FixedS(dt) => ((until - self.time0) / dt).ceil() as u64 + 1,
+                TimeStep::Adaptive(_) if self.last_dt > 0.0 => ((until - self.time0) / self.last_dt).ceil() as u64 + 2,
+                TimeStep::Adaptive(_) => 4,
+            };
+            let batch = guess.clamp(1, 500).min(max_steps - taken);
+            self.start_batch(until);
+            let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+            for _ in 0..batch {
+                self.record_step(&mut enc, Stage::Full);
+            }
+            self.ctx.queue.submit(Some(enc.finish()));
+            let st = self.read_state()?;
+            let n = st[state::STEPS] as u64;
+            self.end_batch(&st);
+            self.check_state(&st)?;
+            taken += n;
+            if n == 0 {
+                break;
+            }
+        }
+        Ok(taken)
+    }
+
+    fn time(&self) -> f64 {
+        self.time0
+    }
+
+    fn scene(&mut self) -> Result<&Scene> {
+        self.sync()?;
+        Ok(&self.scene)
+    }
+}

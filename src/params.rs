@@ -1,0 +1,151 @@
+//! `#[repr(C)]` Pod twins of the WGSL structs in `shaders/common.wgsl`. A test checks each
+//! one's size and field offsets against naga's layouter.
+
+use bytemuck::{Pod, Zeroable};
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, Default)]
+pub struct Params {
+    pub domain_min: [f32; 2],
+    pub domain_max: [f32; 2],
+    pub gravity: [f32; 2],
+    pub grid_origin: [f32; 2],
+    pub cell: f32,
+    pub nx: u32,
+    pub ny: u32,
+    pub ncells: u32,
+    pub h_factor: f32,
+    pub dx: f32,
+    pub h_max: f32,
+    pub g_abs: f32,
+    pub rho_f: f32,
+    pub rho_s: f32,
+    pub mu_f: f32,
+    pub mu_s: f32,
+    pub walls: [u32; 4],
+    pub wall_spacing: f32,
+    pub r_c: f32,
+    pub lj_floor: f32,
+    pub sweeps: u32,
+    pub drag_semi: u32,
+    pub fs_mode: u32,
+    pub fs_threshold: f32,
+    pub n_media: u32,
+    pub open_g_full_h2: f32,
+    pub n_zones: u32,
+    pub n_deletions: u32,
+    pub capacity: u32,
+    pub dt_fixed: f32,
+    pub cfl: f32,
+    pub dt_static: f32,
+    pub open_coef: f32,
+    pub porous_coef: f32,
+    pub water_depth0: f32,
+    pub vol_unit: f32,
+    pub speed_limit: f32,
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, Default, PartialEq)]
+pub struct Particle {
+    pub pos: [f32; 2],
+    pub vel: [f32; 2],
+    pub p: f32,
+    pub c: f32,
+    pub rho: f32,
+    pub m: f32,
+    pub vp: f32,
+    pub eps: f32,
+    pub invk: f32,
+    pub h: f32,
+    pub kind: u32,
+    pub zone: u32,
+    pub id: u32,
+    pub pad: u32,
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, Default)]
+pub struct Work {
+    pub xs: [f32; 2],
+    pub us: [f32; 2],
+    pub eps_s: f32,
+    pub invk_s: f32,
+    pub h_s: f32,
+    pub gfull_s: f32,
+    pub s: f32,
+    pub div: f32,
+    pub a_diag: f32,
+    pub ksum: f32,
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, Default)]
+pub struct Medium {
+    pub bbox: [f32; 4],
+    pub eps: f32,
+    pub invk: f32,
+    pub ramp_width: f32,
+    pub g_full_h2: f32,
+    pub vert_start: u32,
+    pub vert_count: u32,
+    pub edge_start: u32,
+    pub edge_count: u32,
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, Default)]
+pub struct Zone {
+    pub a: [f32; 2],
+    pub n: [f32; 2],
+    pub v: [f32; 2],
+    pub thickness: f32,
+    pub salinity: f32,
+    pub rho: f32,
+    pub vp: f32,
+    pub p_mode: u32,
+    pub p_value: f32,
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, Default)]
+pub struct Deletion {
+    pub x0: f32,
+    pub x1: f32,
+    pub above: f32,
+    pub pad: f32,
+}
+
+/// The prefix sum's per-level uniform (shaders/prefix_sum.wgsl), padded to the 256-byte
+/// dynamic-offset alignment.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, Default)]
+pub struct Level {
+    pub offset_in: u32,
+    pub n_in: u32,
+    pub offset_out: u32,
+    pub pad: u32,
+}
+
+/// Indices into the GPU state words (shaders/common.wgsl, S_*).
+pub mod state {
+    pub const N_TOTAL: usize = 0;
+    pub const N_LIVE: usize = 1;
+    pub const OVERFLOW: usize = 3;
+    pub const UMAX: usize = 4;
+    pub const DEL_LO: usize = 7;
+    pub const DEL_HI: usize = 8;
+    pub const DEL_COUNT: usize = 9;
+    pub const UNSTABLE: usize = 10;
+    pub const UNSTABLE_ID: usize = 11;
+    pub const STEPS: usize = 12;
+    pub const DONE: usize = 13;
+    pub const TIME: usize = 14;
+    pub const DT: usize = 15;
+    pub const TARGET: usize = 16;
+    pub const DT_NATURAL: usize = 17;
+    pub const NEXT_ID: usize = 18;
+    pub const ZONE0: usize = 32;
+    pub const WORDS: usize = 64;
+    pub const MAX_ZONES: usize = WORDS - ZONE0;
+}
