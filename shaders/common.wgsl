@@ -77,6 +77,10 @@ struct Work {
     div: f32,
     a_diag: f32,
     ksum: f32,
+    // sum over ghost pairs of a_ij rho_j g . (x_ghost - x_j), minus B_i (the constant
+    // part of the Jacobi update)
+    rhs: f32,
+    pad: f32,
 }
 
 // The predicted fields of a neighbour, read field by field: while a stage writes its own
@@ -146,6 +150,7 @@ const S_DT: u32 = 15u;
 const S_TARGET: u32 = 16u;
 const S_DT_NATURAL: u32 = 17u;
 const S_NEXT_ID: u32 = 18u;
+const S_NB_OVERFLOW: u32 = 19u;
 const S_ZONE0: u32 = 32u;
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -163,6 +168,15 @@ const S_ZONE0: u32 = 32u;
 @group(0) @binding(12) var<storage, read_write> zones: array<Zone>;
 @group(0) @binding(13) var<storage, read_write> deletions: array<Deletion>;
 @group(0) @binding(14) var<storage, read_write> args: array<u32>;
+// neighbour candidates per particle: j | image code << 28, NB slots each
+@group(0) @binding(15) var<storage, read_write> nbr: array<u32>;
+@group(0) @binding(16) var<storage, read_write> nbr_count: array<u32>;
+// the Laplacian coefficient a_ij = -A_ij of each neighbour slot (divergence), and the
+// pressure the Jacobi sweeps read
+@group(0) @binding(17) var<storage, read_write> coef: array<f32>;
+@group(0) @binding(18) var<storage, read_write> p_cur: array<f32>;
+
+const NB: u32 = 64u;
 
 fn pred(j: u32) -> Pred {
     return Pred(work[j].xs, work[j].us, work[j].s, work[j].eps_s, work[j].h_s);
@@ -278,6 +292,8 @@ struct Image {
     // wall position per axis (used where flipped)
     w: vec2<f32>,
     visc_sign: vec2<f32>,
+    // flip x | flip y << 1 | right wall << 2 | top wall << 3 (0: the particle itself)
+    code: u32,
 }
 
 struct Images {
@@ -301,50 +317,75 @@ fn sign_y(kind: u32) -> vec2<f32> {
 
 fn make_images(x: vec2<f32>, reach: f32) -> Images {
     var out: Images;
-    out.m[0] = Image(vec2<f32>(0.0, 0.0), vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 1.0));
+    out.m[0] = Image(vec2<f32>(0.0, 0.0), vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 1.0), 0u);
     var n = 1u;
     var xw: array<vec2<f32>, 2>;
     var xs: array<vec2<f32>, 2>;
+    var xc: array<u32, 2>;
     var nx = 0u;
     var yw: array<vec2<f32>, 2>;
     var ys: array<vec2<f32>, 2>;
+    var yc: array<u32, 2>;
     var ny = 0u;
     if (P.walls.x != 2u && x.x - P.domain_min.x < reach) {
         xw[nx] = vec2<f32>(P.domain_min.x, 0.0);
         xs[nx] = sign_x(P.walls.x);
+        xc[nx] = 1u;
         nx = nx + 1u;
     }
     if (P.walls.y != 2u && P.domain_max.x - x.x < reach) {
         xw[nx] = vec2<f32>(P.domain_max.x, 0.0);
         xs[nx] = sign_x(P.walls.y);
+        xc[nx] = 1u | 4u;
         nx = nx + 1u;
     }
     if (P.walls.z != 2u && x.y - P.domain_min.y < reach) {
         yw[ny] = vec2<f32>(0.0, P.domain_min.y);
         ys[ny] = sign_y(P.walls.z);
+        yc[ny] = 2u;
         ny = ny + 1u;
     }
     if (P.walls.w != 2u && P.domain_max.y - x.y < reach) {
         yw[ny] = vec2<f32>(0.0, P.domain_max.y);
         ys[ny] = sign_y(P.walls.w);
+        yc[ny] = 2u | 8u;
         ny = ny + 1u;
     }
     for (var a = 0u; a < nx; a = a + 1u) {
-        out.m[n] = Image(vec2<f32>(1.0, 0.0), xw[a], xs[a]);
+        out.m[n] = Image(vec2<f32>(1.0, 0.0), xw[a], xs[a], xc[a]);
         n = n + 1u;
     }
     for (var b = 0u; b < ny; b = b + 1u) {
-        out.m[n] = Image(vec2<f32>(0.0, 1.0), yw[b], ys[b]);
+        out.m[n] = Image(vec2<f32>(0.0, 1.0), yw[b], ys[b], yc[b]);
         n = n + 1u;
     }
     for (var a = 0u; a < nx; a = a + 1u) {
         for (var b = 0u; b < ny; b = b + 1u) {
-            out.m[n] = Image(vec2<f32>(1.0, 1.0), vec2<f32>(xw[a].x, yw[b].y), xs[a] * ys[b]);
+            out.m[n] = Image(vec2<f32>(1.0, 1.0), vec2<f32>(xw[a].x, yw[b].y), xs[a] * ys[b], xc[a] | yc[b]);
             n = n + 1u;
         }
     }
     out.n = n;
     return out;
+}
+
+// The image a neighbour-list entry names (see make_images for the code).
+fn image_of(code: u32) -> Image {
+    var im: Image;
+    im.code = code;
+    im.flip = vec2<f32>(f32(code & 1u), f32((code >> 1u) & 1u));
+    let right = (code & 4u) != 0u;
+    let top = (code & 8u) != 0u;
+    im.w = vec2<f32>(select(P.domain_min.x, P.domain_max.x, right), select(P.domain_min.y, P.domain_max.y, top));
+    var sg = vec2<f32>(1.0, 1.0);
+    if ((code & 1u) != 0u) {
+        sg = sg * sign_x(select(P.walls.x, P.walls.y, right));
+    }
+    if ((code & 2u) != 0u) {
+        sg = sg * sign_y(select(P.walls.z, P.walls.w, top));
+    }
+    im.visc_sign = sg;
+    return im;
 }
 
 fn is_identity(im: Image) -> bool {
@@ -372,30 +413,6 @@ fn cell_coords(x: vec2<f32>) -> vec2<u32> {
         cy = min(c.y, f32(P.ny - 1u));
     }
     return vec2<u32>(u32(cx), u32(cy));
-}
-
-// The 3 contiguous index ranges (one per cell row) of the 3x3 block around q.
-struct Block {
-    lo: array<u32, 3>,
-    hi: array<u32, 3>,
-    rows: u32,
-}
-
-fn block(q: vec2<f32>) -> Block {
-    var b: Block;
-    let c = cell_coords(q);
-    let x0 = select(c.x - 1u, 0u, c.x == 0u);
-    let x1 = min(c.x + 1u, P.nx - 1u);
-    let y0 = select(c.y - 1u, 0u, c.y == 0u);
-    let y1 = min(c.y + 1u, P.ny - 1u);
-    var k = 0u;
-    for (var row = y0; row <= y1; row = row + 1u) {
-        b.lo[k] = cell_start[row * P.nx + x0];
-        b.hi[k] = cell_start[row * P.nx + x1 + 1u];
-        k = k + 1u;
-    }
-    b.rows = k;
-    return b;
 }
 
 // ---- Lennard-Jones wall force (eq 14) ----

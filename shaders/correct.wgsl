@@ -16,42 +16,36 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
     let dt = dt_now();
     let pri = pi.p / (pi.rho * pi.rho);
     var grad = vec2<f32>(0.0, 0.0);
-    let imgs = make_images(wi.xs, wi.h_s + P.h_max);
-    for (var k = 0u; k < imgs.n; k = k + 1u) {
-        let im = imgs.m[k];
-        let ident = is_identity(im);
-        let b = block(img_point(im, wi.xs));
-        for (var row = 0u; row < b.rows; row = row + 1u) {
-            for (var j = b.lo[row]; j < b.hi[row]; j = j + 1u) {
-                if (ident && j == i) {
-                    continue;
-                }
-                let pj = dst[j];
-                let wj = pred(j);
-                var xj = wj.xs;
-                var g_off = 0.0;
-                if (!ident) {
-                    let fall = dt * dt * wj.s * P.gravity;
-                    let base = wj.xs - fall;
-                    let m = img_point(im, base);
-                    xj = m + fall;
-                    g_off = dot(P.gravity, m - base);
-                }
-                let d = wi.xs - xj;
-                let hij = 0.5 * (wi.h_s + wj.h_s);
-                let r2 = dot(d, d);
-                if (r2 >= 4.0 * hij * hij) {
-                    continue;
-                }
-                let r = sqrt(r2);
-                if (r < 1e-9 * hij) {
-                    continue;
-                }
-                let p_j = pj.p + pj.rho * g_off;
-                let c = pj.m / wj.eps_s * (pri + p_j / (pj.rho * pj.rho)) * dw_dr(r, hij) / r;
-                grad = grad + c * d;
-            }
+    let cnt = nbr_count[i];
+    for (var sl = 0u; sl < cnt; sl = sl + 1u) {
+        let e = nbr[i * NB + sl];
+        let j = e & 0x0fffffffu;
+        let code = e >> 28u;
+        let wj = pred(j);
+        var xj = wj.xs;
+        var g_off = 0.0;
+        if (code != 0u) {
+            let im = image_of(code);
+            let fall = dt * dt * wj.s * P.gravity;
+            let base = wj.xs - fall;
+            let m = img_point(im, base);
+            xj = m + fall;
+            g_off = dot(P.gravity, m - base);
         }
+        let d = wi.xs - xj;
+        let hij = 0.5 * (wi.h_s + wj.h_s);
+        let r2 = dot(d, d);
+        if (r2 >= 4.0 * hij * hij) {
+            continue;
+        }
+        let r = sqrt(r2);
+        if (r < 1e-9 * hij) {
+            continue;
+        }
+        let rho_j = dst[j].rho;
+        let p_j = dst[j].p + rho_j * g_off;
+        let c = dst[j].m / wj.eps_s * (pri + p_j / (rho_j * rho_j)) * dw_dr(r, hij) / r;
+        grad = grad + c * d;
     }
     // the new velocity goes to work.div and work.a_diag, which no stage reads after the
     // pressure sweeps (field stores only: the neighbours read the predicted fields)

@@ -10,6 +10,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     }
     let pi = dst[i];
     let wi = work[i];
+    p_cur[i] = pi.p;
     if (pi.kind != FLUID) {
         return;
     }
@@ -17,47 +18,49 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     var div = 0.0;
     var a = 0.0;
     var g = 0.0;
+    var rhs = 0.0;
     var ksum = pi.m / (wi.eps_s * pi.rho) * kw(0.0, wi.h_s);
     let sei = wi.s * wi.eps_s;
-    let imgs = make_images(wi.xs, wi.h_s + P.h_max);
-    for (var k = 0u; k < imgs.n; k = k + 1u) {
-        let im = imgs.m[k];
-        let ident = is_identity(im);
-        let b = block(img_point(im, wi.xs));
-        for (var row = 0u; row < b.rows; row = row + 1u) {
-            for (var j = b.lo[row]; j < b.hi[row]; j = j + 1u) {
-                if (ident && j == i) {
-                    continue;
-                }
-                let pj = dst[j];
-                let wj = pred(j);
-                var xj = wj.xs;
-                var uj = wj.us;
-                if (!ident) {
-                    let fall = dt * dt * wj.s * P.gravity;
-                    xj = img_point(im, wj.xs - fall) + fall;
-                    let inc = dt * wj.s * wj.eps_s * P.gravity;
-                    uj = img_vel_free(im, wj.us - inc) + inc;
-                }
-                let d = wi.xs - xj;
-                let hij = 0.5 * (wi.h_s + wj.h_s);
-                let r2 = dot(d, d);
-                if (r2 >= 4.0 * hij * hij) {
-                    continue;
-                }
-                let r = sqrt(r2);
-                if (r < 1e-9 * hij) {
-                    continue;
-                }
-                let vj = pj.m / (wj.eps_s * pj.rho);
-                let dwdr = dw_dr(r, hij);
-                div = div + vj * dot(uj - wi.us, d) * dwdr / r;
-                let geo = -vj * r * dwdr / (r2 + 1e-6 * hij * hij);
-                g = g + geo;
-                a = a + (sei + wj.s * wj.eps_s) / pi.rho * geo;
-                ksum = ksum + vj * kw(r, hij);
-            }
+    let cnt = nbr_count[i];
+    for (var sl = 0u; sl < cnt; sl = sl + 1u) {
+        let e = nbr[i * NB + sl];
+        let j = e & 0x0fffffffu;
+        let code = e >> 28u;
+        let wj = pred(j);
+        var xj = wj.xs;
+        var uj = wj.us;
+        var g_off = 0.0;
+        if (code != 0u) {
+            let im = image_of(code);
+            let fall = dt * dt * wj.s * P.gravity;
+            let base = wj.xs - fall;
+            let m = img_point(im, base);
+            xj = m + fall;
+            g_off = dot(P.gravity, m - base);
+            let inc = dt * wj.s * wj.eps_s * P.gravity;
+            uj = img_vel_free(im, wj.us - inc) + inc;
         }
+        let d = wi.xs - xj;
+        let hij = 0.5 * (wi.h_s + wj.h_s);
+        let r2 = dot(d, d);
+        coef[i * NB + sl] = 0.0;
+        if (r2 >= 4.0 * hij * hij) {
+            continue;
+        }
+        let r = sqrt(r2);
+        if (r < 1e-9 * hij) {
+            continue;
+        }
+        let vj = dst[j].m / (wj.eps_s * dst[j].rho);
+        let dwdr = dw_dr(r, hij);
+        div = div + vj * dot(uj - wi.us, d) * dwdr / r;
+        let geo = -vj * r * dwdr / (r2 + 1e-6 * hij * hij);
+        g = g + geo;
+        let aij = (sei + wj.s * wj.eps_s) / pi.rho * geo;
+        a = a + aij;
+        coef[i * NB + sl] = aij;
+        rhs = rhs + aij * dst[j].rho * g_off;
+        ksum = ksum + vj * kw(r, hij);
     }
     if (P.fs_mode == 0u) {
         let g_full = wi.gfull_s / (wi.h_s * wi.h_s);
@@ -67,4 +70,5 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     work[i].div = div;
     work[i].a_diag = a;
     work[i].ksum = ksum;
+    work[i].rhs = rhs - div / dt;
 }

@@ -16,35 +16,33 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let v_l = max(umax * umax, P.lj_floor);
         let mu_i = viscosity(pi.c);
         var visc = vec2<f32>(0.0, 0.0);
-        let imgs = make_images(pi.pos, pi.h + P.h_max);
-        for (var k = 0u; k < imgs.n; k = k + 1u) {
-            let im = imgs.m[k];
-            let ident = is_identity(im);
-            let b = block(img_point(im, pi.pos));
-            for (var row = 0u; row < b.rows; row = row + 1u) {
-                for (var j = b.lo[row]; j < b.hi[row]; j = j + 1u) {
-                    if (ident && j == i) {
-                        continue;
-                    }
-                    let pj = dst[j];
-                    let d = pi.pos - img_point(im, pj.pos);
-                    let hij = 0.5 * (pi.h + pj.h);
-                    let r2 = dot(d, d);
-                    if (r2 >= 4.0 * hij * hij) {
-                        continue;
-                    }
-                    let r = sqrt(r2);
-                    if (r < 1e-9 * hij) {
-                        continue;
-                    }
-                    let mu_j = viscosity(pj.c);
-                    let eta2 = 1e-6 * hij * hij;
-                    let rs = pi.rho + pj.rho;
-                    let coef = 4.0 * pj.m * (mu_i + mu_j) * r * dw_dr(r, hij) / (pj.eps * rs * rs * (r2 + eta2));
-                    let uj = im.visc_sign * pj.vel;
-                    visc = visc + coef * (pi.vel - uj);
-                }
+        let cnt = nbr_count[i];
+        for (var sl = 0u; sl < cnt; sl = sl + 1u) {
+            let e = nbr[i * NB + sl];
+            let j = e & 0x0fffffffu;
+            let code = e >> 28u;
+            var xj = dst[j].pos;
+            var uj = dst[j].vel;
+            if (code != 0u) {
+                let im = image_of(code);
+                xj = img_point(im, xj);
+                uj = im.visc_sign * uj;
             }
+            let d = pi.pos - xj;
+            let hij = 0.5 * (pi.h + dst[j].h);
+            let r2 = dot(d, d);
+            if (r2 >= 4.0 * hij * hij) {
+                continue;
+            }
+            let r = sqrt(r2);
+            if (r < 1e-9 * hij) {
+                continue;
+            }
+            let mu_j = viscosity(dst[j].c);
+            let eta2 = 1e-6 * hij * hij;
+            let rs = pi.rho + dst[j].rho;
+            let coef = 4.0 * dst[j].m * (mu_i + mu_j) * r * dw_dr(r, hij) / (dst[j].eps * rs * rs * (r2 + eta2));
+            visc = visc + coef * (pi.vel - uj);
         }
         let eps = pi.eps;
         let a_wall = lennard_jones(pi.pos, v_l);

@@ -6,6 +6,7 @@
 // as the GPU kernels index it by invocation; loops over that index read clearer than zips.
 #![allow(clippy::needless_range_loop)]
 
+pub mod bench;
 pub mod case;
 pub mod cpu;
 pub mod diagnostics;

@@ -16,6 +16,12 @@ struct Cli {
     cmd: Cmd,
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum BackendChoice {
+    Gpu,
+    Cpu,
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Run a scene and write diagnostics.csv, VTK particle files and PNG pictures.
@@ -37,6 +43,27 @@ enum Cmd {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// gpu (the default when an adapter is found; falls back to cpu with a message) or cpu.
+        #[arg(long, value_enum)]
+        backend: Option<BackendChoice>,
+    },
+    /// Measure particle-steps per second of both paths on one scene at several resolutions.
+    Bench {
+        /// The scene (default: cases/bench_porous_box.json).
+        #[arg(long)]
+        case: Option<PathBuf>,
+        /// Spacings (m) to run, finest last (default: four from about 2 000 to 200 000 particles).
+        #[arg(long, value_delimiter = ',')]
+        dx: Vec<f64>,
+        /// Steps per measurement.
+        #[arg(long, default_value_t = 20)]
+        steps: u64,
+        /// Largest particle count at which the CPU path is timed too.
+        #[arg(long, default_value_t = 250_000)]
+        cpu_max: usize,
+        /// CSV output file.
+        #[arg(long, default_value = "bench.csv")]
+        csv: PathBuf,
     },
     /// Check a case file (schema, physical ranges, geometry, memory) without running it.
     Validate {
@@ -84,6 +111,7 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
             dx,
             force,
             quiet,
+            backend,
         } => {
             let (c, scene) = prepare(
                 &case,
@@ -93,7 +121,23 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                 },
             )?;
             let n = scene.particles.len();
-            let mut backend: Box<dyn Backend> = Box::new(eisph::cpu::CpuSim::new(scene));
+            let mut backend: Box<dyn Backend> = match backend {
+                Some(BackendChoice::Cpu) => Box::new(eisph::cpu::CpuSim::new(scene)),
+                Some(BackendChoice::Gpu) => {
+                    let ctx = eisph::gpu::GpuContext::new()?;
+                    Box::new(eisph::gpu::GpuSim::new(ctx, scene, c.run.end_time_s)?)
+                }
+                None => match eisph::gpu::GpuContext::new() {
+                    Ok(ctx) => Box::new(eisph::gpu::GpuSim::new(ctx, scene, c.run.end_time_s)?),
+                    Err(e) => {
+                        eprintln!(
+                            "{e}; running on the CPU path instead (install mesa-vulkan-drivers \
+                             for lavapipe, or pass --backend cpu to skip the search)"
+                        );
+                        Box::new(eisph::cpu::CpuSim::new(scene))
+                    }
+                },
+            };
             eprintln!(
                 "{}: {} particles on the {} backend",
                 c.name,
@@ -136,6 +180,16 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                 s.dir.display()
             );
             Ok(())
+        }
+        Cmd::Bench {
+            case,
+            dx,
+            steps,
+            cpu_max,
+            csv,
+        } => {
+            let case = case.unwrap_or_else(|| PathBuf::from("cases/bench_porous_box.json"));
+            eisph::bench::run(&case, &dx, steps, cpu_max, &csv)
         }
     }
 }

@@ -77,6 +77,8 @@ pub struct Work {
     pub div: f32,
     pub a_diag: f32,
     pub ksum: f32,
+    pub rhs: f32,
+    pub pad: f32,
 }
 
 #[repr(C)]
@@ -145,6 +147,7 @@ pub mod state {
     pub const TARGET: usize = 16;
     pub const DT_NATURAL: usize = 17;
     pub const NEXT_ID: usize = 18;
+    pub const NB_OVERFLOW: usize = 19;
     pub const ZONE0: usize = 32;
     pub const WORDS: usize = 64;
     pub const MAX_ZONES: usize = WORDS - ZONE0;

@@ -13,10 +13,14 @@ use serde_json::json;
 use std::collections::HashMap;
 
 fn naga_module(src: &str, name: &str) -> naga::Module {
-    let module = naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
-    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("{name}: {e:?}"));
+    let module = naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{name}: {e:?}"));
     module
 }
 
@@ -35,7 +39,10 @@ fn wgsl_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
     for (h, ty) in module.types.iter() {
         if ty.name.as_deref() == Some(name) {
             if let naga::TypeInner::Struct { members, .. } = &ty.inner {
-                let m = members.iter().map(|m| (m.name.clone().unwrap_or_default(), m.offset)).collect();
+                let m = members
+                    .iter()
+                    .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                    .collect();
                 return (layouter[h].size, m);
             }
         }
@@ -55,19 +62,82 @@ macro_rules! check_twin {
 #[test]
 fn wgsl_structs_match_their_rust_twins() {
     let m = naga_module(&eisph::gpu::stage_source("predictor").unwrap(), "predictor");
-    check_twin!(&m, "Params", params::Params, [
-        domain_min, domain_max, gravity, grid_origin, cell, nx, ny, ncells, h_factor, dx, h_max, g_abs,
-        rho_f, rho_s, mu_f, mu_s, walls, wall_spacing, r_c, lj_floor, sweeps, drag_semi, fs_mode,
-        fs_threshold, n_media, open_g_full_h2, n_zones, n_deletions, capacity, dt_fixed, cfl, dt_static,
-        open_coef, porous_coef, water_depth0, vol_unit, speed_limit
-    ]);
-    check_twin!(&m, "Particle", params::Particle, [pos, vel, p, c, rho, m, vp, eps, invk, h, kind, zone, id, pad]);
-    check_twin!(&m, "Work", params::Work, [xs, us, eps_s, invk_s, h_s, gfull_s, s, div, a_diag, ksum]);
-    check_twin!(&m, "Medium", params::Medium, [bbox, eps, invk, ramp_width, g_full_h2, vert_start, vert_count, edge_start, edge_count]);
-    check_twin!(&m, "Zone", params::Zone, [a, n, v, thickness, salinity, rho, vp, p_mode, p_value]);
+    check_twin!(
+        &m,
+        "Params",
+        params::Params,
+        [
+            domain_min,
+            domain_max,
+            gravity,
+            grid_origin,
+            cell,
+            nx,
+            ny,
+            ncells,
+            h_factor,
+            dx,
+            h_max,
+            g_abs,
+            rho_f,
+            rho_s,
+            mu_f,
+            mu_s,
+            walls,
+            wall_spacing,
+            r_c,
+            lj_floor,
+            sweeps,
+            drag_semi,
+            fs_mode,
+            fs_threshold,
+            n_media,
+            open_g_full_h2,
+            n_zones,
+            n_deletions,
+            capacity,
+            dt_fixed,
+            cfl,
+            dt_static,
+            open_coef,
+            porous_coef,
+            water_depth0,
+            vol_unit,
+            speed_limit
+        ]
+    );
+    check_twin!(
+        &m,
+        "Particle",
+        params::Particle,
+        [pos, vel, p, c, rho, m, vp, eps, invk, h, kind, zone, id, pad]
+    );
+    check_twin!(
+        &m,
+        "Work",
+        params::Work,
+        [xs, us, eps_s, invk_s, h_s, gfull_s, s, div, a_diag, ksum, rhs, pad]
+    );
+    check_twin!(
+        &m,
+        "Medium",
+        params::Medium,
+        [bbox, eps, invk, ramp_width, g_full_h2, vert_start, vert_count, edge_start, edge_count]
+    );
+    check_twin!(
+        &m,
+        "Zone",
+        params::Zone,
+        [a, n, v, thickness, salinity, rho, vp, p_mode, p_value]
+    );
     check_twin!(&m, "Deletion", params::Deletion, [x0, x1, above, pad]);
     let s = naga_module(eisph::gpu::PREFIX_SUM, "prefix_sum");
-    check_twin!(&s, "Level", params::Level, [offset_in, n_in, offset_out, pad]);
+    check_twin!(
+        &s,
+        "Level",
+        params::Level,
+        [offset_in, n_in, offset_out, pad]
+    );
 }
 
 fn read_u32(ctx: &eisph::gpu::GpuContext, buf: &wgpu::Buffer, n: usize) -> Vec<u32> {
@@ -82,14 +152,18 @@ fn read_u32(ctx: &eisph::gpu::GpuContext, buf: &wgpu::Buffer, n: usize) -> Vec<u
     ctx.queue.submit(Some(enc.finish()));
     let slice = staging.slice(..);
     slice.map_async(wgpu::MapMode::Read, |r| r.unwrap());
-    ctx.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .unwrap();
     let v = bytemuck::cast_slice(&slice.get_mapped_range().unwrap()).to_vec();
     v
 }
 
 #[test]
 fn prefix_sum_equals_cpu_scan() {
-    let Some(ctx) = for_test("prefix_sum_equals_cpu_scan") else { return };
+    let Some(ctx) = for_test("prefix_sum_equals_cpu_scan") else {
+        return;
+    };
     use wgpu::util::DeviceExt;
     for n in [0usize, 1, 255, 256, 257, 65_537, 1_000_000] {
         let mut seed = 12345u64 + n as u64;
@@ -99,11 +173,24 @@ fn prefix_sum_equals_cpu_scan() {
                 ((seed >> 33) % 7) as u32
             })
             .collect();
-        let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
+        let usage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST;
         let mut bytes = bytemuck::cast_slice::<u32, u8>(&input).to_vec();
         bytes.resize(bytes.len().max(4), 0);
-        let inb = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents: &bytes, usage });
-        let outb = ctx.device.create_buffer(&wgpu::BufferDescriptor { label: None, size: (n * 4).max(4) as u64, usage, mapped_at_creation: false });
+        let inb = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: None,
+                contents: &bytes,
+                usage,
+            });
+        let outb = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: None,
+            size: (n * 4).max(4) as u64,
+            usage,
+            mapped_at_creation: false,
+        });
         let scan = eisph::gpu::scan::Scan::new(&ctx, n);
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         scan.record(&mut enc, &inb, &outb);
@@ -116,7 +203,10 @@ fn prefix_sum_equals_cpu_scan() {
             s += v;
         }
         if let Some(k) = (0..n).find(|&k| got[k] != want[k]) {
-            panic!("n = {n}: first difference at {k}: {} against {}", got[k], want[k]);
+            panic!(
+                "n = {n}: first difference at {k}: {} against {}",
+                got[k], want[k]
+            );
         }
     }
 }
@@ -129,14 +219,20 @@ fn gpu_and_cpu(case: &eisph::Case, end: f64, ctx: eisph::gpu::GpuContext) -> (Gp
 
 #[test]
 fn gpu_grid_equals_cpu_grid() {
-    let Some(ctx) = for_test("gpu_grid_equals_cpu_grid") else { return };
+    let Some(ctx) = for_test("gpu_grid_equals_cpu_grid") else {
+        return;
+    };
     let case = common::case_with("recharge_box.json", &[]);
     let (mut gpu, mut cpu) = gpu_and_cpu(&case, 1.0, ctx);
     gpu.partial_step(Stage::Sort).unwrap();
     cpu.sort();
     let starts = gpu.read_cell_start().unwrap();
     let cells = cpu.grid.cells();
-    assert_eq!(&starts[..cells + 1], &cpu.grid.start[..cells + 1], "cell starts");
+    assert_eq!(
+        &starts[..cells + 1],
+        &cpu.grid.start[..cells + 1],
+        "cell starts"
+    );
     // the same particles in each cell (the order inside a cell follows the atomics)
     let parts = gpu.read_particles().unwrap();
     for c in 0..cells {
@@ -158,7 +254,11 @@ struct Cmp {
 
 impl Cmp {
     fn new(name: &'static str) -> Cmp {
-        Cmp { name, worst: 0.0, at: 0 }
+        Cmp {
+            name,
+            worst: 0.0,
+            at: 0,
+        }
     }
     fn add(&mut self, id: u32, gpu: f64, cpu: f64, scale: f64) {
         let e = (gpu - cpu).abs() / scale;
@@ -168,8 +268,17 @@ impl Cmp {
         }
     }
     fn check(&self, tol: f64) {
-        eprintln!("  {}: worst {:.3e} (particle {})", self.name, self.worst, self.at);
-        assert!(self.worst <= tol, "{}: {:.3e} at particle {} above {tol:e}", self.name, self.worst, self.at);
+        eprintln!(
+            "  {}: worst {:.3e} (particle {})",
+            self.name, self.worst, self.at
+        );
+        assert!(
+            self.worst <= tol,
+            "{}: {:.3e} at particle {} above {tol:e}",
+            self.name,
+            self.worst,
+            self.at
+        );
     }
 }
 
@@ -178,9 +287,14 @@ impl Cmp {
 /// neighbour terms in f32 carry about 1e-6 of their largest term.
 #[test]
 fn each_stage_agrees_with_the_cpu() {
-    let Some(ctx) = for_test("each_stage_agrees_with_the_cpu") else { return };
+    let Some(ctx) = for_test("each_stage_agrees_with_the_cpu") else {
+        return;
+    };
     // a scene with walls of both kinds, porous and open water, inflow and deletion
-    let case = common::case_with("recharge_box.json", &[("/numerics/dt", json!({ "fixed_s": 0.01 }))]);
+    let case = common::case_with(
+        "recharge_box.json",
+        &[("/numerics/dt", json!({ "fixed_s": 0.01 }))],
+    );
     let scene = Scene::from_case(&case).unwrap();
     // run the CPU a few steps so that the state is not a lattice at rest
     let mut warm = CpuSim::new(scene);
@@ -189,8 +303,16 @@ fn each_stage_agrees_with_the_cpu() {
     }
     let ctx_holder = Some(ctx);
     let mut ctx_opt = ctx_holder;
-    for upto in [Stage::Predictor, Stage::Divergence, Stage::Pressure, Stage::Correct, Stage::Full] {
-        let ctx = ctx_opt.take().unwrap_or_else(|| eisph::gpu::GpuContext::new().unwrap());
+    for upto in [
+        Stage::Predictor,
+        Stage::Divergence,
+        Stage::Pressure,
+        Stage::Correct,
+        Stage::Full,
+    ] {
+        let ctx = ctx_opt
+            .take()
+            .unwrap_or_else(|| eisph::gpu::GpuContext::new().unwrap());
         let mut gpu = GpuSim::new(ctx, warm.scene.clone(), 10.0).unwrap();
         let mut cpu = CpuSim::new(warm.scene.clone());
         let dt = 0.01;
@@ -218,11 +340,24 @@ fn each_stage_agrees_with_the_cpu() {
         let by_id: HashMap<u32, usize> = (0..pt.len()).map(|i| (pt.id[i], i)).collect();
         eprintln!("stage {upto:?}:");
         let s = cpu.scene.params.dx;
-        let (mut xs, mut us, mut div, mut a, mut p, mut x, mut u) =
-            (Cmp::new("x*"), Cmp::new("u*"), Cmp::new("div"), Cmp::new("a_diag"), Cmp::new("p"), Cmp::new("x"), Cmp::new("u"));
+        let (mut xs, mut us, mut div, mut a, mut p, mut x, mut u) = (
+            Cmp::new("x*"),
+            Cmp::new("u*"),
+            Cmp::new("div"),
+            Cmp::new("a_diag"),
+            Cmp::new("p"),
+            Cmp::new("x"),
+            Cmp::new("u"),
+        );
         let pmax = pt.p.iter().cloned().fold(1.0, f64::max);
         let amax = cpu.work.a_diag.iter().cloned().fold(1e-30, f64::max);
-        let umax = cpu.work.usx.iter().chain(cpu.work.usy.iter()).map(|v| v.abs()).fold(1e-6, f64::max);
+        let umax = cpu
+            .work
+            .usx
+            .iter()
+            .chain(cpu.work.usy.iter())
+            .map(|v| v.abs())
+            .fold(1e-6, f64::max);
         let divmax = cpu.work.div.iter().map(|v| v.abs()).fold(1e-9, f64::max);
         let mut matched = 0;
         for (k, q) in gp.iter().enumerate() {
@@ -263,14 +398,26 @@ fn each_stage_agrees_with_the_cpu() {
         u.check(2e-3);
         if upto == Stage::Full {
             gpu.sync().unwrap();
-            assert_eq!(gpu.scene.converted_count, cpu.scene.converted_count, "conversions");
-            assert_eq!(gpu.scene.deleted_count, cpu.scene.deleted_count, "deletions");
+            assert_eq!(
+                gpu.scene.converted_count, cpu.scene.converted_count,
+                "conversions"
+            );
+            assert_eq!(
+                gpu.scene.deleted_count, cpu.scene.deleted_count,
+                "deletions"
+            );
         }
     }
 }
 
 /// 200 steps of a scene on both paths: per particle and in the diagnostics.
-fn two_hundred_steps(name: &str, edits: &[(&str, serde_json::Value)], chunk: u64, x_tol: f64, p_tol: f64) {
+fn two_hundred_steps(
+    name: &str,
+    edits: &[(&str, serde_json::Value)],
+    chunk: u64,
+    x_tol: f64,
+    p_tol: f64,
+) {
     let Some(ctx) = for_test(name) else { return };
     let case = common::case_with(name, edits);
     let (mut gpu, mut cpu) = gpu_and_cpu(&case, 1e3, ctx);
@@ -285,27 +432,59 @@ fn two_hundred_steps(name: &str, edits: &[(&str, serde_json::Value)], chunk: u64
             cpu.step_with(dt);
         }
         gpu.sync().unwrap();
-        events.push((k, gpu.scene.converted_count, cpu.scene.converted_count, gpu.scene.deleted_count, cpu.scene.deleted_count));
+        events.push((
+            k,
+            gpu.scene.converted_count,
+            cpu.scene.converted_count,
+            gpu.scene.deleted_count,
+            cpu.scene.deleted_count,
+        ));
     }
     let g = &gpu.scene;
     let c = &cpu.scene;
-    let changes: Vec<_> = events.windows(2).filter(|w| w[0].1 != w[1].1 || w[0].3 != w[1].3).map(|w| w[1]).collect();
+    let changes: Vec<_> = events
+        .windows(2)
+        .filter(|w| w[0].1 != w[1].1 || w[0].3 != w[1].3)
+        .map(|w| w[1])
+        .collect();
     eprintln!("{name}: 200 steps, {} particles; (after step chunk, conversions gpu/cpu, deletions gpu/cpu) where they change: {changes:?}", c.particles.len());
     for e in &events {
-        assert_eq!(e.1, e.2, "{name}: inflow conversions differ after chunk {} of {chunk} steps", e.0);
-        assert_eq!(e.3, e.4, "{name}: deletions differ after chunk {} of {chunk} steps", e.0);
+        assert_eq!(
+            e.1, e.2,
+            "{name}: inflow conversions differ after chunk {} of {chunk} steps",
+            e.0
+        );
+        assert_eq!(
+            e.3, e.4,
+            "{name}: deletions differ after chunk {} of {chunk} steps",
+            e.0
+        );
     }
     assert_eq!(g.fluid_count(), c.fluid_count());
-    let by_id: HashMap<u32, usize> = (0..c.particles.len()).map(|i| (c.particles.id[i], i)).collect();
+    let by_id: HashMap<u32, usize> = (0..c.particles.len())
+        .map(|i| (c.particles.id[i], i))
+        .collect();
     let (mut x, mut p) = (Cmp::new("position"), Cmp::new("pressure"));
     let pmax = c.particles.p.iter().cloned().fold(1.0, f64::max);
     for k in 0..g.particles.len() {
         if g.particles.kind[k] != eisph::scene::FLUID {
             continue;
         }
-        let Some(&i) = by_id.get(&g.particles.id[k]) else { continue };
-        x.add(g.particles.id[k], g.particles.x[k], c.particles.x[i], c.params.dx);
-        x.add(g.particles.id[k], g.particles.y[k], c.particles.y[i], c.params.dx);
+        let Some(&i) = by_id.get(&g.particles.id[k]) else {
+            continue;
+        };
+        x.add(
+            g.particles.id[k],
+            g.particles.x[k],
+            c.particles.x[i],
+            c.params.dx,
+        );
+        x.add(
+            g.particles.id[k],
+            g.particles.y[k],
+            c.particles.y[i],
+            c.params.dx,
+        );
         p.add(g.particles.id[k], g.particles.p[k], c.particles.p[i], pmax);
     }
     x.check(x_tol);
@@ -319,42 +498,76 @@ fn two_hundred_steps(name: &str, edits: &[(&str, serde_json::Value)], chunk: u64
         }
         let scale = rc[k].abs().max(1e-12);
         eprintln!("  {h}: gpu {:.6e} cpu {:.6e}", rg[k], rc[k]);
-        assert!((rg[k] - rc[k]).abs() <= 0.01 * scale + 1e-9, "{name}: {h} gpu {} cpu {}", rg[k], rc[k]);
+        assert!(
+            (rg[k] - rc[k]).abs() <= 0.01 * scale + 1e-9,
+            "{name}: {h} gpu {} cpu {}",
+            rg[k],
+            rc[k]
+        );
     }
     // the largest speed is a small number at rest: compare on the scale of the flow
     let umax = rc[3].max(1e-4);
-    assert!((rg[3] - rc[3]).abs() < 0.05 * umax + 1e-5, "max speed gpu {} cpu {}", rg[3], rc[3]);
+    assert!(
+        (rg[3] - rc[3]).abs() < 0.05 * umax + 1e-5,
+        "max speed gpu {} cpu {}",
+        rg[3],
+        rc[3]
+    );
 }
 
 #[test]
 fn hydrostatic_200_steps_agree() {
     // per particle: f32 against f64 over 200 steps of water at rest; positions within 1e-4
     // of a spacing, pressures within 1e-3 of the largest
-    two_hundred_steps("hydrostatic_porous.json", &[("/numerics/dt", json!({ "fixed_s": 0.02 }))], 50, 1e-4, 1e-3);
+    two_hundred_steps(
+        "hydrostatic_porous.json",
+        &[("/numerics/dt", json!({ "fixed_s": 0.02 }))],
+        50,
+        1e-4,
+        1e-3,
+    );
 }
 
 #[test]
 fn darcy_200_steps_agree() {
     // a moving flow: round-off grows with the motion; 1e-3 of a spacing
-    two_hundred_steps("darcy_column.json", &[("/numerics/dt", json!({ "fixed_s": 0.005 }))], 1, 1e-3, 2e-3);
+    two_hundred_steps(
+        "darcy_column.json",
+        &[("/numerics/dt", json!({ "fixed_s": 0.005 }))],
+        1,
+        1e-3,
+        2e-3,
+    );
 }
 
 #[test]
 fn inflow_and_deletion_200_steps_agree() {
     // compared after every step: refills and deletions at the same steps
-    two_hundred_steps("recharge_box.json", &[("/numerics/dt", json!({ "fixed_s": 0.02 }))], 1, 1e-3, 2e-3);
+    two_hundred_steps(
+        "recharge_box.json",
+        &[("/numerics/dt", json!({ "fixed_s": 0.02 }))],
+        1,
+        1e-3,
+        2e-3,
+    );
 }
 
 /// The GPU backend through the run loop: outputs at the same times as the CPU.
 #[test]
 fn gpu_run_loop_lands_on_output_times() {
-    let Some(ctx) = for_test("gpu_run_loop_lands_on_output_times") else { return };
+    let Some(ctx) = for_test("gpu_run_loop_lands_on_output_times") else {
+        return;
+    };
     let case = common::case_with("hydrostatic_free.json", &[]);
     let scene = Scene::from_case(&case).unwrap();
     let mut gpu = GpuSim::new(ctx, scene, 1.0).unwrap();
     for t in [0.1, 0.25] {
         gpu.advance(t, u64::MAX).unwrap();
-        assert!((gpu.time() - t).abs() < 1e-6, "time {} against {t}", gpu.time());
+        assert!(
+            (gpu.time() - t).abs() < 1e-6,
+            "time {} against {t}",
+            gpu.time()
+        );
     }
     let s = gpu.scene().unwrap();
     assert!(eisph::cpu::timestep::max_speed(s) < 1e-2);

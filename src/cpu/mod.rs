@@ -130,14 +130,6 @@ impl CpuSim {
         self.scene.last_dt = dt;
     }
 
-    /// One step at the scene's time step (fixed, or adaptive from the current state).
-    pub fn step(&mut self) -> Result<f64> {
-        let dt = timestep::dt(&self.scene);
-        self.step_with(dt);
-        self.check()?;
-        Ok(dt)
-    }
-
     /// Aborts on a blown-up state: non-finite values or speeds far beyond any the scene can
     /// make (10 sqrt(g H), the free-fall speed scale of the whole water depth).
     pub fn check(&self) -> Result<()> {

@@ -11,7 +11,8 @@ pub struct GpuContext {
 impl GpuContext {
     /// Opens the first adapter wgpu offers (Vulkan preferred, as the environment allows).
     pub fn new() -> Result<GpuContext> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::HighPerformance,
             ..Default::default()
@@ -19,18 +20,18 @@ impl GpuContext {
         .map_err(|e| Error::Gpu(format!("no GPU adapter found ({e})")))?;
         let info = adapter.get_info();
         let have = adapter.limits();
-        // 14 storage buffers per stage (the default request is 8), and the adapter's
+        // 18 storage buffers per stage (the default request is 8), and the adapter's
         // largest buffers
         let need = wgpu::Limits {
-            max_storage_buffers_per_shader_stage: 14,
+            max_storage_buffers_per_shader_stage: 18,
             max_storage_buffer_binding_size: have.max_storage_buffer_binding_size,
             max_buffer_size: have.max_buffer_size,
             max_compute_workgroups_per_dimension: have.max_compute_workgroups_per_dimension,
             ..wgpu::Limits::downlevel_defaults()
         };
-        if have.max_storage_buffers_per_shader_stage < 14 {
+        if have.max_storage_buffers_per_shader_stage < 18 {
             return Err(Error::Gpu(format!(
-                "adapter {} offers {} storage buffers per stage; the step needs 14",
+                "adapter {} offers {} storage buffers per stage; the step needs 18",
                 info.name, have.max_storage_buffers_per_shader_stage
             )));
         }
@@ -41,12 +42,19 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|e| Error::Gpu(format!("cannot open a device on {}: {e}", info.name)))?;
-        Ok(GpuContext { device, queue, info })
+        Ok(GpuContext {
+            device,
+            queue,
+            info,
+        })
     }
 
     /// "llvmpipe (LLVM 15.0.6, 256 bits), Vulkan, Cpu"
     pub fn describe(&self) -> String {
-        format!("{}, {:?}, {:?}", self.info.name, self.info.backend, self.info.device_type)
+        format!(
+            "{}, {:?}, {:?}",
+            self.info.name, self.info.backend, self.info.device_type
+        )
     }
 }
 
@@ -59,7 +67,10 @@ pub fn for_test(test: &str) -> Option<GpuContext> {
             Some(c)
         }
         Err(e) => {
-            if std::env::var("EISPH_REQUIRE_GPU").map(|v| v == "1").unwrap_or(false) {
+            if std::env::var("EISPH_REQUIRE_GPU")
+                .map(|v| v == "1")
+                .unwrap_or(false)
+            {
                 panic!("{test}: EISPH_REQUIRE_GPU=1 but {e}");
             }
             eprintln!("{test}: skipped: {e}");

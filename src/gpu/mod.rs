@@ -27,7 +27,11 @@ pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
 pub const STAGES: &[(&str, &str)] = &[
     ("grid_clear", include_str!("../../shaders/grid_clear.wgsl")),
     ("grid_count", include_str!("../../shaders/grid_count.wgsl")),
-    ("grid_scatter", include_str!("../../shaders/grid_scatter.wgsl")),
+    (
+        "grid_scatter",
+        include_str!("../../shaders/grid_scatter.wgsl"),
+    ),
+    ("neighbours", include_str!("../../shaders/neighbours.wgsl")),
     ("step", include_str!("../../shaders/step.wgsl")),
     ("predictor", include_str!("../../shaders/predictor.wgsl")),
     ("divergence", include_str!("../../shaders/divergence.wgsl")),
@@ -39,7 +43,10 @@ pub const PREFIX_SUM: &str = include_str!("../../shaders/prefix_sum.wgsl");
 
 /// The full source of a stage: common.wgsl then the stage.
 pub fn stage_source(name: &str) -> Option<String> {
-    STAGES.iter().find(|(n, _)| *n == name).map(|(_, s)| format!("{COMMON}\n{s}"))
+    STAGES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, s)| format!("{COMMON}\n{s}"))
 }
 
 /// How far into a step to go (for the stage-by-stage comparison with the CPU).
@@ -63,6 +70,7 @@ struct Pipelines {
     grid_clear: wgpu::ComputePipeline,
     grid_count: wgpu::ComputePipeline,
     grid_scatter: wgpu::ComputePipeline,
+    neighbours: wgpu::ComputePipeline,
     predictor: wgpu::ComputePipeline,
     divergence: wgpu::ComputePipeline,
     sweep: wgpu::ComputePipeline,
@@ -72,7 +80,10 @@ struct Pipelines {
     boundary: wgpu::ComputePipeline,
 }
 
-const BINDINGS: u32 = 15;
+const BINDINGS: u32 = 19;
+
+/// Neighbour-list slots per particle (shaders/common.wgsl, NB).
+pub const NB: usize = 64;
 
 fn layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     let entries: Vec<wgpu::BindGroupLayoutEntry> = (0..BINDINGS)
@@ -133,6 +144,7 @@ impl Pipelines {
             grid_clear: mk(&module("grid_clear"), "main"),
             grid_count: mk(&module("grid_count"), "main"),
             grid_scatter: mk(&module("grid_scatter"), "main"),
+            neighbours: mk(&module("neighbours"), "main"),
             predictor: mk(&module("predictor"), "main"),
             divergence: mk(&module("divergence"), "main"),
             sweep: mk(&pressure, "sweep"),
@@ -246,7 +258,12 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
         rho_s: p.rho_salt as f32,
         mu_f: p.mu_fresh as f32,
         mu_s: p.mu_salt as f32,
-        walls: [wall(p.walls[0]), wall(p.walls[1]), wall(p.walls[2]), wall(p.walls[3])],
+        walls: [
+            wall(p.walls[0]),
+            wall(p.walls[1]),
+            wall(p.walls[2]),
+            wall(p.walls[3]),
+        ],
         wall_spacing: p.wall_spacing as f32,
         r_c: p.r_c as f32,
         lj_floor: p.lj_floor as f32,
@@ -283,7 +300,10 @@ impl GpuSim {
         if scene.zones.len() > state::MAX_ZONES {
             return Err(Error::Invalid {
                 field: "inflows".into(),
-                reason: format!("the GPU path takes at most {} inflow zones", state::MAX_ZONES),
+                reason: format!(
+                    "the GPU path takes at most {} inflow zones",
+                    state::MAX_ZONES
+                ),
             });
         }
         let device = &ctx.device;
@@ -298,20 +318,25 @@ impl GpuSim {
             .sum();
         let capacity = n + extra.ceil() as usize + 64;
         let limits = device.limits();
-        let bytes = (capacity * std::mem::size_of::<Particle>()) as u64;
-        if bytes > limits.max_storage_buffer_binding_size as u64 || bytes > limits.max_buffer_size {
+        let bytes = (capacity * std::mem::size_of::<Particle>()).max(capacity * NB * 4) as u64;
+        if bytes > limits.max_storage_buffer_binding_size || bytes > limits.max_buffer_size {
             return Err(Error::Gpu(format!(
-                "{capacity} particles need {} MiB per particle buffer, above this adapter's {} MiB per binding",
+                "{capacity} particles need {} MiB in their largest buffer (the neighbour lists), above this adapter's {} MiB per binding",
                 bytes >> 20,
                 limits.max_storage_buffer_binding_size >> 20
             )));
         }
         if grid.cells() + 2 > 16_000_000 {
-            return Err(Error::Gpu(format!("{} grid cells exceed the prefix sum's 16 million", grid.cells())));
+            return Err(Error::Gpu(format!(
+                "{} grid cells exceed the prefix sum's 16 million",
+                grid.cells()
+            )));
         }
         let vol_unit = p.dx * p.dx / (1u64 << 20) as f64;
         let gp = gpu_params(&scene, &grid, capacity, vol_unit);
-        let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC;
+        let usage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC;
         let mk = |label: &str, size: usize| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -331,7 +356,13 @@ impl GpuSim {
             })
         };
         let mut host: Vec<Particle> = (0..n).map(|i| to_gpu(&scene, i)).collect();
-        host.resize(capacity, Particle { kind: DEAD, ..Default::default() });
+        host.resize(
+            capacity,
+            Particle {
+                kind: DEAD,
+                ..Default::default()
+            },
+        );
         let pa = init("particles a", bytemuck::cast_slice(&host));
         let pb = init("particles b", bytemuck::cast_slice(&host));
         let work = mk("work", capacity * std::mem::size_of::<Work>());
@@ -339,6 +370,10 @@ impl GpuSim {
         let cell_count = mk("cell_count", (grid.cells() + 2) * 4);
         let cell_start = mk("cell_start", (grid.cells() + 2) * 4);
         let keyrank = mk("keyrank", capacity * 8);
+        let nbr = mk("neighbours", capacity * NB * 4);
+        let nbr_count = mk("neighbour counts", capacity * 4);
+        let coef = mk("laplacian coefficients", capacity * NB * 4);
+        let p_cur = mk("jacobi pressure", capacity * 4);
         let mut words = vec![0u32; state::WORDS];
         words[state::N_TOTAL] = n as u32;
         words[state::NEXT_ID] = scene.next_id;
@@ -349,7 +384,12 @@ impl GpuSim {
         let mut edges: Vec<[f32; 4]> = Vec::new();
         for m in &scene.materials.media {
             media.push(Medium {
-                bbox: [m.bbox[0] as f32, m.bbox[1] as f32, m.bbox[2] as f32, m.bbox[3] as f32],
+                bbox: [
+                    m.bbox[0] as f32,
+                    m.bbox[1] as f32,
+                    m.bbox[2] as f32,
+                    m.bbox[3] as f32,
+                ],
                 eps: m.eps as f32,
                 invk: m.inv_kappa as f32,
                 ramp_width: m.ramp_width as f32,
@@ -360,7 +400,14 @@ impl GpuSim {
                 edge_count: m.ramp_edges.len() as u32,
             });
             verts.extend(m.polygon.iter().map(|v| [v[0] as f32, v[1] as f32]));
-            edges.extend(m.ramp_edges.iter().map(|e| [e[0][0] as f32, e[0][1] as f32, e[1][0] as f32, e[1][1] as f32]));
+            edges.extend(m.ramp_edges.iter().map(|e| {
+                [
+                    e[0][0] as f32,
+                    e[0][1] as f32,
+                    e[1][0] as f32,
+                    e[1][1] as f32,
+                ]
+            }));
         }
         let zones: Vec<Zone> = scene
             .zones
@@ -415,8 +462,25 @@ impl GpuSim {
         let pipes = Pipelines::new(device, &bgl);
         let make_bg = |s: &wgpu::Buffer, d: &wgpu::Buffer| {
             let bufs: [&wgpu::Buffer; BINDINGS as usize] = [
-                &uniform, s, d, &work, &p_next, &cell_count, &cell_start, &keyrank, &state_buf, &media_buf, &verts_buf, &edges_buf, &zones_buf,
-                &dels_buf, &args,
+                &uniform,
+                s,
+                d,
+                &work,
+                &p_next,
+                &cell_count,
+                &cell_start,
+                &keyrank,
+                &state_buf,
+                &media_buf,
+                &verts_buf,
+                &edges_buf,
+                &zones_buf,
+                &dels_buf,
+                &args,
+                &nbr,
+                &nbr_count,
+                &coef,
+                &p_cur,
             ];
             let entries: Vec<wgpu::BindGroupEntry> = bufs
                 .iter()
@@ -502,7 +566,11 @@ impl GpuSim {
     fn record_step(&mut self, enc: &mut wgpu::CommandEncoder, upto: Stage) {
         let bg = &self.bind[(self.recorded % 2) as usize];
         let p = &self.pipes;
-        fn begin<'e>(enc: &'e mut wgpu::CommandEncoder, bg: &wgpu::BindGroup, label: &'static str) -> wgpu::ComputePass<'e> {
+        fn begin<'e>(
+            enc: &'e mut wgpu::CommandEncoder,
+            bg: &wgpu::BindGroup,
+            label: &'static str,
+        ) -> wgpu::ComputePass<'e> {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some(label),
                 timestamp_writes: None,
@@ -531,6 +599,10 @@ impl GpuSim {
         }
         enc.copy_buffer_to_buffer(&self.args, 0, &self.indirect, 0, 12);
         {
+            let mut pass = begin(enc, bg, "neighbours");
+            self.indirect(&mut pass, &p.neighbours);
+        }
+        {
             let mut pass = begin(enc, bg, "physics");
             if upto >= Stage::Predictor {
                 self.indirect(&mut pass, &p.predictor);
@@ -558,7 +630,9 @@ impl GpuSim {
     }
 
     fn write_words(&self, at: usize, words: &[u32]) {
-        self.ctx.queue.write_buffer(&self.state, (at * 4) as u64, bytemuck::cast_slice(words));
+        self.ctx
+            .queue
+            .write_buffer(&self.state, (at * 4) as u64, bytemuck::cast_slice(words));
     }
 
     fn read(&self, buf: &wgpu::Buffer, bytes: usize) -> Result<Vec<u8>> {
@@ -578,7 +652,9 @@ impl GpuSim {
             .map_err(|_| Error::Gpu("the read-back was dropped".into()))?
             .map_err(|e| Error::Gpu(format!("mapping the read-back: {e}")))?;
         let out = {
-            let view = slice.get_mapped_range().map_err(|e| Error::Gpu(format!("mapped range: {e}")))?;
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| Error::Gpu(format!("mapped range: {e}")))?;
             view.to_vec()
         };
         self.staging.unmap();
@@ -618,11 +694,19 @@ impl GpuSim {
                 self.capacity
             )));
         }
+        if st[state::NB_OVERFLOW] != 0 {
+            return Err(Error::Gpu(format!(
+                "a particle has more than {NB} neighbour candidates: the particles have clumped (an unstable run?)"
+            )));
+        }
         if st[state::UNSTABLE] != 0 {
             return Err(Error::Unstable {
                 time: self.time0 + f32::from_bits(st[state::TIME]) as f64,
                 step: self.steps0 + st[state::STEPS] as u64,
-                reason: format!("particle {} has a non-finite state or moves faster than 10 sqrt(g H)", st[state::UNSTABLE_ID]),
+                reason: format!(
+                    "particle {} has a non-finite state or moves faster than 10 sqrt(g H)",
+                    st[state::UNSTABLE_ID]
+                ),
             });
         }
         Ok(())
@@ -630,7 +714,11 @@ impl GpuSim {
 
     /// Starts a batch: the GPU clock restarts at 0 with the given target.
     fn start_batch(&mut self, target: f64) {
-        let rel = if target.is_finite() { (target - self.time0) as f32 } else { f32::MAX };
+        let rel = if target.is_finite() {
+            (target - self.time0) as f32
+        } else {
+            f32::MAX
+        };
         self.write_words(state::STEPS, &[0, 0, 0f32.to_bits(), 0, rel.to_bits()]);
     }
 
@@ -707,7 +795,8 @@ impl GpuSim {
             s.inflow_volume += c as f64 * zone.vp;
         }
         s.deleted_count = st[state::DEL_COUNT] as u64;
-        s.deleted_volume = ((st[state::DEL_HI] as u64) << 32 | st[state::DEL_LO] as u64) as f64 * self.vol_unit;
+        s.deleted_volume =
+            ((st[state::DEL_HI] as u64) << 32 | st[state::DEL_LO] as u64) as f64 * self.vol_unit;
         self.synced = true;
         Ok(())
     }
@@ -719,7 +808,11 @@ impl crate::run::Backend for GpuSim {
     }
 
     fn step(&mut self, max_dt: f64) -> Result<f64> {
-        let target = if max_dt.is_finite() { self.time0 + max_dt } else { f64::INFINITY };
+        let target = if max_dt.is_finite() {
+            self.time0 + max_dt
+        } else {
+            f64::INFINITY
+        };
         self.start_batch(target);
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         self.record_step(&mut enc, Stage::Full);
@@ -736,7 +829,9 @@ impl crate::run::Backend for GpuSim {
             // batch size from the last step; the GPU stops by itself at the target
             let guess = match self.scene.params.dt {
                 TimeStep::FixedS(dt) => ((until - self.time0) / dt).ceil() as u64 + 1,
-                TimeStep::Adaptive(_) if self.last_dt > 0.0 => ((until - self.time0) / self.last_dt).ceil() as u64 + 2,
+                TimeStep::Adaptive(_) if self.last_dt > 0.0 => {
+                    ((until - self.time0) / self.last_dt).ceil() as u64 + 2
+                }
                 TimeStep::Adaptive(_) => 4,
             };
             let batch = guess.clamp(1, 500).min(max_steps - taken);

@@ -39,7 +39,11 @@ impl Scan {
         let mut uniforms: Vec<u8> = Vec::new();
         let mut levels = Vec::new();
         for (k, &s) in sizes.iter().enumerate() {
-            let out = if k + 1 < sizes.len() { offsets[k + 1] } else { top_out };
+            let out = if k + 1 < sizes.len() {
+                offsets[k + 1]
+            } else {
+                top_out
+            };
             let l = Level {
                 offset_in: offsets[k] as u32,
                 n_in: s as u32,
@@ -54,7 +58,9 @@ impl Scan {
         let data = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("scan levels"),
             size: (at * 4) as u64,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_DST
+                | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
         let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -135,7 +141,12 @@ impl Scan {
     }
 
     /// Records: copy `input` (n u32) in, scan, copy the n exclusive sums to `output`.
-    pub fn record(&self, enc: &mut wgpu::CommandEncoder, input: &wgpu::Buffer, output: &wgpu::Buffer) {
+    pub fn record(
+        &self,
+        enc: &mut wgpu::CommandEncoder,
+        input: &wgpu::Buffer,
+        output: &wgpu::Buffer,
+    ) {
         if self.n == 0 {
             return;
         }
