@@ -144,6 +144,12 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                 n,
                 backend.name()
             );
+            if backend.name().contains("Cpu)") {
+                eprintln!(
+                    "note: this adapter is a software rasteriser on the CPU; \
+                     for small scenes --backend cpu may be faster"
+                );
+            }
             let bar = if quiet {
                 indicatif::ProgressBar::hidden()
             } else {
