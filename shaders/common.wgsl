@@ -47,6 +47,18 @@ struct Params {
     vol_unit: f32,
     // blow-up threshold 10 sqrt(g H0)
     speed_limit: f32,
+    // salinity transport (src/cpu/dispersion.rs): on when salinity varies
+    has_salt: u32,
+    // 0 conservative pair weight, 1 the paper's
+    salt_paper_weight: u32,
+    // 0 calibrated tensor form, 1 the paper's harmonic form
+    disp_harmonic: u32,
+    molecular_diffusion: f32,
+    open_disp_a: f32,
+    open_disp_b: f32,
+    // dt <= disp_coef / (D_m + disp_max u)
+    disp_coef: f32,
+    disp_max: f32,
 }
 
 struct Particle {
@@ -103,6 +115,11 @@ struct Medium {
     vert_count: u32,
     edge_start: u32,
     edge_count: u32,
+    // longitudinal and transverse dispersivity, and the tensor form's calibration (a, b)
+    disp_l: f32,
+    disp_t: f32,
+    disp_a: f32,
+    disp_b: f32,
 }
 
 struct Zone {
@@ -175,6 +192,8 @@ const S_ZONE0: u32 = 32u;
 // pressure the Jacobi sweeps read
 @group(0) @binding(17) var<storage, read_write> coef: array<f32>;
 @group(0) @binding(18) var<storage, read_write> p_cur: array<f32>;
+// per particle (D_11, D_22, a, b) of the salinity transport
+@group(0) @binding(19) var<storage, read_write> disp: array<vec4<f32>>;
 
 const NB: u32 = 64u;
 
@@ -238,6 +257,8 @@ struct Local {
     eps: f32,
     invk: f32,
     g_full_h2: f32,
+    disp: vec2<f32>,
+    disp_ab: vec2<f32>,
 }
 
 fn in_polygon(p: vec2<f32>, start: u32, count: u32) -> bool {
@@ -280,10 +301,10 @@ fn material_at(p: vec2<f32>) -> Local {
                 }
                 t = min(d / m.ramp_width, 1.0);
             }
-            return Local(1.0 + t * (m.eps - 1.0), t * m.invk, m.g_full_h2);
+            return Local(1.0 + t * (m.eps - 1.0), t * m.invk, m.g_full_h2, vec2<f32>(m.disp_l, m.disp_t), vec2<f32>(m.disp_a, m.disp_b));
         }
     }
-    return Local(1.0, 0.0, P.open_g_full_h2);
+    return Local(1.0, 0.0, P.open_g_full_h2, vec2<f32>(0.0, 0.0), vec2<f32>(P.open_disp_a, P.open_disp_b));
 }
 
 // ---- wall images (src/cpu/walls.rs) ----

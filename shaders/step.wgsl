@@ -87,6 +87,10 @@ fn step_begin() {
         if (u > 0.0) {
             dt = min(dt, P.cfl * P.h_factor * P.dx / u);
         }
+        let dmax = P.molecular_diffusion + P.disp_max * u;
+        if (P.has_salt != 0u && dmax > 0.0) {
+            dt = min(dt, P.disp_coef / dmax);
+        }
         atomicStore(&state[S_DT_NATURAL], bitcast<u32>(dt));
         dt = min(dt, remaining);
     } else {

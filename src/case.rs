@@ -73,6 +73,10 @@ pub struct Fluid {
 pub struct Fluids {
     pub fresh: Fluid,
     pub salt: Fluid,
+    /// Molecular diffusion coefficient D_m of salt in water (m^2/s); in a porous medium the
+    /// effective value is D_m eps^(4/3) (eq 33). Default 0.
+    #[serde(default)]
+    pub molecular_diffusion_m2_s: f64,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
@@ -111,9 +115,6 @@ pub struct Medium {
     /// Dispersivities (m); used by salinity transport.
     #[serde(default)]
     pub dispersivity_m: Option<Dispersivity>,
-    /// Molecular diffusion coefficient D_m (m^2/s); used by salinity transport.
-    #[serde(default)]
-    pub molecular_diffusion_m2_s: f64,
     /// Width (m) of a linear ramp of porosity, drag and h inside the polygon, from its edges
     /// that face open water. 0 keeps the jump sharp (the paper).
     #[serde(default)]
@@ -225,6 +226,10 @@ pub struct AdaptiveDt {
     /// settled to 3e-5 m/s. Default 0.3.
     #[serde(default = "d_open")]
     pub open_water: f64,
+    /// Salinity transport: dt <= dispersion h^2 / D_max (the explicit diffusion limit, D_max
+    /// the largest dispersion coefficient). Default 0.125.
+    #[serde(default = "d_visc")]
+    pub dispersion: f64,
     /// Explicit drag: dt <= drag 2 / lambda. Default 0.5.
     #[serde(default = "d_drag")]
     pub drag: f64,
@@ -261,6 +266,7 @@ impl Default for AdaptiveDt {
         AdaptiveDt {
             cfl: d_cfl(),
             viscous: d_visc(),
+            dispersion: d_visc(),
             open_water: d_open(),
             drag: d_drag(),
             porous: d_porous(),
@@ -276,6 +282,22 @@ pub enum Drag {
     Explicit,
     /// Consistent semi-implicit drag (NUMERICS.md); a departure from the paper.
     SemiImplicit,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DispersionForm {
+    #[default]
+    Tensor,
+    Harmonic,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SaltWeight {
+    #[default]
+    Conservative,
+    Paper,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
@@ -302,6 +324,17 @@ pub struct Numerics {
     pub pressure_sweeps: u32,
     pub drag: Drag,
     pub free_surface: FreeSurface,
+    /// Pair weight of the salinity transport: `conservative` (m_j / (rho_j (eps_i + eps_j)/2),
+    /// conserves the salt content sum Vp C exactly across porosity jumps; the default) or
+    /// `paper` (m_j / (eps_j rho_j), eq 34, conserves sum V C).
+    #[serde(default)]
+    pub salt_weight: SaltWeight,
+    /// Pair form of the anisotropic dispersion: `tensor` (4 e.D.e - tr D, the SPH form that
+    /// is exact for a diagonal tensor, clamped at 0 where the anisotropy exceeds 3; the
+    /// default) or `harmonic` (the paper's 2 (e_1^2/D_11 + e_2^2/D_22)^-1, which measured
+    /// 19 % low longitudinally and 15 % high transversely at D_L/D_T = 2.5).
+    #[serde(default)]
+    pub dispersion_form: DispersionForm,
     /// Floor on the Lennard-Jones strength V_L, as a fraction of g H. Default 0.05
     /// (NUMERICS.md: 0.01 to 0.1 keeps particles off the walls).
     #[serde(default = "d_lj")]
@@ -372,6 +405,17 @@ pub enum Diagnostic {
     /// Piezometric head y + p / (rho |g|) (m) at a point, from the SPH-interpolated
     /// pressure: what a piezometer there reads. Column `head_m_<X>_<Y>`.
     Head { point: [f64; 2] },
+    /// The farthest x (m) that salt water (C >= 0.5) reaches within one smoothing length of
+    /// the level y: the toe of a salt wedge advancing to the right. Column
+    /// `salt_max_x_m_y<Y>`.
+    SaltMaxX { y_m: f64 },
+    /// The smallest x (m) of fresh water (C < 0.5) within one smoothing length of the level
+    /// y: the toe of fresh water advancing to the left. Column `fresh_min_x_m_y<Y>`.
+    FreshMinX { y_m: f64 },
+    /// Depth (m) below `sea_level_m` of the top of the salt water (C >= 0.5) within one
+    /// smoothing length of x: the fresh-salt interface under a lens. Column
+    /// `interface_depth_m_x<X>`.
+    InterfaceDepth { x_m: f64, sea_level_m: f64 },
     /// Mean Darcy velocity (m/s) of the fluid particles inside a box. Columns
     /// `mean_u_m_s_<i>`, `mean_v_m_s_<i>`.
     MeanVelocity { min: [f64; 2], max: [f64; 2] },
@@ -428,6 +472,10 @@ impl Case {
             positive(&format!("fluids.{name}.density"), f.density)?;
             positive(&format!("fluids.{name}.viscosity"), f.viscosity)?;
         }
+        non_negative(
+            "fluids.molecular_diffusion_m2_s",
+            self.fluids.molecular_diffusion_m2_s,
+        )?;
         if self.fluids.salt.density < self.fluids.fresh.density {
             return bad(
                 "fluids.salt.density",
@@ -463,10 +511,6 @@ impl Case {
                 non_negative(&format!("{f}.dispersivity_m.longitudinal"), dd.longitudinal)?;
                 non_negative(&format!("{f}.dispersivity_m.transverse"), dd.transverse)?;
             }
-            non_negative(
-                &format!("{f}.molecular_diffusion_m2_s"),
-                m.molecular_diffusion_m2_s,
-            )?;
             non_negative(&format!("{f}.ramp_width_m"), m.ramp_width_m)?;
         }
         if self.water.is_empty() {
@@ -507,6 +551,7 @@ impl Case {
                 for (name, v) in [
                     ("cfl", a.cfl),
                     ("viscous", a.viscous),
+                    ("dispersion", a.dispersion),
                     ("open_water", a.open_water),
                     ("drag", a.drag),
                     ("porous", a.porous),
@@ -621,7 +666,12 @@ impl Case {
         for (k, dg) in self.diagnostics.iter().enumerate() {
             let f = format!("diagnostics[{k}]");
             match *dg {
-                Diagnostic::WaterTable { x_m } => {
+                Diagnostic::SaltMaxX { y_m } | Diagnostic::FreshMinX { y_m } => {
+                    if !(y_m >= d.min[1] && y_m <= d.max[1]) {
+                        return bad(&format!("{f}.y_m"), "lies outside the domain".into());
+                    }
+                }
+                Diagnostic::InterfaceDepth { x_m, .. } | Diagnostic::WaterTable { x_m } => {
                     if !(x_m >= d.min[0] && x_m <= d.max[0]) {
                         return bad(&format!("{f}.x_m"), "lies outside the domain".into());
                     }

@@ -17,6 +17,7 @@ pub fn header(scene: &Scene) -> Vec<String> {
         "volume_balance_error_m2",
         "particles_outside",
         "dt_s",
+        "salt_volume_m2",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -28,6 +29,9 @@ pub fn header(scene: &Scene) -> Vec<String> {
                 h.push(format!("pressure_pa_{}_{}", point[0], point[1]))
             }
             Diagnostic::Head { point } => h.push(format!("head_m_{}_{}", point[0], point[1])),
+            Diagnostic::SaltMaxX { y_m } => h.push(format!("salt_max_x_m_y{y_m}")),
+            Diagnostic::FreshMinX { y_m } => h.push(format!("fresh_min_x_m_y{y_m}")),
+            Diagnostic::InterfaceDepth { x_m, .. } => h.push(format!("interface_depth_m_x{x_m}")),
             Diagnostic::MeanVelocity { .. } => {
                 h.push(format!("mean_u_m_s_{k}"));
                 h.push(format!("mean_v_m_s_{k}"));
@@ -96,6 +100,15 @@ pub fn pressure_at(scene: &Scene, q: [f64; 2]) -> f64 {
     }
 }
 
+/// Indices of the fluid particles that satisfy `keep`.
+fn fluid_near<'a>(
+    scene: &'a Scene,
+    keep: impl Fn(usize) -> bool + 'a,
+) -> impl Iterator<Item = usize> + 'a {
+    let pt = &scene.particles;
+    (0..pt.len()).filter(move |&i| pt.kind[i] == FLUID && keep(i))
+}
+
 pub fn row(scene: &Scene) -> Vec<f64> {
     let pt = &scene.particles;
     let vol = scene.fluid_volume();
@@ -110,11 +123,32 @@ pub fn row(scene: &Scene) -> Vec<f64> {
         vol - (scene.initial_volume + scene.inflow_volume - scene.deleted_volume),
         particles_outside(scene) as f64,
         scene.last_dt,
+        scene.salt_volume(),
     ];
     for d in &scene.case.diagnostics {
         match *d {
             Diagnostic::WaterTable { x_m } => r.push(water_table(scene, x_m)),
             Diagnostic::PressureAt { point } => r.push(pressure_at(scene, point)),
+            Diagnostic::SaltMaxX { y_m } => r.push(
+                fluid_near(scene, |i| {
+                    (pt.y[i] - y_m).abs() <= pt.h[i] && pt.c[i] >= 0.5
+                })
+                .map(|i| pt.x[i])
+                .fold(f64::NAN, f64::max),
+            ),
+            Diagnostic::FreshMinX { y_m } => r.push(
+                fluid_near(scene, |i| (pt.y[i] - y_m).abs() <= pt.h[i] && pt.c[i] < 0.5)
+                    .map(|i| pt.x[i])
+                    .fold(f64::NAN, f64::min),
+            ),
+            Diagnostic::InterfaceDepth { x_m, sea_level_m } => r.push(
+                sea_level_m
+                    - fluid_near(scene, |i| {
+                        (pt.x[i] - x_m).abs() <= pt.h[i] && pt.c[i] >= 0.5
+                    })
+                    .map(|i| pt.y[i])
+                    .fold(f64::NAN, f64::max),
+            ),
             Diagnostic::Head { point } => r.push(
                 point[1]
                     + pressure_at(scene, point) / (scene.params.rho_fresh * scene.params.g_abs),

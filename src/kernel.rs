@@ -57,6 +57,38 @@ pub fn full_geometric_sum_h2(sx_over_h: f64, sy_over_h: f64) -> f64 {
     g
 }
 
+/// Lattice calibration (a, b) of the tensor pair form a e.D.e - b tr D of anisotropic
+/// dispersion. In the continuum a = 4, b = 1 make the SPH operator exact for a diagonal
+/// tensor; a square lattice at h = 1.2 dx under-resolves the kernel's fourth moments (the
+/// sums of G r^2 e_x^4 and G r^2 e_x^2 e_y^2 read 0.79 and 0.20 against 3/4 and 1/4, with
+/// G = -W'/r V), which left the transverse spreading 17 % low at an anisotropy of 2.5. Solving
+/// 1/2 sum G r^2 (a e.D.e - b tr D) e_x^2 = D_11 on the seeding lattice gives
+/// a = 2 / (S4 - S22), b = a S22 / S2 (about 3.37 and 0.68 at h = 1.2 dx).
+pub fn dispersion_calibration(sx_over_h: f64, sy_over_h: f64) -> [f64; 2] {
+    let h = 1.0;
+    let (sx, sy) = (sx_over_h * h, sy_over_h * h);
+    let nx = (2.0 * h / sx).ceil() as i64 + 1;
+    let ny = (2.0 * h / sy).ceil() as i64 + 1;
+    let (mut s2, mut s4, mut s22) = (0.0, 0.0, 0.0);
+    for i in -nx..=nx {
+        for j in -ny..=ny {
+            if i == 0 && j == 0 {
+                continue;
+            }
+            let (x, y) = (i as f64 * sx, j as f64 * sy);
+            let r = (x * x + y * y).sqrt();
+            let g = -dw_dr(r, h) / r * sx * sy;
+            let (ex, ey) = (x / r, y / r);
+            // averaged over the two axes, for lattices with sx != sy
+            s2 += g * r * r * 0.5 * (ex * ex + ey * ey);
+            s4 += g * r * r * 0.5 * (ex.powi(4) + ey.powi(4));
+            s22 += g * r * r * ex * ex * ey * ey;
+        }
+    }
+    let a = 2.0 / (s4 - s22);
+    [a, a * s22 / s2]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -17,11 +17,13 @@ pub struct Medium {
     pub ramp_width: f64,
     /// Edges (as vertex index pairs) from which the ramp is measured.
     pub ramp_edges: Vec<[[f64; 2]; 2]>,
+    /// Longitudinal and transverse dispersivity (m).
     pub dispersivity: [f64; 2],
-    pub molecular_diffusion: f64,
     /// Seeding lattice spacings (x, y) and the full geometric sum times h^2 on it.
     pub lattice: [f64; 2],
     pub g_full_h2: f64,
+    /// Lattice calibration of the tensor dispersion form (kernel::dispersion_calibration).
+    pub disp_ab: [f64; 2],
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,6 +32,10 @@ pub struct Local {
     pub inv_kappa: f64,
     /// Full geometric kernel sum times h^2 of the lattice here (threshold-free rule).
     pub g_full_h2: f64,
+    /// Longitudinal and transverse dispersivity (m) here (0 in open water).
+    pub disp: [f64; 2],
+    /// Lattice calibration (a, b) of the tensor dispersion form here.
+    pub disp_ab: [f64; 2],
 }
 
 #[derive(Debug, Clone)]
@@ -40,6 +46,7 @@ pub struct MaterialMap {
     /// Lattice and full geometric sum of open water.
     pub open_lattice: [f64; 2],
     pub open_g_full_h2: f64,
+    pub open_disp_ab: [f64; 2],
 }
 
 /// Lattice spacing close to s that fits a whole number of spacings into the length l, so
@@ -96,6 +103,7 @@ impl MaterialMap {
                 ];
                 let h = case.numerics.h_factor * s;
                 Medium {
+                    disp_ab: crate::kernel::dispersion_calibration(lattice[0] / h, lattice[1] / h),
                     lattice,
                     g_full_h2: crate::kernel::full_geometric_sum_h2(lattice[0] / h, lattice[1] / h),
                     polygon: m.polygon.clone(),
@@ -108,7 +116,6 @@ impl MaterialMap {
                         .dispersivity_m
                         .map(|d| [d.longitudinal, d.transverse])
                         .unwrap_or([0.0, 0.0]),
-                    molecular_diffusion: m.molecular_diffusion_m2_s,
                 }
             })
             .collect();
@@ -122,6 +129,10 @@ impl MaterialMap {
             media,
             h_factor: case.numerics.h_factor,
             dx: case.numerics.dx_m,
+            open_disp_ab: crate::kernel::dispersion_calibration(
+                open_lattice[0] / h,
+                open_lattice[1] / h,
+            ),
             open_lattice,
             open_g_full_h2: crate::kernel::full_geometric_sum_h2(
                 open_lattice[0] / h,
@@ -147,6 +158,8 @@ impl MaterialMap {
                 eps: 1.0,
                 inv_kappa: 0.0,
                 g_full_h2: self.open_g_full_h2,
+                disp: [0.0, 0.0],
+                disp_ab: self.open_disp_ab,
             },
             Some(k) => {
                 let m = &self.media[k];
@@ -164,6 +177,8 @@ impl MaterialMap {
                     eps: 1.0 + t * (m.eps - 1.0),
                     inv_kappa: t * m.inv_kappa,
                     g_full_h2: m.g_full_h2,
+                    disp: m.dispersivity,
+                    disp_ab: m.disp_ab,
                 }
             }
         }

@@ -43,6 +43,14 @@ pub struct Params {
     pub water_depth0: f32,
     pub vol_unit: f32,
     pub speed_limit: f32,
+    pub has_salt: u32,
+    pub salt_paper_weight: u32,
+    pub disp_harmonic: u32,
+    pub molecular_diffusion: f32,
+    pub open_disp_a: f32,
+    pub open_disp_b: f32,
+    pub disp_coef: f32,
+    pub disp_max: f32,
 }
 
 #[repr(C)]
@@ -93,6 +101,10 @@ pub struct Medium {
     pub vert_count: u32,
     pub edge_start: u32,
     pub edge_count: u32,
+    pub disp_l: f32,
+    pub disp_t: f32,
+    pub disp_a: f32,
+    pub disp_b: f32,
 }
 
 #[repr(C)]

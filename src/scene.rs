@@ -165,6 +165,13 @@ pub struct Params {
     /// Whether the scene has open water (eps = 1) or porous particles at the start.
     pub has_open_water: bool,
     pub has_porous: bool,
+    /// Whether salinity varies (initial water or inflows of different salinity): only then
+    /// does the salinity transport stage run.
+    pub has_salt: bool,
+    /// Molecular diffusion D_m (m^2/s).
+    pub molecular_diffusion: f64,
+    pub salt_weight: crate::case::SaltWeight,
+    pub dispersion_form: crate::case::DispersionForm,
 }
 
 impl Params {
@@ -325,6 +332,9 @@ impl Scene {
 
         let mut parts = Particles::default();
         let mut next_id = 0u32;
+        // where water regions overlap, the first listed claims the lattice site
+        let mut taken: std::collections::HashSet<(usize, i64, i64)> =
+            std::collections::HashSet::new();
         // One lattice for open water and one per medium, all aligned to the domain corner
         // so the first row sits half a spacing from a wall.
         let mut lattices: Vec<(Option<usize>, [f64; 2])> = vec![(None, materials.open_lattice)];
@@ -355,7 +365,7 @@ impl Scene {
                 _ => false,
             };
             let rho = density(w.salinity);
-            for &(medium, [sx, sy]) in &lattices {
+            for (lat, &(medium, [sx, sy])) in lattices.iter().enumerate() {
                 for i in lattice_range(lo[0], hi[0], d.min[0], sx) {
                     let x = d.min[0] + (i as f64 + 0.5) * sx;
                     if x <= d.min[0] || x >= d.max[0] {
@@ -367,7 +377,11 @@ impl Scene {
                             continue;
                         }
                         let p = [x, y];
-                        if !inside(p) || materials.medium_index(p) != medium || in_zone(p) {
+                        if !inside(p)
+                            || materials.medium_index(p) != medium
+                            || in_zone(p)
+                            || !taken.insert((lat, i, j))
+                        {
                             continue;
                         }
                         let eps = materials.at(p).eps;
@@ -447,6 +461,8 @@ impl Scene {
             }
         }
         let water_depth = (ymax - ymin + dx).max(dx);
+        let c0 = parts.c.first().copied().unwrap_or(0.0);
+        let has_salt = parts.c.iter().any(|&c| c != c0) || zones.iter().any(|z| z.salinity != c0);
         let h_max = materials.h(materials.min_eps());
         let wall_spacing = dx / 2.0;
         let params = Params {
@@ -477,6 +493,10 @@ impl Scene {
             water_depth,
             has_open_water,
             has_porous,
+            has_salt,
+            molecular_diffusion: case.fluids.molecular_diffusion_m2_s,
+            salt_weight: n.salt_weight,
+            dispersion_form: n.dispersion_form,
         };
         let initial_volume = fluid_idx.iter().map(|&i| parts.vp[i]).sum();
         Ok(Scene {
@@ -500,6 +520,15 @@ impl Scene {
     /// Number of fluid particles.
     pub fn fluid_count(&self) -> usize {
         self.particles.kind.iter().filter(|&&k| k == FLUID).count()
+    }
+
+    /// Salt content sum Vp C of the fluid particles (m^2 of salt water), in f64.
+    pub fn salt_volume(&self) -> f64 {
+        let p = &self.particles;
+        (0..p.len())
+            .filter(|&i| p.kind[i] == FLUID)
+            .map(|i| p.vp[i] * p.c[i])
+            .sum()
     }
 
     /// Fluid volume sum Vp of the fluid particles, in f64.

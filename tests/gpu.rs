@@ -103,7 +103,15 @@ fn wgsl_structs_match_their_rust_twins() {
             porous_coef,
             water_depth0,
             vol_unit,
-            speed_limit
+            speed_limit,
+            has_salt,
+            salt_paper_weight,
+            disp_harmonic,
+            molecular_diffusion,
+            open_disp_a,
+            open_disp_b,
+            disp_coef,
+            disp_max
         ]
     );
     check_twin!(
@@ -122,7 +130,10 @@ fn wgsl_structs_match_their_rust_twins() {
         &m,
         "Medium",
         params::Medium,
-        [bbox, eps, invk, ramp_width, g_full_h2, vert_start, vert_count, edge_start, edge_count]
+        [
+            bbox, eps, invk, ramp_width, g_full_h2, vert_start, vert_count, edge_start, edge_count,
+            disp_l, disp_t, disp_a, disp_b
+        ]
     );
     check_twin!(
         &m,
@@ -287,14 +298,21 @@ impl Cmp {
 /// neighbour terms in f32 carry about 1e-6 of their largest term.
 #[test]
 fn each_stage_agrees_with_the_cpu() {
-    let Some(ctx) = for_test("each_stage_agrees_with_the_cpu") else {
+    // walls of both kinds, inflow and deletion
+    stages_agree("recharge_box.json");
+}
+
+#[test]
+fn each_stage_agrees_with_the_cpu_with_salt() {
+    // fresh beside salt: density coupling and the dispersion stage
+    stages_agree("lock_exchange.json");
+}
+
+fn stages_agree(name: &str) {
+    let Some(ctx) = for_test(name) else {
         return;
     };
-    // a scene with walls of both kinds, porous and open water, inflow and deletion
-    let case = common::case_with(
-        "recharge_box.json",
-        &[("/numerics/dt", json!({ "fixed_s": 0.01 }))],
-    );
+    let case = common::case_with(name, &[("/numerics/dt", json!({ "fixed_s": 0.01 }))]);
     let scene = Scene::from_case(&case).unwrap();
     // run the CPU a few steps so that the state is not a lattice at rest
     let mut warm = CpuSim::new(scene);
@@ -331,6 +349,9 @@ fn each_stage_agrees_with_the_cpu() {
             correct::run(&mut cpu.scene, &cpu.grid, &cpu.work, dt);
         }
         if upto >= Stage::Full {
+            if cpu.scene.params.has_salt {
+                dispersion::run(&mut cpu.scene, &cpu.grid, dt);
+            }
             boundary::run(&mut cpu.scene, dt);
         }
         gpu.partial_step(upto).unwrap();
@@ -340,6 +361,7 @@ fn each_stage_agrees_with_the_cpu() {
         let by_id: HashMap<u32, usize> = (0..pt.len()).map(|i| (pt.id[i], i)).collect();
         eprintln!("stage {upto:?}:");
         let s = cpu.scene.params.dx;
+        let mut c = Cmp::new("salinity");
         let (mut xs, mut us, mut div, mut a, mut p, mut x, mut u) = (
             Cmp::new("x*"),
             Cmp::new("u*"),
@@ -383,6 +405,7 @@ fn each_stage_agrees_with_the_cpu() {
                 x.add(q.id, q.pos[1] as f64, pt.y[i], s);
                 u.add(q.id, q.vel[0] as f64, pt.ux[i], umax);
                 u.add(q.id, q.vel[1] as f64, pt.uy[i], umax);
+                c.add(q.id, q.c as f64, pt.c[i], 1.0);
             }
             assert_eq!(q.kind, pt.kind[i], "kind of particle {}", q.id);
         }
@@ -396,6 +419,8 @@ fn each_stage_agrees_with_the_cpu() {
         p.check(2e-4);
         x.check(1e-5);
         u.check(2e-3);
+        // salinity in [0, 1]: f32 round-off of a sum of ~30 fluxes
+        c.check(1e-5);
         if upto == Stage::Full {
             gpu.sync().unwrap();
             assert_eq!(
@@ -464,7 +489,11 @@ fn two_hundred_steps(
     let by_id: HashMap<u32, usize> = (0..c.particles.len())
         .map(|i| (c.particles.id[i], i))
         .collect();
-    let (mut x, mut p) = (Cmp::new("position"), Cmp::new("pressure"));
+    let (mut x, mut p, mut sal) = (
+        Cmp::new("position"),
+        Cmp::new("pressure"),
+        Cmp::new("salinity"),
+    );
     let pmax = c.particles.p.iter().cloned().fold(1.0, f64::max);
     for k in 0..g.particles.len() {
         if g.particles.kind[k] != eisph::scene::FLUID {
@@ -486,9 +515,12 @@ fn two_hundred_steps(
             c.params.dx,
         );
         p.add(g.particles.id[k], g.particles.p[k], c.particles.p[i], pmax);
+        sal.add(g.particles.id[k], g.particles.c[k], c.particles.c[i], 1.0);
     }
     x.check(x_tol);
     p.check(p_tol);
+    // salinity in [0, 1], f32 fluxes over 200 steps
+    sal.check(1e-4);
     // diagnostics within 1 %
     let (rg, rc) = (eisph::diagnostics::row(g), eisph::diagnostics::row(c));
     let header = eisph::diagnostics::header(c);
@@ -547,6 +579,18 @@ fn inflow_and_deletion_200_steps_agree() {
         "recharge_box.json",
         &[("/numerics/dt", json!({ "fixed_s": 0.02 }))],
         1,
+        1e-3,
+        2e-3,
+    );
+}
+
+#[test]
+fn lock_exchange_200_steps_agree() {
+    // density-driven flow with dispersion
+    two_hundred_steps(
+        "lock_exchange.json",
+        &[("/numerics/dt", json!({ "fixed_s": 0.01 }))],
+        50,
         1e-3,
         2e-3,
     );

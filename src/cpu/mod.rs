@@ -7,11 +7,13 @@
 //! 3. `divergence`: div u*, the Laplacian diagonal and the kernel sums at x*.
 //! 4. `pressure`: Jacobi sweeps of eq 28 with the free-surface rule.
 //! 5. `correct`: u^{n+1} from the pressure gradient (eq 29), x^{n+1} (eq 30).
-//! 6. `boundary`: inflow particles that left their zone become fluid and are refilled;
+//! 6. `dispersion`: salinity transport, then density and mass (only where salinity varies).
+//! 7. `boundary`: inflow particles that left their zone become fluid and are refilled;
 //!    deletion zones remove particles.
 
 pub mod boundary;
 pub mod correct;
+pub mod dispersion;
 pub mod divergence;
 pub mod grid;
 pub mod predictor;
@@ -124,6 +126,9 @@ impl CpuSim {
         divergence::run(&self.scene, &self.grid, &mut self.work, dt);
         pressure::run(&mut self.scene, &self.grid, &mut self.work, dt);
         correct::run(&mut self.scene, &self.grid, &self.work, dt);
+        if self.scene.params.has_salt {
+            dispersion::run(&mut self.scene, &self.grid, dt);
+        }
         boundary::run(&mut self.scene, dt);
         self.scene.time += dt;
         self.scene.step += 1;

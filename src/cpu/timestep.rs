@@ -17,6 +17,7 @@ use crate::scene::{Params, Scene, FLUID};
 pub const HARD: AdaptiveDt = AdaptiveDt {
     cfl: 0.5,
     viscous: 0.25,
+    dispersion: 0.25,
     open_water: 0.6,
     drag: 1.0,
     porous: 0.9,
@@ -86,6 +87,31 @@ pub fn water_depth(scene: &Scene) -> f64 {
     (hi - lo + scene.params.dx).max(scene.params.water_depth)
 }
 
+/// Largest dispersivity of any medium (m).
+pub fn max_dispersivity(media: &crate::material::MaterialMap) -> f64 {
+    media
+        .media
+        .iter()
+        .map(|m| m.dispersivity[0].max(m.dispersivity[1]))
+        .fold(0.0, f64::max)
+}
+
+/// The explicit limit of salinity transport, dispersion h^2 / (D_m + d_max u), u the
+/// largest intrinsic speed (at least the Darcy speed); None without salt or dispersion.
+pub fn dispersion_limit(
+    p: &Params,
+    media: &crate::material::MaterialMap,
+    f: &AdaptiveDt,
+    u: f64,
+) -> Option<f64> {
+    if !p.has_salt {
+        return None;
+    }
+    let d = p.molecular_diffusion + max_dispersivity(media) * u;
+    let h = p.h_factor * p.dx;
+    (d > 0.0).then(|| f.dispersion * h * h / d)
+}
+
 /// Largest intrinsic speed |u|/eps of the fluid particles.
 pub fn max_speed(scene: &Scene) -> f64 {
     let pt = &scene.particles;
@@ -108,6 +134,9 @@ pub fn dt(scene: &Scene) -> f64 {
             let u = max_speed(scene);
             if u > 0.0 {
                 dt = dt.min(f.cfl * p.h_factor * p.dx / u);
+            }
+            if let Some(l) = dispersion_limit(p, &scene.materials, &f, u) {
+                dt = dt.min(l);
             }
             dt
         }

@@ -20,18 +20,18 @@ impl GpuContext {
         .map_err(|e| Error::Gpu(format!("no GPU adapter found ({e})")))?;
         let info = adapter.get_info();
         let have = adapter.limits();
-        // 18 storage buffers per stage (the default request is 8), and the adapter's
+        // 19 storage buffers per stage (the default request is 8), and the adapter's
         // largest buffers
         let need = wgpu::Limits {
-            max_storage_buffers_per_shader_stage: 18,
+            max_storage_buffers_per_shader_stage: 19,
             max_storage_buffer_binding_size: have.max_storage_buffer_binding_size,
             max_buffer_size: have.max_buffer_size,
             max_compute_workgroups_per_dimension: have.max_compute_workgroups_per_dimension,
             ..wgpu::Limits::downlevel_defaults()
         };
-        if have.max_storage_buffers_per_shader_stage < 18 {
+        if have.max_storage_buffers_per_shader_stage < 19 {
             return Err(Error::Gpu(format!(
-                "adapter {} offers {} storage buffers per stage; the step needs 18",
+                "adapter {} offers {} storage buffers per stage; the step needs 19",
                 info.name, have.max_storage_buffers_per_shader_stage
             )));
         }

@@ -37,6 +37,7 @@ pub const STAGES: &[(&str, &str)] = &[
     ("divergence", include_str!("../../shaders/divergence.wgsl")),
     ("pressure", include_str!("../../shaders/pressure.wgsl")),
     ("correct", include_str!("../../shaders/correct.wgsl")),
+    ("dispersion", include_str!("../../shaders/dispersion.wgsl")),
     ("boundary", include_str!("../../shaders/boundary.wgsl")),
 ];
 pub const PREFIX_SUM: &str = include_str!("../../shaders/prefix_sum.wgsl");
@@ -77,10 +78,13 @@ struct Pipelines {
     commit: wgpu::ComputePipeline,
     gradient: wgpu::ComputePipeline,
     advance: wgpu::ComputePipeline,
+    disp_coefficients: wgpu::ComputePipeline,
+    disp_rates: wgpu::ComputePipeline,
+    disp_apply: wgpu::ComputePipeline,
     boundary: wgpu::ComputePipeline,
 }
 
-const BINDINGS: u32 = 19;
+const BINDINGS: u32 = 20;
 
 /// Neighbour-list slots per particle (shaders/common.wgsl, NB).
 pub const NB: usize = 64;
@@ -134,6 +138,7 @@ impl Pipelines {
         let step = module("step");
         let pressure = module("pressure");
         let correct = module("correct");
+        let dispersion = module("dispersion");
         Pipelines {
             args_total: mk(&step, "args_total"),
             args_live: mk(&step, "args_live"),
@@ -151,6 +156,9 @@ impl Pipelines {
             commit: mk(&pressure, "commit"),
             gradient: mk(&correct, "gradient"),
             advance: mk(&correct, "advance"),
+            disp_coefficients: mk(&dispersion, "coefficients"),
+            disp_rates: mk(&dispersion, "rates"),
+            disp_apply: mk(&dispersion, "apply"),
             boundary: mk(&module("boundary"), "main"),
         }
     }
@@ -180,6 +188,7 @@ pub struct GpuSim {
     ncells: usize,
     capacity: usize,
     sweeps: u32,
+    has_salt: bool,
     vol_unit: f64,
     /// Steps recorded so far: the current particles are in particles[recorded % 2] after
     /// an even count... see `current`.
@@ -290,6 +299,14 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
         water_depth0: p.water_depth as f32,
         vol_unit: vol_unit as f32,
         speed_limit: (10.0 * (p.g_abs * p.water_depth).sqrt()) as f32,
+        has_salt: p.has_salt as u32,
+        salt_paper_weight: (p.salt_weight == crate::case::SaltWeight::Paper) as u32,
+        disp_harmonic: (p.dispersion_form == crate::case::DispersionForm::Harmonic) as u32,
+        molecular_diffusion: p.molecular_diffusion as f32,
+        open_disp_a: scene.materials.open_disp_ab[0] as f32,
+        open_disp_b: scene.materials.open_disp_ab[1] as f32,
+        disp_coef: (factors.dispersion * (p.h_factor * p.dx).powi(2)) as f32,
+        disp_max: crate::cpu::timestep::max_dispersivity(&scene.materials) as f32,
     }
 }
 
@@ -374,6 +391,7 @@ impl GpuSim {
         let nbr_count = mk("neighbour counts", capacity * 4);
         let coef = mk("laplacian coefficients", capacity * NB * 4);
         let p_cur = mk("jacobi pressure", capacity * 4);
+        let disp = mk("dispersion coefficients", capacity * 16);
         let mut words = vec![0u32; state::WORDS];
         words[state::N_TOTAL] = n as u32;
         words[state::NEXT_ID] = scene.next_id;
@@ -398,6 +416,10 @@ impl GpuSim {
                 vert_count: m.polygon.len() as u32,
                 edge_start: edges.len() as u32,
                 edge_count: m.ramp_edges.len() as u32,
+                disp_l: m.dispersivity[0] as f32,
+                disp_t: m.dispersivity[1] as f32,
+                disp_a: m.disp_ab[0] as f32,
+                disp_b: m.disp_ab[1] as f32,
             });
             verts.extend(m.polygon.iter().map(|v| [v[0] as f32, v[1] as f32]));
             edges.extend(m.ramp_edges.iter().map(|e| {
@@ -481,6 +503,7 @@ impl GpuSim {
                 &nbr_count,
                 &coef,
                 &p_cur,
+                &disp,
             ];
             let entries: Vec<wgpu::BindGroupEntry> = bufs
                 .iter()
@@ -521,6 +544,7 @@ impl GpuSim {
             ncells: grid.cells(),
             capacity,
             sweeps: p.sweeps,
+            has_salt: p.has_salt,
             vol_unit,
             recorded: 0,
             scene,
@@ -621,6 +645,11 @@ impl GpuSim {
                 self.indirect(&mut pass, &p.advance);
             }
             if upto >= Stage::Full {
+                if self.has_salt {
+                    self.indirect(&mut pass, &p.disp_coefficients);
+                    self.indirect(&mut pass, &p.disp_rates);
+                    self.indirect(&mut pass, &p.disp_apply);
+                }
                 self.indirect(&mut pass, &p.boundary);
                 Self::single(&mut pass, &p.step_end);
             }

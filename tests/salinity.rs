@@ -1,0 +1,166 @@
+//! Salinity transport (eq 31-36) on the CPU path: diffusion against erfc, salt
+//! conservation to round-off, and dispersion in a uniform Darcy flow.
+
+mod common;
+
+use common::case_with;
+use eisph::cpu::CpuSim;
+use eisph::run::Backend;
+use eisph::scene::FLUID;
+use eisph::Scene;
+use serde_json::json;
+
+/// erfc by Abramowitz and Stegun 7.1.26 (absolute error below 1.5e-7).
+fn erfc(x: f64) -> f64 {
+    let t = 1.0 / (1.0 + 0.3275911 * x.abs());
+    let y = t
+        * (0.254829592
+            + t * (-0.284496736 + t * (1.421413741 + t * (-1.453152027 + t * 1.061405429))))
+        * (-x * x).exp();
+    if x >= 0.0 {
+        y
+    } else {
+        2.0 - y
+    }
+}
+
+#[test]
+fn diffusion_at_rest_follows_erfc() {
+    let case = case_with("salt_diffusion.json", &[]);
+    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+    let de = 3.5e-5 * 0.39f64.powf(4.0 / 3.0);
+    let spacing = 0.005 / 0.39f64.sqrt();
+    let t = 50.0;
+    sim.advance(t, u64::MAX).unwrap();
+    let pt = &sim.scene.particles;
+    let worst = (0..pt.len())
+        .filter(|&i| pt.kind[i] == FLUID)
+        .map(|i| (pt.c[i] - 0.5 * erfc((pt.x[i] - 0.2) / (2.0 * (de * t).sqrt()))).abs())
+        .fold(0.0, f64::max);
+    let width = 2.0 * 1.8124 * (de * t).sqrt();
+    eprintln!(
+        "diffusion: worst |C - erfc| = {worst:.4} with the 10-90 % front {:.1} spacings wide",
+        width / spacing
+    );
+    assert!(
+        width >= 10.0 * spacing,
+        "the front must span 10 spacings for the test to mean anything"
+    );
+    // 2 % of the jump: the bound
+    assert!(worst < 0.02, "profile error {worst}");
+}
+
+fn salt_drift(weight: &str, steps: u64) -> f64 {
+    // two media of different porosity side by side, salt in one half: the pair form is
+    // tested across the porosity jump
+    let case = case_with(
+        "salt_diffusion.json",
+        &[
+            ("/domain", json!({ "min": [0.0, 0.0], "max": [0.1, 0.08] })),
+            (
+                "/media",
+                json!([
+                    { "name": "coarse", "polygon": [[0.0, 0.0], [0.05, 0.0], [0.05, 0.08], [0.0, 0.08]], "porosity": 0.39, "conductivity_m_s": 4.5e-3 },
+                    { "name": "fine", "polygon": [[0.05, 0.0], [0.1, 0.0], [0.1, 0.08], [0.05, 0.08]], "porosity": 0.25, "conductivity_m_s": 1.0e-3 }
+                ]),
+            ),
+            (
+                "/water",
+                json!([
+                    { "box": { "min": [0.0, 0.0], "max": [0.03, 0.08] }, "salinity": 1.0, "fill_level_m": 0.06 },
+                    { "box": { "min": [0.0, 0.0], "max": [0.1, 0.08] }, "salinity": 0.0, "fill_level_m": 0.06 }
+                ]),
+            ),
+            ("/numerics/salt_weight", json!(weight)),
+            ("/numerics/dt", json!({ "fixed_s": 0.005 })),
+        ],
+    );
+    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+    let s0 = sim.scene.salt_volume();
+    for _ in 0..steps {
+        sim.step_with(0.005);
+    }
+    sim.check().unwrap();
+    (sim.scene.salt_volume() - s0) / s0
+}
+
+#[test]
+fn salt_is_conserved_to_round_off() {
+    let conservative = salt_drift("conservative", 10_000);
+    let paper = salt_drift("paper", 2_000);
+    eprintln!("salt content drift across a porosity jump: conservative {conservative:.2e} (10 000 steps), paper's form {paper:.2e} (2 000 steps)");
+    // f64 round-off: each step adds antisymmetric pair fluxes; 1e-9 is the bound,
+    // far above the 1e-14 measured
+    assert!(
+        conservative.abs() < 1e-9,
+        "conservative drift {conservative}"
+    );
+    // the paper's weight conserves sum V C, not the salt content, across the jump: it must
+    // drift measurably, or the test does not tell the forms apart
+    assert!(
+        paper.abs() > 1e3 * conservative.abs().max(1e-15),
+        "paper drift {paper}"
+    );
+}
+
+/// Salt-weighted variances (x, y) and centre y of the salt distribution.
+fn moments(s: &Scene) -> (f64, f64, f64) {
+    let pt = &s.particles;
+    let (mut w, mut mx, mut my) = (0.0, 0.0, 0.0);
+    for i in (0..pt.len()).filter(|&i| pt.kind[i] == FLUID) {
+        let q = pt.vp[i] * pt.c[i];
+        w += q;
+        mx += q * pt.x[i];
+        my += q * pt.y[i];
+    }
+    let (mx, my) = (mx / w, my / w);
+    let (mut vx, mut vy) = (0.0, 0.0);
+    for i in (0..pt.len()).filter(|&i| pt.kind[i] == FLUID) {
+        let q = pt.vp[i] * pt.c[i];
+        vx += q * (pt.x[i] - mx).powi(2);
+        vy += q * (pt.y[i] - my).powi(2);
+    }
+    (vx / w, vy / w, my)
+}
+
+#[test]
+fn patch_variances_grow_as_two_d_t() {
+    for (form, tol) in [("tensor", 0.10), ("harmonic", f64::INFINITY)] {
+        let case = case_with(
+            "salt_patch.json",
+            &[("/numerics/dispersion_form", json!(form))],
+        );
+        let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+        // after 1 s the column drains at its steady Darcy velocity K
+        sim.advance(1.0, u64::MAX).unwrap();
+        let (vx0, vy0, y0) = moments(&sim.scene);
+        sim.advance(10.0, u64::MAX).unwrap();
+        let (vx, vy, y1) = moments(&sim.scene);
+        let u = 4.5e-3;
+        let de = 0.0;
+        let (d_l, d_t) = (de + 5e-3 * u, de + 2e-3 * u);
+        let t = 9.0;
+        let (rl, rt) = ((vy - vy0) / (2.0 * d_l * t), (vx - vx0) / (2.0 * d_t * t));
+        eprintln!(
+            "{form} form: longitudinal {rl:.3}, transverse {rt:.3} of 2 D t; patch moved {:.4} m",
+            y0 - y1
+        );
+        // the patch moves with the Darcy flow: K t / eps
+        assert!(((y0 - y1) / (u * t / 0.39) - 1.0).abs() < 0.03);
+        // 10 %: the bound (the paper's harmonic form is reported, not held to it)
+        assert!(
+            (rl - 1.0).abs() < tol && (rt - 1.0).abs() < tol,
+            "{form}: {rl} {rt}"
+        );
+    }
+}
+
+#[test]
+fn dispersion_calibration_is_exact_on_its_lattice_and_continuum_like() {
+    let [a, b] = eisph::kernel::dispersion_calibration(1.0 / 1.2, 1.0 / 1.2);
+    // the continuum values are 4 and 1; a coarse lattice shifts them, but not wildly
+    assert!(a > 3.0 && a < 4.0 && b > 0.5 && b < 1.0, "{a} {b}");
+    // isotropic D: the pair factor a D - 2 b D must be the Brookshaw 2 D (within the 1 %
+    // the lattice's second moment is off)
+    assert!((a - 2.0 * b - 2.0).abs() < 0.05, "a - 2b = {}", a - 2.0 * b);
+}
