@@ -59,6 +59,12 @@ struct Params {
     // dt <= disp_coef / (D_m + disp_max u)
     disp_coef: f32,
     disp_max: f32,
+    // correction gradient: 0 eq 29, 1 difference form with the repulsion capped at
+    // rho repulsion_cap (src/cpu/correct.rs)
+    grad_capped: u32,
+    repulsion_cap: f32,
+    pad0: u32,
+    pad1: u32,
 }
 
 struct Particle {

@@ -284,6 +284,16 @@ pub enum Drag {
     SemiImplicit,
 }
 
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Default)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum PressureGradient {
+    /// Eq 29 where salinity is uniform, the capped repulsion (k = 1) where it varies.
+    #[default]
+    Auto,
+    Symmetric,
+    CappedRepulsion(f64),
+}
+
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum DispersionForm {
@@ -329,6 +339,15 @@ pub struct Numerics {
     /// `paper` (m_j / (eps_j rho_j), eq 34, conserves sum V C).
     #[serde(default)]
     pub salt_weight: SaltWeight,
+    /// The pressure gradient of the correction: `symmetric` (eq 29, the paper),
+    /// `{ "capped_repulsion": k }`: the difference form sum_j V_j (p_j - p_i) grad W plus the
+    /// symmetric form's repulsion 2 p_i sum_j V_j grad W with p_i capped at k rho |g| dx
+    /// (identical to eq 29 where p_i is below the cap, near a free surface; deeper down it
+    /// keeps the repulsion that holds particles apart without letting a slight compression
+    /// hold back a density-driven flow: with eq 29 a porous lock exchange stalled after
+    /// 6 mm), or `auto` (the default): eq 29 where salinity is uniform, k = 1 where it varies.
+    #[serde(default)]
+    pub pressure_gradient: PressureGradient,
     /// Pair form of the anisotropic dispersion: `tensor` (4 e.D.e - tr D, the SPH form that
     /// is exact for a diagonal tensor, clamped at 0 where the anisotropy exceeds 3; the
     /// default) or `harmonic` (the paper's 2 (e_1^2/D_11 + e_2^2/D_22)^-1, which measured
@@ -566,6 +585,9 @@ impl Case {
                 "numerics.pressure_sweeps",
                 format!("{} is outside 1..=1000", n.pressure_sweeps),
             );
+        }
+        if let PressureGradient::CappedRepulsion(k) = n.pressure_gradient {
+            non_negative("numerics.pressure_gradient.capped_repulsion", k)?;
         }
         if let FreeSurface::Threshold(t) = n.free_surface {
             if !(t > 0.0 && t < 1.0) {

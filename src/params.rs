@@ -51,6 +51,10 @@ pub struct Params {
     pub open_disp_b: f32,
     pub disp_coef: f32,
     pub disp_max: f32,
+    pub grad_capped: u32,
+    pub repulsion_cap: f32,
+    pub pad0: u32,
+    pub pad1: u32,
 }
 
 #[repr(C)]

@@ -7,6 +7,12 @@ use crate::error::{Error, Result};
 use crate::geometry::point_in_polygon;
 use crate::material::MaterialMap;
 
+/// The repulsion cap k of `pressure_gradient: auto` where salinity varies (units of
+/// rho |g| dx). k = 1 let a porous lock exchange run at 0.92 and 1.10 of the Darcy estimate
+/// (salt and fresh toe); k = 2 slowed the salt toe to 0.58. For water of one salinity eq 29
+/// holds rest better: with k = 1 open water at rest rang at 2.4e-3 m/s, with eq 29 at 3e-5.
+pub const AUTO_REPULSION_CAP: f64 = 1.0;
+
 pub const FLUID: u32 = 0;
 pub const INFLOW: u32 = 1;
 pub const DEAD: u32 = 2;
@@ -172,6 +178,9 @@ pub struct Params {
     pub molecular_diffusion: f64,
     pub salt_weight: crate::case::SaltWeight,
     pub dispersion_form: crate::case::DispersionForm,
+    /// Cap (Pa per unit density) on the pressure of the correction's repulsive part:
+    /// k |g| dx; infinite for the paper's symmetric gradient.
+    pub repulsion_cap: f64,
 }
 
 impl Params {
@@ -497,6 +506,12 @@ impl Scene {
             molecular_diffusion: case.fluids.molecular_diffusion_m2_s,
             salt_weight: n.salt_weight,
             dispersion_form: n.dispersion_form,
+            repulsion_cap: match n.pressure_gradient {
+                crate::case::PressureGradient::Symmetric => f64::INFINITY,
+                crate::case::PressureGradient::Auto if !has_salt => f64::INFINITY,
+                crate::case::PressureGradient::Auto => AUTO_REPULSION_CAP * g_abs * dx,
+                crate::case::PressureGradient::CappedRepulsion(k) => k * g_abs * dx,
+            },
         };
         let initial_volume = fluid_idx.iter().map(|&i| parts.vp[i]).sum();
         Ok(Scene {

@@ -329,6 +329,8 @@ fn run_outputs_and_directory_protection() {
         "/run/end_time_s",
         json!(2.0),
     );
+    // the paper's pressure gradient blows up at this step (the capped default does not)
+    let unstable = edit(unstable, "/numerics/pressure_gradient", json!("symmetric"));
     let (failed, _) = run_case(
         &dir,
         &serde_json::to_string(&unstable).unwrap(),

@@ -111,7 +111,11 @@ fn wgsl_structs_match_their_rust_twins() {
             open_disp_a,
             open_disp_b,
             disp_coef,
-            disp_max
+            disp_max,
+            grad_capped,
+            repulsion_cap,
+            pad0,
+            pad1
         ]
     );
     check_twin!(

@@ -153,10 +153,15 @@ fn fixed_dt_above_a_limit_is_refused() {
 /// hydrostatic tests above) holds.
 #[test]
 fn stability_limits_are_where_the_runs_fail() {
-    // open water: h/sqrt(g H) = 6.06e-3 s here; 0.8 of it must blow up (0.6 held)
+    // open water: h/sqrt(g H) = 6.06e-3 s here; with the paper's gradient (eq 29) 0.8 of it
+    // must blow up (0.6 held; the capped repulsion, the default, held even at 1.3, so the
+    // refusal threshold is the conservative one of eq 29)
     let case = case_with(
         "hydrostatic_free.json",
-        &[("/numerics/dt", json!({ "fixed_s": 0.8 * 6.06e-3 }))],
+        &[
+            ("/numerics/dt", json!({ "fixed_s": 0.8 * 6.06e-3 })),
+            ("/numerics/pressure_gradient", json!("symmetric")),
+        ],
     );
     let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
     assert!(check_fixed(&sim.scene).is_err());

@@ -164,3 +164,53 @@ fn dispersion_calibration_is_exact_on_its_lattice_and_continuum_like() {
     // the lattice's second moment is off)
     assert!((a - 2.0 * b - 2.0).abs() < 0.05, "a - 2b = {}", a - 2.0 * b);
 }
+
+/// Fresh beside salt in a closed porous box: salt runs right along the floor, fresh left
+/// along the top, at the Darcy estimate K (drho/rho) / (2 eps).
+#[test]
+fn lock_exchange_toes_run_at_the_darcy_estimate() {
+    let case = case_with("lock_exchange.json", &[]);
+    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+    let toes = |s: &Scene| {
+        let r = eisph::diagnostics::row(s);
+        let h = eisph::diagnostics::header(s);
+        let col = |name: &str| r[h.iter().position(|c| c == name).unwrap()];
+        (col("salt_max_x_m_y0.005"), col("fresh_min_x_m_y0.09"))
+    };
+    // from the release to 60 s, while the toes are far from the end walls (the tips slow
+    // as the interface rotates toward the floor: from 20 to 120 s they ran at 0.75 and 0.58
+    // of the estimate)
+    let (s0, f0) = toes(&sim.scene);
+    sim.advance(60.0, u64::MAX).unwrap();
+    let (s1, f1) = toes(&sim.scene);
+    let estimate = 1.0e-2 * (25.0 / 1012.5) / (2.0 * 0.39);
+    let (vs, vf) = ((s1 - s0) / 60.0, (f0 - f1) / 60.0);
+    eprintln!(
+        "lock exchange: salt toe {vs:.3e} m/s, fresh toe {vf:.3e} m/s, estimate {estimate:.3e} m/s"
+    );
+    // both toes move the right way, each within 20 % of the estimate (the bound)
+    assert!((vs / estimate - 1.0).abs() < 0.2, "salt toe {vs}");
+    assert!((vf / estimate - 1.0).abs() < 0.2, "fresh toe {vf}");
+}
+
+/// Salt under fresh water in a porous box is a stable stratification: it stays at rest
+/// (with the capped repulsion that `auto` chooses where salinity varies).
+#[test]
+fn stratified_salt_stays_at_rest() {
+    let case = case_with("salt_rest.json", &[]);
+    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+    assert!(
+        sim.scene.params.repulsion_cap.is_finite(),
+        "auto must cap the repulsion here"
+    );
+    let depth = |s: &Scene| *eisph::diagnostics::row(s).last().unwrap();
+    let d0 = depth(&sim.scene);
+    sim.advance(2.0, u64::MAX).unwrap();
+    let u = eisph::cpu::timestep::max_speed(&sim.scene);
+    let moved = (depth(&sim.scene) - d0).abs();
+    eprintln!("stratified rest: max speed {u:.2e} m/s, interface moved {moved:.2e} m");
+    // the rest bounds of the single-fluid boxes: 1e-4 m/s; the interface within 1 mm
+    assert!(u < 1e-4, "max speed {u}");
+    assert!(moved < 1e-3, "interface moved {moved}");
+    assert_eq!(eisph::diagnostics::particles_outside(&sim.scene), 0);
+}

@@ -1,6 +1,15 @@
-//! Correction (eq 20, 29): u^{n+1} = u* - dt s_i eps_i* sum_j (m_j/eps_j*)
-//! (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij*, then x^{n+1} = x^n + dt/2 (u^n/eps^n +
-//! u^{n+1}/eps*) (eq 30), and eps, 1/kappa, h at x^{n+1}.
+//! Correction (eq 20, 29): u^{n+1} = u* - dt s_i eps_i* G_i, then x^{n+1} = x^n + dt/2
+//! (u^n/eps^n + u^{n+1}/eps*) (eq 30), and eps, 1/kappa, h at x^{n+1}.
+//!
+//! G_i is eq 29, sum_j (m_j/eps_j*) (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij*, with
+//! `numerics.pressure_gradient = "symmetric"`. By default it is (1/rho_i) sum_j V_j
+//! (p_j - p_i + 2 min(p_i, rho_i cap)) grad_i W_ij*: eq 29 for equal densities where p_i is
+//! below the cap, and otherwise the difference form with the symmetric form's repulsive
+//! part 2 p_i sum_j V_j grad W at a capped pressure. That part keeps particles apart; at
+//! full pressure it also lets a compression of a fraction of a percent balance a
+//! density-driven flow (the error 2 p grad(sum V W) / rho of NUMERICS.md): with eq 29 a
+//! porous lock exchange stalled after 6 mm, with the cap at rho g dx its toes ran at 0.88
+//! and 1.05 of the Darcy estimate.
 
 use super::{for_neighbours, At, Work};
 use crate::cpu::grid::Grid;
@@ -18,6 +27,8 @@ pub fn run(scene: &mut Scene, grid: &Grid, w: &Work, dt: f64) {
                 continue;
             }
             let pi = pt.p[i] / (pt.rho[i] * pt.rho[i]);
+            let capped = prm.repulsion_cap.is_finite();
+            let p_rep = pt.p[i].min(pt.rho[i] * prm.repulsion_cap);
             let (mut gx, mut gy) = (0.0, 0.0);
             let at = At {
                 x: &w.xs,
@@ -28,8 +39,13 @@ pub fn run(scene: &mut Scene, grid: &Grid, w: &Work, dt: f64) {
             for_neighbours(prm, grid, i, at, |nb| {
                 let (j, dx, dy, r, hij) = (nb.j, nb.dx, nb.dy, nb.r, nb.hij);
                 let pj = nb.pressure(pt.p[j], pt.rho[j]);
-                let c =
-                    pt.m[j] / w.eps_s[j] * (pi + pj / (pt.rho[j] * pt.rho[j])) * dw_dr(r, hij) / r;
+                let c = if capped {
+                    pt.m[j] / (w.eps_s[j] * pt.rho[j]) * (pj - pt.p[i] + 2.0 * p_rep) / pt.rho[i]
+                        * dw_dr(r, hij)
+                        / r
+                } else {
+                    pt.m[j] / w.eps_s[j] * (pi + pj / (pt.rho[j] * pt.rho[j])) * dw_dr(r, hij) / r
+                };
                 gx += c * dx;
                 gy += c * dy;
             });

@@ -307,6 +307,14 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
         open_disp_b: scene.materials.open_disp_ab[1] as f32,
         disp_coef: (factors.dispersion * (p.h_factor * p.dx).powi(2)) as f32,
         disp_max: crate::cpu::timestep::max_dispersivity(&scene.materials) as f32,
+        grad_capped: p.repulsion_cap.is_finite() as u32,
+        repulsion_cap: if p.repulsion_cap.is_finite() {
+            p.repulsion_cap as f32
+        } else {
+            0.0
+        },
+        pad0: 0,
+        pad1: 0,
     }
 }
 
