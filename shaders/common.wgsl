@@ -298,17 +298,32 @@ fn material_at(p: vec2<f32>) -> Local {
     for (var k = 0u; k < P.n_media; k = k + 1u) {
         let m = media[k];
         if (p.x >= m.bbox.x && p.x <= m.bbox.z && p.y >= m.bbox.y && p.y <= m.bbox.w && in_polygon(p, m.vert_start, m.vert_count)) {
-            var t = 1.0;
-            if (m.ramp_width > 0.0 && m.edge_count > 0u) {
-                var d = 1e30;
-                for (var e = m.edge_start; e < m.edge_start + m.edge_count; e = e + 1u) {
-                    let ed = ramp_edges[e];
-                    d = min(d, seg_dist(p, ed.xy, ed.zw));
-                }
-                t = min(d / m.ramp_width, 1.0);
-            }
-            return Local(1.0 + t * (m.eps - 1.0), t * m.invk, m.g_full_h2, vec2<f32>(m.disp_l, m.disp_t), vec2<f32>(m.disp_a, m.disp_b));
+            return Local(m.eps, m.invk, m.g_full_h2, vec2<f32>(m.disp_l, m.disp_t), vec2<f32>(m.disp_a, m.disp_b));
         }
+    }
+    // open water: within a ramp width outside a ramp edge, eps and drag ramp from the
+    // medium's values to open water (src/material.rs)
+    var best_d = 1e30;
+    var best = 0xffffffffu;
+    for (var k = 0u; k < P.n_media; k = k + 1u) {
+        let m = media[k];
+        if (m.ramp_width <= 0.0) {
+            continue;
+        }
+        var d = 1e30;
+        for (var e = m.edge_start; e < m.edge_start + m.edge_count; e = e + 1u) {
+            let ed = ramp_edges[e];
+            d = min(d, seg_dist(p, ed.xy, ed.zw));
+        }
+        if (d < m.ramp_width && d < best_d) {
+            best_d = d;
+            best = k;
+        }
+    }
+    if (best != 0xffffffffu) {
+        let m = media[best];
+        let t = 1.0 - best_d / m.ramp_width;
+        return Local(1.0 + t * (m.eps - 1.0), t * m.invk, P.open_g_full_h2, t * vec2<f32>(m.disp_l, m.disp_t), vec2<f32>(P.open_disp_a, P.open_disp_b));
     }
     return Local(1.0, 0.0, P.open_g_full_h2, vec2<f32>(0.0, 0.0), vec2<f32>(P.open_disp_a, P.open_disp_b));
 }

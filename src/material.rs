@@ -1,9 +1,13 @@
 //! The material map: porosity eps, drag coefficient 1/kappa and smoothing length h at any
 //! position, from the porous media of a case. Open water has eps = 1 and no drag.
 //!
-//! A medium may ramp eps and 1/kappa linearly from its open-water values at the edges that
-//! face open water to its own values `ramp_width_m` inside (NUMERICS.md, porosity jumps);
-//! edges that lie on the domain boundary do not ramp.
+//! A medium may ramp eps, 1/kappa (and so h) linearly from its own values at the edges
+//! that face open water to open water `ramp_width_m` outside them (NUMERICS.md, porosity
+//! jumps); edges that lie on the domain boundary do not ramp. The ramp lies outside the
+//! polygon, in the open water, so that it is seeded on the fine open-water lattice with h/s
+//! from 1.2 to 1.2/sqrt(eps): a ramp inside the polygon, on the coarse porous lattice, left
+//! h/s down to 0.75 at the edge, and a half-porous box at rest then moved 11 cm in 2 s
+//! (5 mm with the ramp outside).
 
 use crate::case::{Case, FluidRef};
 use crate::geometry::{point_in_polygon, segment_distance};
@@ -154,28 +158,45 @@ impl MaterialMap {
 
     pub fn at(&self, p: [f64; 2]) -> Local {
         match self.medium_index(p) {
-            None => Local {
-                eps: 1.0,
-                inv_kappa: 0.0,
-                g_full_h2: self.open_g_full_h2,
-                disp: [0.0, 0.0],
-                disp_ab: self.open_disp_ab,
-            },
-            Some(k) => {
-                let m = &self.media[k];
-                let t = if m.ramp_width > 0.0 && !m.ramp_edges.is_empty() {
+            None => {
+                // outside every medium: within a ramp width of a ramp edge, eps and drag
+                // ramp from the medium's values at the edge to open water
+                let mut best: Option<(f64, &Medium)> = None;
+                for m in self.media.iter().filter(|m| m.ramp_width > 0.0) {
                     let d = m
                         .ramp_edges
                         .iter()
                         .map(|e| segment_distance(p, e[0], e[1]))
                         .fold(f64::INFINITY, f64::min);
-                    (d / m.ramp_width).min(1.0)
-                } else {
-                    1.0
-                };
+                    if d < m.ramp_width && best.map(|b| d < b.0).unwrap_or(true) {
+                        best = Some((d, m));
+                    }
+                }
+                match best {
+                    Some((d, m)) => {
+                        let t = 1.0 - d / m.ramp_width;
+                        Local {
+                            eps: 1.0 + t * (m.eps - 1.0),
+                            inv_kappa: t * m.inv_kappa,
+                            g_full_h2: self.open_g_full_h2,
+                            disp: [t * m.dispersivity[0], t * m.dispersivity[1]],
+                            disp_ab: self.open_disp_ab,
+                        }
+                    }
+                    None => Local {
+                        eps: 1.0,
+                        inv_kappa: 0.0,
+                        g_full_h2: self.open_g_full_h2,
+                        disp: [0.0, 0.0],
+                        disp_ab: self.open_disp_ab,
+                    },
+                }
+            }
+            Some(k) => {
+                let m = &self.media[k];
                 Local {
-                    eps: 1.0 + t * (m.eps - 1.0),
-                    inv_kappa: t * m.inv_kappa,
+                    eps: m.eps,
+                    inv_kappa: m.inv_kappa,
                     g_full_h2: m.g_full_h2,
                     disp: m.dispersivity,
                     disp_ab: m.disp_ab,

@@ -600,6 +600,18 @@ fn lock_exchange_200_steps_agree() {
     );
 }
 
+#[test]
+fn porosity_jump_200_steps_agree() {
+    // the ramp outside the medium, on both paths
+    two_hundred_steps(
+        "jump_vertical.json",
+        &[("/numerics/dt", json!({ "fixed_s": 0.0015 }))],
+        50,
+        1e-3,
+        2e-3,
+    );
+}
+
 /// The GPU backend through the run loop: outputs at the same times as the CPU.
 #[test]
 fn gpu_run_loop_lands_on_output_times() {

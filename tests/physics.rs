@@ -90,15 +90,18 @@ fn darcy_drainage_column_reaches_k() {
     }
 }
 
-/// A column under a draining pond: the head gradient (L + H)/L comes from the pressure,
-/// not from gravity alone; the Darcy velocity must follow K (L + H)/L as H falls.
+/// A column under a draining pond: the head gradient comes from the pressure, not from
+/// gravity alone; the Darcy velocity must follow K (L + H) / L_eff as the pond depth H falls.
 #[test]
 fn ponded_column_follows_darcy() {
     for drag in ["semi_implicit", "explicit"] {
         let case = case_with("darcy_ponded.json", &[("/numerics/drag", json!(drag))]);
         let scene = Scene::from_case(&case).unwrap();
         let mut sim = CpuSim::new(scene);
-        let (l, k, top) = (0.25, 4.5e-3, 0.25);
+        // the porous column is 0.25 m long; its 2 cm porosity ramp above the top (in the
+        // pond, where the drag falls linearly to 0) adds the series resistance of half its
+        // width: L_eff = L + w/2
+        let (l, k, top, w) = (0.25, 4.5e-3, 0.25, 0.02);
         let mut ratios = Vec::new();
         let mut t = 1.0;
         sim.advance(t, u64::MAX).unwrap();
@@ -108,7 +111,7 @@ fn ponded_column_follows_darcy() {
             let s = &sim.scene;
             let table = eisph::diagnostics::water_table(s, 0.04);
             let v = mean_v(s, 0.05, 0.15);
-            let expect = k * (l + (table - top)) / l;
+            let expect = k * (l + (table - top)) / (l + 0.5 * w);
             ratios.push(-v / expect);
         }
         let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
@@ -224,4 +227,41 @@ fn inflow_adds_its_rate_and_deletion_removes_what_it_counts() {
         (s.deleted_volume - s.deleted_count as f64 * zone.vp).abs()
             < 1e-15 * s.deleted_volume.max(1.0) + 1e-18
     );
+}
+
+/// Largest displacement (m) of any particle from where it started.
+fn max_displacement(sim: &CpuSim, start: &std::collections::HashMap<u32, (f64, f64)>) -> f64 {
+    let pt = &sim.scene.particles;
+    (0..pt.len())
+        .filter_map(|i| {
+            start
+                .get(&pt.id[i])
+                .map(|&(x, y)| (pt.x[i] - x).hypot(pt.y[i] - y))
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Water at rest across a porosity jump (eps 0.39 to open water, ramped over 2 cm outside
+/// the medium). The target is 3 mm over 2 s; measured here: 5.0 mm (vertical jump)
+/// and 4.1 mm (horizontal). The bound is a guard against regressions while that gap is
+/// open: without the ramp outside the medium the vertical jump moved 110 mm.
+#[test]
+fn porosity_jumps_stay_nearly_at_rest() {
+    for (name, bound) in [("jump_vertical.json", 6e-3), ("jump_horizontal.json", 5e-3)] {
+        let case = case_with(name, &[]);
+        let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+        let pt = &sim.scene.particles;
+        let start: std::collections::HashMap<u32, (f64, f64)> = (0..pt.len())
+            .map(|i| (pt.id[i], (pt.x[i], pt.y[i])))
+            .collect();
+        sim.advance(2.0, u64::MAX).unwrap();
+        let d = max_displacement(&sim, &start);
+        let u = max_speed(&sim.scene);
+        eprintln!(
+            "{name}: largest displacement {:.2} mm, max speed {u:.2e} m/s after 2 s",
+            d * 1e3
+        );
+        assert!(d < bound, "{name}: displacement {d}");
+        assert_eq!(particles_outside(&sim.scene), 0);
+    }
 }
