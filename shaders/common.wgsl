@@ -63,7 +63,8 @@ struct Params {
     // rho repulsion_cap (src/cpu/correct.rs)
     grad_capped: u32,
     repulsion_cap: f32,
-    pad0: u32,
+    // the cap applies to porous particles only (eps* < 1)
+    cap_porous_only: u32,
     pad1: u32,
 }
 

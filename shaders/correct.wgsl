@@ -16,6 +16,7 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
     let dt = dt_now();
     let pri = pi.p / (pi.rho * pi.rho);
     let p_rep = min(pi.p, pi.rho * P.repulsion_cap);
+    let capped = P.grad_capped != 0u && !(P.cap_porous_only != 0u && wi.eps_s >= 1.0);
     var grad = vec2<f32>(0.0, 0.0);
     let cnt = nbr_count[i];
     for (var sl = 0u; sl < cnt; sl = sl + 1u) {
@@ -46,7 +47,7 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
         let rho_j = dst[j].rho;
         let p_j = dst[j].p + rho_j * g_off;
         var c = 0.0;
-        if (P.grad_capped != 0u) {
+        if (capped) {
             c = dst[j].m / (wj.eps_s * rho_j) * (p_j - pi.p + 2.0 * p_rep) / pi.rho * dw_dr(r, hij) / r;
         } else {
             c = dst[j].m / wj.eps_s * (pri + p_j / (rho_j * rho_j)) * dw_dr(r, hij) / r;

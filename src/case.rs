@@ -345,7 +345,8 @@ pub struct Numerics {
     /// (identical to eq 29 where p_i is below the cap, near a free surface; deeper down it
     /// keeps the repulsion that holds particles apart without letting a slight compression
     /// hold back a density-driven flow: with eq 29 a porous lock exchange stalled after
-    /// 6 mm), or `auto` (the default): eq 29 where salinity is uniform, k = 1 where it varies.
+    /// 6 mm), or `auto` (the default): eq 29 where salinity is uniform, and where it varies
+    /// k = 1 in porous media and eq 29 in open water (where the cap let water at rest ring).
     #[serde(default)]
     pub pressure_gradient: PressureGradient,
     /// Pair form of the anisotropic dispersion: `tensor` (4 e.D.e - tr D, the SPH form that

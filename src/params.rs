@@ -53,7 +53,7 @@ pub struct Params {
     pub disp_max: f32,
     pub grad_capped: u32,
     pub repulsion_cap: f32,
-    pub pad0: u32,
+    pub cap_porous_only: u32,
     pub pad1: u32,
 }
 

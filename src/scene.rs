@@ -7,8 +7,8 @@ use crate::error::{Error, Result};
 use crate::geometry::point_in_polygon;
 use crate::material::MaterialMap;
 
-/// The repulsion cap k of `pressure_gradient: auto` where salinity varies (units of
-/// rho |g| dx). k = 1 let a porous lock exchange run at 0.92 and 1.10 of the Darcy estimate
+/// The repulsion cap k of `pressure_gradient: auto` where salinity varies, in porous
+/// media (units of rho |g| dx). k = 1 let a porous lock exchange run at 0.92 and 1.10 of the Darcy estimate
 /// (salt and fresh toe); k = 2 slowed the salt toe to 0.58. For water of one salinity eq 29
 /// holds rest better: with k = 1 open water at rest rang at 2.4e-3 m/s, with eq 29 at 3e-5.
 pub const AUTO_REPULSION_CAP: f64 = 1.0;
@@ -181,6 +181,9 @@ pub struct Params {
     /// Cap (Pa per unit density) on the pressure of the correction's repulsive part:
     /// k |g| dx; infinite for the paper's symmetric gradient.
     pub repulsion_cap: f64,
+    /// The cap applies to porous particles only (eps < 1), as `auto` chooses: in open water
+    /// eq 29 held rest far better.
+    pub cap_porous_only: bool,
 }
 
 impl Params {
@@ -512,6 +515,7 @@ impl Scene {
                 crate::case::PressureGradient::Auto => AUTO_REPULSION_CAP * g_abs * dx,
                 crate::case::PressureGradient::CappedRepulsion(k) => k * g_abs * dx,
             },
+            cap_porous_only: n.pressure_gradient == crate::case::PressureGradient::Auto,
         };
         let initial_volume = fluid_idx.iter().map(|&i| parts.vp[i]).sum();
         Ok(Scene {

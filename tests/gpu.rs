@@ -114,7 +114,7 @@ fn wgsl_structs_match_their_rust_twins() {
             disp_max,
             grad_capped,
             repulsion_cap,
-            pad0,
+            cap_porous_only,
             pad1
         ]
     );

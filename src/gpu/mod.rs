@@ -313,7 +313,7 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
         } else {
             0.0
         },
-        pad0: 0,
+        cap_porous_only: p.cap_porous_only as u32,
         pad1: 0,
     }
 }
