@@ -436,6 +436,14 @@ pub enum Diagnostic {
     /// smoothing length of x: the fresh-salt interface under a lens. Column
     /// `interface_depth_m_x<X>`.
     InterfaceDepth { x_m: f64, sea_level_m: f64 },
+    /// The freshwater lens: depth (m) below `sea_level_m` of the C = 0.5 interface (the top
+    /// of the salt water) at the right end of `x_range_m` (the island centre on a symmetry
+    /// wall), and its maximum over the range, sampled every smoothing length. Columns
+    /// `lens_depth_m` and `lens_depth_max_m`.
+    LensDepth {
+        sea_level_m: f64,
+        x_range_m: [f64; 2],
+    },
     /// Mean Darcy velocity (m/s) of the fluid particles inside a box. Columns
     /// `mean_u_m_s_<i>`, `mean_v_m_s_<i>`.
     MeanVelocity { min: [f64; 2], max: [f64; 2] },
@@ -702,6 +710,14 @@ impl Case {
                 Diagnostic::PressureAt { point } | Diagnostic::Head { point } => {
                     if !d.contains(point, tol) {
                         return bad(&format!("{f}.point"), "lies outside the domain".into());
+                    }
+                }
+                Diagnostic::LensDepth { x_range_m, .. } => {
+                    if x_range_m[1] <= x_range_m[0] {
+                        return bad(
+                            &format!("{f}.x_range_m"),
+                            "must be [low, high] with low < high".into(),
+                        );
                     }
                 }
                 Diagnostic::MeanVelocity { min, max } => {

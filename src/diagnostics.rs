@@ -32,6 +32,10 @@ pub fn header(scene: &Scene) -> Vec<String> {
             Diagnostic::SaltMaxX { y_m } => h.push(format!("salt_max_x_m_y{y_m}")),
             Diagnostic::FreshMinX { y_m } => h.push(format!("fresh_min_x_m_y{y_m}")),
             Diagnostic::InterfaceDepth { x_m, .. } => h.push(format!("interface_depth_m_x{x_m}")),
+            Diagnostic::LensDepth { .. } => {
+                h.push("lens_depth_m".into());
+                h.push("lens_depth_max_m".into());
+            }
             Diagnostic::MeanVelocity { .. } => {
                 h.push(format!("mean_u_m_s_{k}"));
                 h.push(format!("mean_v_m_s_{k}"));
@@ -100,6 +104,16 @@ pub fn pressure_at(scene: &Scene, q: [f64; 2]) -> f64 {
     }
 }
 
+/// Depth below sea level of the top of the salt water (C >= 0.5) within one smoothing
+/// length of x (NaN where there is none).
+pub fn interface_depth(scene: &Scene, x: f64, sea_level: f64) -> f64 {
+    let pt = &scene.particles;
+    sea_level
+        - fluid_near(scene, |i| (pt.x[i] - x).abs() <= pt.h[i] && pt.c[i] >= 0.5)
+            .map(|i| pt.y[i])
+            .fold(f64::NAN, f64::max)
+}
+
 /// Indices of the fluid particles that satisfy `keep`.
 fn fluid_near<'a>(
     scene: &'a Scene,
@@ -141,14 +155,24 @@ pub fn row(scene: &Scene) -> Vec<f64> {
                     .map(|i| pt.x[i])
                     .fold(f64::NAN, f64::min),
             ),
-            Diagnostic::InterfaceDepth { x_m, sea_level_m } => r.push(
-                sea_level_m
-                    - fluid_near(scene, |i| {
-                        (pt.x[i] - x_m).abs() <= pt.h[i] && pt.c[i] >= 0.5
+            Diagnostic::InterfaceDepth { x_m, sea_level_m } => {
+                r.push(interface_depth(scene, x_m, sea_level_m))
+            }
+            Diagnostic::LensDepth {
+                sea_level_m,
+                x_range_m,
+            } => {
+                let step = scene.params.h_factor * scene.params.dx;
+                let n = ((x_range_m[1] - x_range_m[0]) / step).ceil().max(1.0) as usize;
+                let max = (0..=n)
+                    .map(|k| {
+                        let x = x_range_m[0] + (x_range_m[1] - x_range_m[0]) * k as f64 / n as f64;
+                        interface_depth(scene, x, sea_level_m)
                     })
-                    .map(|i| pt.y[i])
-                    .fold(f64::NAN, f64::max),
-            ),
+                    .fold(f64::NAN, f64::max);
+                r.push(interface_depth(scene, x_range_m[1], sea_level_m));
+                r.push(max);
+            }
             Diagnostic::Head { point } => r.push(
                 point[1]
                     + pressure_at(scene, point) / (scene.params.rho_fresh * scene.params.g_abs),

@@ -27,7 +27,8 @@ pub fn run(scene: &mut Scene, grid: &Grid, w: &Work, dt: f64) {
                 continue;
             }
             let pi = pt.p[i] / (pt.rho[i] * pt.rho[i]);
-            let capped = prm.repulsion_cap.is_finite() && !(prm.cap_porous_only && w.eps_s[i] >= 1.0);
+            let capped =
+                prm.repulsion_cap.is_finite() && !(prm.cap_porous_only && w.eps_s[i] >= 1.0);
             let p_rep = pt.p[i].min(pt.rho[i] * prm.repulsion_cap);
             let (mut gx, mut gy) = (0.0, 0.0);
             let at = At {
