@@ -20,6 +20,7 @@ pub mod params;
 pub mod run;
 
 pub mod scene;
+pub mod sweep;
 
 pub use case::Case;
 pub use error::{Error, Result};

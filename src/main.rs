@@ -47,6 +47,25 @@ enum Cmd {
         #[arg(long, value_enum)]
         backend: Option<BackendChoice>,
     },
+    /// Run a lens case at several recharge rates and plot its maximum depth against the
+    /// Dupuit-Ghyben-Herzberg strip-island curve (sweep.csv, sweep.png).
+    Sweep {
+        /// The lens case (default: cases/lens_stoeckl2012.json).
+        case: Option<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+        /// Recharge rates (m/s); default the paper's 1.33e-5 times 0.25, 0.5, 1, 1.5, 2.
+        #[arg(long, value_delimiter = ',')]
+        rates: Vec<f64>,
+        #[arg(long)]
+        end_time: Option<f64>,
+        #[arg(long)]
+        dx: Option<f64>,
+        #[arg(long, value_enum)]
+        backend: Option<BackendChoice>,
+        #[arg(long)]
+        force: bool,
+    },
     /// Measure particle-steps per second of both paths on one scene at several resolutions.
     Bench {
         /// The scene (default: cases/bench_porous_box.json).
@@ -72,6 +91,32 @@ enum Cmd {
         #[arg(long)]
         dx: Option<f64>,
     },
+}
+
+/// The backend a run asked for: the GPU when an adapter is found (falling back to the CPU
+/// path with a message), or the one named.
+fn make_backend(
+    choice: Option<BackendChoice>,
+    scene: eisph::Scene,
+    end_time: f64,
+) -> eisph::Result<Box<dyn Backend>> {
+    Ok(match choice {
+        Some(BackendChoice::Cpu) => Box::new(eisph::cpu::CpuSim::new(scene)),
+        Some(BackendChoice::Gpu) => {
+            let ctx = eisph::gpu::GpuContext::new()?;
+            Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?)
+        }
+        None => match eisph::gpu::GpuContext::new() {
+            Ok(ctx) => Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?),
+            Err(e) => {
+                eprintln!(
+                    "{e}; running on the CPU path instead (install mesa-vulkan-drivers \
+                     for lavapipe, or pass --backend cpu to skip the search)"
+                );
+                Box::new(eisph::cpu::CpuSim::new(scene))
+            }
+        },
+    })
 }
 
 fn main() -> ExitCode {
@@ -121,23 +166,7 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                 },
             )?;
             let n = scene.particles.len();
-            let mut backend: Box<dyn Backend> = match backend {
-                Some(BackendChoice::Cpu) => Box::new(eisph::cpu::CpuSim::new(scene)),
-                Some(BackendChoice::Gpu) => {
-                    let ctx = eisph::gpu::GpuContext::new()?;
-                    Box::new(eisph::gpu::GpuSim::new(ctx, scene, c.run.end_time_s)?)
-                }
-                None => match eisph::gpu::GpuContext::new() {
-                    Ok(ctx) => Box::new(eisph::gpu::GpuSim::new(ctx, scene, c.run.end_time_s)?),
-                    Err(e) => {
-                        eprintln!(
-                            "{e}; running on the CPU path instead (install mesa-vulkan-drivers \
-                             for lavapipe, or pass --backend cpu to skip the search)"
-                        );
-                        Box::new(eisph::cpu::CpuSim::new(scene))
-                    }
-                },
-            };
+            let mut backend = make_backend(backend, scene, c.run.end_time_s)?;
             eprintln!(
                 "{}: {} particles on the {} backend",
                 c.name,
@@ -185,6 +214,36 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                 s.backend,
                 s.dir.display()
             );
+            Ok(())
+        }
+        Cmd::Sweep {
+            case,
+            out,
+            rates,
+            end_time,
+            dx,
+            backend,
+            force,
+        } => {
+            let case = case.unwrap_or_else(|| PathBuf::from("cases/lens_stoeckl2012.json"));
+            let mut make = |scene: eisph::Scene, end: f64| make_backend(backend, scene, end);
+            let rows = eisph::sweep::run(
+                &case,
+                &out,
+                &rates,
+                Overrides {
+                    end_time_s: end_time,
+                    dx_m: dx,
+                },
+                force,
+                &mut make,
+                &mut |_| {},
+            )?;
+            println!("recharge_m_s  lens_depth_max_m  dupuit_ghyben_herzberg_m");
+            for (w, d, a) in rows {
+                println!("{w:.3e}  {d:.4}  {a:.4}");
+            }
+            println!("written to {}", out.display());
             Ok(())
         }
         Cmd::Bench {

@@ -214,3 +214,63 @@ fn stratified_salt_stays_at_rest() {
     assert!(moved < 1e-3, "interface moved {moved}");
     assert_eq!(eisph::diagnostics::particles_outside(&sim.scene), 0);
 }
+
+/// The strip-island formula against NUMERICS.md's check: with the paper's K, densities and
+/// recharge, a recharged half-width of 0.49 m gives z0 = 0.17 m.
+#[test]
+fn dupuit_ghyben_herzberg_depth_matches_the_numerics_check() {
+    let case = case_with("lens_stoeckl2012.json", &[]);
+    let mut c = case.clone();
+    c.inflows[0].segment = [[0.51, 0.33], [1.0, 0.33]];
+    let (z0, l) = eisph::sweep::dupuit_depth(&c, 1.33e-5).unwrap();
+    assert!((l - 0.49).abs() < 1e-12);
+    // two digits are what NUMERICS.md gives
+    assert!((z0 - 0.17).abs() < 0.005, "z0 {z0}");
+}
+
+/// The sweep command writes one run per rate, the CSV and the plot.
+#[test]
+fn sweep_writes_runs_csv_and_plot() {
+    let dir = std::env::temp_dir().join(format!("eisph-sweep-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_eisph"))
+        .args([
+            "sweep",
+            common::case_path("lens_stoeckl2012.json").to_str().unwrap(),
+            "--out",
+        ])
+        .arg(&dir)
+        .args([
+            "--end-time",
+            "0.01",
+            "--rates",
+            "6.65e-6,1.33e-5",
+            "--backend",
+            "cpu",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(
+        rows[0],
+        "recharge_m_s,lens_depth_max_m,dupuit_ghyben_herzberg_m"
+    );
+    assert_eq!(rows.len(), 3);
+    // the analytic column grows as sqrt(W): doubling W multiplies it by sqrt(2)
+    let a: Vec<f64> = rows[1..]
+        .iter()
+        .map(|r| r.split(',').nth(2).unwrap().parse().unwrap())
+        .collect();
+    assert!((a[1] / a[0] - 2f64.sqrt()).abs() < 1e-6);
+    assert_eq!(&std::fs::read(dir.join("sweep.png")).unwrap()[1..4], b"PNG");
+    assert!(dir
+        .join("recharge_1.330e-5")
+        .join("diagnostics.csv")
+        .exists());
+}

@@ -53,6 +53,34 @@ fn glyph(ch: char) -> [u8; 5] {
         '-' => [0, 0, 7, 0, 0],
         '+' => [0, 2, 7, 2, 0],
         'e' => [0, 7, 7, 4, 7],
+        'a' => [0, 7, 1, 7, 7],
+        'b' => [4, 4, 7, 5, 7],
+        'c' => [0, 7, 4, 4, 7],
+        'd' => [1, 1, 7, 5, 7],
+        'f' => [3, 4, 6, 4, 4],
+        'g' => [0, 7, 5, 7, 1],
+        'h' => [4, 4, 7, 5, 5],
+        'i' => [2, 0, 2, 2, 2],
+        'k' => [4, 5, 6, 5, 5],
+        'l' => [2, 2, 2, 2, 2],
+        'm' => [0, 7, 7, 5, 5],
+        'n' => [0, 6, 5, 5, 5],
+        'o' => [0, 7, 5, 5, 7],
+        'p' => [0, 7, 5, 7, 4],
+        'r' => [0, 7, 4, 4, 4],
+        's' => [0, 7, 6, 1, 7],
+        't' => [2, 7, 2, 2, 3],
+        'u' => [0, 5, 5, 5, 7],
+        'v' => [0, 5, 5, 5, 2],
+        'w' => [0, 5, 7, 7, 7],
+        'x' => [0, 5, 2, 2, 5],
+        'y' => [0, 5, 7, 1, 7],
+        'z' => [0, 7, 2, 4, 7],
+        '/' => [1, 1, 2, 4, 4],
+        '(' => [1, 2, 2, 2, 1],
+        ')' => [4, 2, 2, 2, 4],
+        '=' => [0, 7, 0, 7, 0],
+        ':' => [0, 2, 0, 2, 0],
         _ => [0, 0, 0, 0, 0],
     }
 }
@@ -71,7 +99,7 @@ impl Canvas {
         }
     }
     fn text(&mut self, x: i64, y: i64, s: &str, scale: i64) {
-        for (n, ch) in s.chars().enumerate() {
+        for (n, ch) in s.to_lowercase().chars().enumerate() {
             let g = glyph(ch);
             for (row, bits) in g.iter().enumerate() {
                 for col in 0..3 {
@@ -90,6 +118,18 @@ impl Canvas {
             }
         }
     }
+}
+
+fn save(path: &Path, cv: &Canvas) -> Result<()> {
+    let mut png = Vec::new();
+    let enc = image::codecs::png::PngEncoder::new(&mut png);
+    use image::ImageEncoder;
+    enc.write_image(&cv.px, cv.w, cv.h, image::ExtendedColorType::Rgb8)
+        .map_err(|e| Error::Io {
+            what: format!("cannot encode {}", path.display()),
+            source: std::io::Error::other(e.to_string()),
+        })?;
+    write_atomic(path, &png)
 }
 
 /// Renders `value(i)` of the fluid and inflow particles to a PNG at `path`.
@@ -157,13 +197,109 @@ pub fn write_field(
     }
     cv.text(plot_w as i64 + 24, top, &format!("{hi:.3e}"), 2);
     cv.text(plot_w as i64 + 24, bottom - 10, &format!("{lo:.3e}"), 2);
-    let mut png = Vec::new();
-    let enc = image::codecs::png::PngEncoder::new(&mut png);
-    use image::ImageEncoder;
-    enc.write_image(&cv.px, cv.w, cv.h, image::ExtendedColorType::Rgb8)
-        .map_err(|e| Error::Io {
-            what: format!("cannot encode {}", path.display()),
-            source: std::io::Error::other(e.to_string()),
-        })?;
-    write_atomic(path, &png)
+    save(path, &cv)
+}
+
+/// One series of a line plot: its label, points, colour, and whether to mark the points.
+pub struct Series<'a> {
+    pub label: &'a str,
+    pub points: Vec<(f64, f64)>,
+    pub colour: [u8; 3],
+    pub markers: bool,
+}
+
+/// A line plot of (x, y) series with axes, tick labels and a legend.
+pub fn write_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<()> {
+    let (w, h) = (720u32, 480u32);
+    let mut cv = Canvas {
+        w,
+        h,
+        px: vec![255; (w * h * 3) as usize],
+    };
+    let pts = series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) =
+        (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, f64::NEG_INFINITY);
+    for p in pts {
+        x0 = x0.min(p.0);
+        x1 = x1.max(p.0);
+        y0 = y0.min(p.1);
+        y1 = y1.max(p.1);
+    }
+    if !x0.is_finite() || x1 <= x0 {
+        x0 = 0.0;
+        x1 = 1.0;
+    }
+    if !y1.is_finite() || y1 <= y0 {
+        y1 = y0 + 1.0;
+    }
+    y1 *= 1.1;
+    let (left, right, top, bottom) = (90i64, w as i64 - 20, 40i64, h as i64 - 60);
+    let px = |x: f64| left + ((x - x0) / (x1 - x0) * (right - left) as f64).round() as i64;
+    let py = |y: f64| bottom - ((y - y0) / (y1 - y0) * (bottom - top) as f64).round() as i64;
+    let black = [0, 0, 0];
+    for x in left..=right {
+        cv.set(x, bottom, black);
+    }
+    for y in top..=bottom {
+        cv.set(left, y, black);
+    }
+    for k in 0..=4 {
+        let xv = x0 + (x1 - x0) * k as f64 / 4.0;
+        let yv = y0 + (y1 - y0) * k as f64 / 4.0;
+        for d in 0..6 {
+            cv.set(px(xv), bottom + d, black);
+            cv.set(left - d, py(yv), black);
+        }
+        cv.text(px(xv) - 28, bottom + 10, &format!("{xv:.2e}"), 2);
+        cv.text(4, py(yv) - 5, &format!("{yv:.3}"), 2);
+    }
+    cv.text(left + 150, h as i64 - 22, x_label, 2);
+    cv.text(left, 8, &format!("{title}  ({y_label})"), 2);
+    for (
+        k,
+        Series {
+            label,
+            points,
+            colour,
+            markers,
+        },
+    ) in series.iter().enumerate()
+    {
+        let mut prev: Option<(i64, i64)> = None;
+        for &(x, y) in points.iter().filter(|p| p.0.is_finite() && p.1.is_finite()) {
+            let (a, b) = (px(x), py(y));
+            if let Some((pa, pb)) = prev {
+                let n = (a - pa).abs().max((b - pb).abs()).max(1);
+                for t in 0..=n {
+                    let (xx, yy) = (pa + (a - pa) * t / n, pb + (b - pb) * t / n);
+                    cv.set(xx, yy, *colour);
+                    cv.set(xx, yy + 1, *colour);
+                }
+            }
+            if *markers {
+                for dx in -3..=3 {
+                    for dy in -3..=3 {
+                        cv.set(a + dx, b + dy, *colour);
+                    }
+                }
+            }
+            prev = Some((a, b));
+        }
+        let ly = top + 10 + 18 * k as i64;
+        for dx in 0..20 {
+            cv.set(left + 20 + dx, ly + 4, *colour);
+            cv.set(left + 20 + dx, ly + 5, *colour);
+        }
+        cv.text(left + 46, ly, label, 2);
+    }
+    save(path, &cv)
 }

@@ -1,0 +1,139 @@
+//! `eisph sweep`: the lens at several recharge rates, its maximum depth against recharge,
+//! beside the Dupuit-Ghyben-Herzberg strip-island curve z0 = alpha L sqrt(W / (K (1 + alpha)))
+//! (NUMERICS.md), alpha = rho_f / (rho_s - rho_f), L the recharged half-width (the inflow
+//! zone's length, the island centre being a symmetry wall).
+
+use crate::case::{Case, Diagnostic};
+use crate::error::{Error, Result};
+use crate::output::{png, write_atomic};
+use crate::run::{Backend, Overrides};
+use crate::scene::Scene;
+use std::path::Path;
+
+/// The paper's recharge (m/s) and the factors of the sweep (0.25x to 2x).
+pub const PAPER_RECHARGE: f64 = 1.33e-5;
+pub const FACTORS: [f64; 5] = [0.25, 0.5, 1.0, 1.5, 2.0];
+
+/// The strip-island depth (m) for recharge w, from the case's first medium and first inflow.
+pub fn dupuit_depth(case: &Case, w: f64) -> Result<(f64, f64)> {
+    let m = case.media.first().ok_or_else(|| Error::Invalid {
+        field: "media".into(),
+        reason: "the sweep needs the island as the first medium".into(),
+    })?;
+    let z = case.inflows.first().ok_or_else(|| Error::Invalid {
+        field: "inflows".into(),
+        reason: "the sweep needs the recharge as the first inflow zone".into(),
+    })?;
+    let g = case.gravity[0].hypot(case.gravity[1]);
+    let k = match (m.conductivity_m_s, m.permeability_m2) {
+        (Some(k), _) => k,
+        (None, Some(kappa)) => kappa * case.fluids.fresh.density * g / case.fluids.fresh.viscosity,
+        _ => unreachable!("validated"),
+    };
+    let (rf, rs) = (case.fluids.fresh.density, case.fluids.salt.density);
+    if rs <= rf {
+        return Err(Error::Invalid {
+            field: "fluids.salt.density".into(),
+            reason: "a lens needs salt water denser than fresh".into(),
+        });
+    }
+    let alpha = rf / (rs - rf);
+    let [a, b] = z.segment;
+    let l = (b[0] - a[0]).hypot(b[1] - a[1]);
+    Ok((alpha * l * (w / (k * (1.0 + alpha))).sqrt(), l))
+}
+
+/// Runs the sweep: one run per rate under `dir/recharge_<rate>`, then `dir/sweep.csv` and
+/// `dir/sweep.png`.
+pub fn run(
+    path: &Path,
+    dir: &Path,
+    rates: &[f64],
+    ov: Overrides,
+    force: bool,
+    make_backend: &mut dyn FnMut(Scene, f64) -> Result<Box<dyn Backend>>,
+    progress: &mut dyn FnMut(crate::run::Progress),
+) -> Result<Vec<(f64, f64, f64)>> {
+    let (base, _) = crate::run::prepare(path, ov)?;
+    if !base
+        .diagnostics
+        .iter()
+        .any(|d| matches!(d, Diagnostic::LensDepth { .. }))
+    {
+        return Err(Error::Invalid {
+            field: "diagnostics".into(),
+            reason: "the sweep reads lens_depth_max_m: the case needs a lens_depth diagnostic"
+                .into(),
+        });
+    }
+    let rates: Vec<f64> = if rates.is_empty() {
+        FACTORS.iter().map(|f| f * PAPER_RECHARGE).collect()
+    } else {
+        rates.to_vec()
+    };
+    std::fs::create_dir_all(dir).map_err(|e| Error::Io {
+        what: format!("cannot create {}", dir.display()),
+        source: e,
+    })?;
+    let mut out = Vec::new();
+    for &w in &rates {
+        let mut case = base.clone();
+        for z in &mut case.inflows {
+            let v = z.velocity_m_s;
+            let speed = v[0].hypot(v[1]);
+            z.velocity_m_s = [v[0] / speed * w, v[1] / speed * w];
+        }
+        case.validate()?;
+        let scene = Scene::from_case(&case)?;
+        crate::cpu::timestep::check_fixed(&scene)?;
+        let mut backend = make_backend(scene, case.run.end_time_s)?;
+        let sub = dir.join(format!("recharge_{w:.3e}"));
+        crate::run::run(&case, backend.as_mut(), &sub, force, progress)?;
+        let (header, rows) =
+            crate::output::csv::read(&sub.join("diagnostics.csv")).map_err(|e| Error::Io {
+                what: format!("cannot read {}", sub.join("diagnostics.csv").display()),
+                source: e,
+            })?;
+        let col = header
+            .iter()
+            .position(|h| h == "lens_depth_max_m")
+            .expect("the lens diagnostic is there");
+        let depth = rows.last().map(|r| r[col]).unwrap_or(f64::NAN);
+        let (analytic, _) = dupuit_depth(&case, w)?;
+        out.push((w, depth, analytic));
+    }
+    let (_, half_width) = dupuit_depth(&base, PAPER_RECHARGE)?;
+    let mut csv = format!("# Dupuit-Ghyben-Herzberg strip island with half-width L = {half_width:.3} m (the recharge zone's length)\nrecharge_m_s,lens_depth_max_m,dupuit_ghyben_herzberg_m\n");
+    for (w, d, a) in &out {
+        csv.push_str(&format!("{w:.6e},{d:.6e},{a:.6e}\n"));
+    }
+    write_atomic(&dir.join("sweep.csv"), csv.as_bytes())?;
+    let wmax = rates.iter().cloned().fold(0.0, f64::max);
+    let curve: Vec<(f64, f64)> = (0..=40)
+        .map(|k| {
+            let w = wmax * k as f64 / 40.0;
+            (w, dupuit_depth(&base, w).map(|r| r.0).unwrap_or(f64::NAN))
+        })
+        .collect();
+    png::write_plot(
+        &dir.join("sweep.png"),
+        "lens depth against recharge",
+        "recharge (m/s)",
+        "max depth m",
+        &[
+            png::Series {
+                label: "eisph",
+                points: out.iter().map(|r| (r.0, r.1)).collect(),
+                colour: [200, 30, 30],
+                markers: true,
+            },
+            png::Series {
+                label: &format!("dupuit-ghyben-herzberg l = {half_width:.2} m"),
+                points: curve,
+                colour: [30, 30, 200],
+                markers: false,
+            },
+        ],
+    )?;
+    Ok(out)
+}
