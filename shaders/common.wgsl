@@ -431,6 +431,24 @@ fn image_of(code: u32) -> Image {
     return im;
 }
 
+// Position of neighbour j at the predicted positions: the ghost of image `code` is
+// mirrored in the frame that falls with dt^2 s_j g (src/cpu/mod.rs, At::fall), and g_off
+// is g . (x_ghost - x_j), the hydrostatic continuation of its pressure.
+struct Seen {
+    x: vec2<f32>,
+    g_off: f32,
+}
+
+fn seen_at_predicted(code: u32, wj: Pred, dt: f32) -> Seen {
+    if (code == 0u) {
+        return Seen(wj.xs, 0.0);
+    }
+    let fall = dt * dt * wj.s * P.gravity;
+    let base = wj.xs - fall;
+    let m = img_point(image_of(code), base);
+    return Seen(m + fall, dot(P.gravity, m - base));
+}
+
 fn is_identity(im: Image) -> bool {
     return im.flip.x == 0.0 && im.flip.y == 0.0;
 }

@@ -24,17 +24,9 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
         let j = e & 0x0fffffffu;
         let code = e >> 28u;
         let wj = pred(j);
-        var xj = wj.xs;
-        var g_off = 0.0;
-        if (code != 0u) {
-            let im = image_of(code);
-            let fall = dt * dt * wj.s * P.gravity;
-            let base = wj.xs - fall;
-            let m = img_point(im, base);
-            xj = m + fall;
-            g_off = dot(P.gravity, m - base);
-        }
-        let d = wi.xs - xj;
+        let seen = seen_at_predicted(code, wj, dt);
+        let g_off = seen.g_off;
+        let d = wi.xs - seen.x;
         let hij = 0.5 * (wi.h_s + wj.h_s);
         let r2 = dot(d, d);
         if (r2 >= 4.0 * hij * hij) {

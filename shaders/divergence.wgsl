@@ -27,20 +27,15 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let j = e & 0x0fffffffu;
         let code = e >> 28u;
         let wj = pred(j);
-        var xj = wj.xs;
+        let seen = seen_at_predicted(code, wj, dt);
+        let g_off = seen.g_off;
         var uj = wj.us;
-        var g_off = 0.0;
         if (code != 0u) {
-            let im = image_of(code);
-            let fall = dt * dt * wj.s * P.gravity;
-            let base = wj.xs - fall;
-            let m = img_point(im, base);
-            xj = m + fall;
-            g_off = dot(P.gravity, m - base);
+            // free-slip ghost velocity, keeping the gravity increment (src/cpu/divergence.rs)
             let inc = dt * wj.s * wj.eps_s * P.gravity;
-            uj = img_vel_free(im, wj.us - inc) + inc;
+            uj = img_vel_free(image_of(code), wj.us - inc) + inc;
         }
-        let d = wi.xs - xj;
+        let d = wi.xs - seen.x;
         let hij = 0.5 * (wi.h_s + wj.h_s);
         let r2 = dot(d, d);
         coef[i * NB + sl] = 0.0;

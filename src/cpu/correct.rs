@@ -11,7 +11,7 @@
 //! porous lock exchange stalled after 6 mm, with the cap at rho g dx its toes ran at 0.88
 //! and 1.05 of the Darcy estimate.
 
-use super::{for_neighbours, At, Work};
+use super::{for_neighbours, Work};
 use crate::cpu::grid::Grid;
 use crate::kernel::dw_dr;
 use crate::scene::{Scene, FLUID, INFLOW};
@@ -31,12 +31,7 @@ pub fn run(scene: &mut Scene, grid: &Grid, w: &Work, dt: f64) {
                 prm.repulsion_cap.is_finite() && !(prm.cap_porous_only && w.eps_s[i] >= 1.0);
             let p_rep = pt.p[i].min(pt.rho[i] * prm.repulsion_cap);
             let (mut gx, mut gy) = (0.0, 0.0);
-            let at = At {
-                x: &w.xs,
-                y: &w.ys,
-                h: &w.h_s,
-                fall: Some((&w.s, dt * dt)),
-            };
+            let at = w.at_predicted(dt);
             for_neighbours(prm, grid, i, at, |nb| {
                 let (j, dx, dy, r, hij) = (nb.j, nb.dx, nb.dy, nb.r, nb.hij);
                 let pj = nb.pressure(pt.p[j], pt.rho[j]);

@@ -12,7 +12,7 @@
 //! but it reads the top row as 22 % empty where the geometric sum reads 32 %, and with it
 //! the water expanded.)
 
-use super::{for_neighbours, At, Work};
+use super::{for_neighbours, Work};
 use crate::case::FreeSurface;
 use crate::cpu::grid::Grid;
 use crate::kernel::{dw_dr, w as kw};
@@ -54,12 +54,7 @@ pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
         let vi = pt.m[i] / (w.eps_s[i] * pt.rho[i]);
         let mut ksum = vi * kw(0.0, w.h_s[i]);
         let sei = w.s[i] * w.eps_s[i];
-        let at = At {
-            x: &w.xs,
-            y: &w.ys,
-            h: &w.h_s,
-            fall: Some((&w.s, dt * dt)),
-        };
+        let at = w.at_predicted(dt);
         for_neighbours(prm, grid, i, at, |nb| {
             let (j, img, dx, dy, r, hij) = (nb.j, nb.img, nb.dx, nb.dy, nb.r, nb.hij);
             let vj = pt.m[j] / (w.eps_s[j] * pt.rho[j]);

@@ -49,6 +49,16 @@ pub struct Work {
 }
 
 impl Work {
+    /// The predicted positions, for the stages that take their sums there.
+    pub fn at_predicted(&self, dt: f64) -> At<'_> {
+        At {
+            x: &self.xs,
+            y: &self.ys,
+            h: &self.h_s,
+            fall: Some((&self.s, dt * dt)),
+        }
+    }
+
     pub fn resize(&mut self, n: usize) {
         for v in [
             &mut self.xs,

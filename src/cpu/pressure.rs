@@ -3,7 +3,7 @@
 //! With a threshold, particles whose kernel sum is below it are free-surface particles at
 //! p = 0 (the paper). Inflow particles keep the pressure their zone prescribes.
 
-use super::{for_neighbours, At, Work};
+use super::{for_neighbours, Work};
 use crate::case::FreeSurface;
 use crate::cpu::grid::Grid;
 use crate::kernel::dw_dr;
@@ -39,12 +39,7 @@ pub fn sweep(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
         }
         let sei = w.s[i] * w.eps_s[i];
         let mut sum = 0.0;
-        let at = At {
-            x: &w.xs,
-            y: &w.ys,
-            h: &w.h_s,
-            fall: Some((&w.s, dt * dt)),
-        };
+        let at = w.at_predicted(dt);
         for_neighbours(prm, grid, i, at, |nb| {
             let (j, r, hij) = (nb.j, nb.r, nb.hij);
             let pj = nb.pressure(pt.p[j], pt.rho[j]);
