@@ -23,7 +23,8 @@ pub struct Medium {
     pub ramp_edges: Vec<[[f64; 2]; 2]>,
     /// Longitudinal and transverse dispersivity (m).
     pub dispersivity: [f64; 2],
-    /// Seeding lattice spacings (x, y) and the full geometric sum times h^2 on it.
+    /// Seeding lattice spacings (x, y), from the lower-left corner of `bbox`, and the full
+    /// geometric sum times h^2 on it.
     pub lattice: [f64; 2],
     pub g_full_h2: f64,
     /// Lattice calibration of the tensor dispersion form (kernel::dispersion_calibration).
@@ -100,11 +101,12 @@ impl MaterialMap {
                     xs.fold(f64::NEG_INFINITY, f64::max),
                     ys.fold(f64::NEG_INFINITY, f64::max),
                 ];
+                // the medium's lattice is fitted to its own bounding box, so that its outer
+                // rows sit half a spacing inside it (at a wall or at a porosity jump alike):
+                // fitted to the domain, a medium ending at x = 0.1 m in a 0.2 m box left a
+                // gap of a whole spacing at its edge, and the open water moved 5 mm into it
                 let s = case.numerics.dx_m / m.porosity.sqrt();
-                let lattice = [
-                    fitted(s, d.max[0] - d.min[0]),
-                    fitted(s, d.max[1] - d.min[1]),
-                ];
+                let lattice = [fitted(s, bbox[2] - bbox[0]), fitted(s, bbox[3] - bbox[1])];
                 let h = case.numerics.h_factor * s;
                 Medium {
                     disp_ab: crate::kernel::dispersion_calibration(lattice[0] / h, lattice[1] / h),

@@ -347,11 +347,12 @@ impl Scene {
         // where water regions overlap, the first listed claims the lattice site
         let mut taken: std::collections::HashSet<(usize, i64, i64)> =
             std::collections::HashSet::new();
-        // One lattice for open water and one per medium, all aligned to the domain corner
-        // so the first row sits half a spacing from a wall.
-        let mut lattices: Vec<(Option<usize>, [f64; 2])> = vec![(None, materials.open_lattice)];
+        // One lattice for open water, aligned to the domain corner, and one per medium,
+        // aligned to its bounding box: each lattice's outer rows sit half a spacing inside.
+        let mut lattices: Vec<(Option<usize>, [f64; 2], [f64; 2])> =
+            vec![(None, materials.open_lattice, d.min)];
         for (k, m) in materials.media.iter().enumerate() {
-            lattices.push((Some(k), m.lattice));
+            lattices.push((Some(k), m.lattice, [m.bbox[0], m.bbox[1]]));
         }
         for w in &case.water {
             let (lo, hi) = match (&w.box_, &w.polygon) {
@@ -377,14 +378,14 @@ impl Scene {
                 _ => false,
             };
             let rho = density(w.salinity);
-            for (lat, &(medium, [sx, sy])) in lattices.iter().enumerate() {
-                for i in lattice_range(lo[0], hi[0], d.min[0], sx) {
-                    let x = d.min[0] + (i as f64 + 0.5) * sx;
+            for (lat, &(medium, [sx, sy], o)) in lattices.iter().enumerate() {
+                for i in lattice_range(lo[0], hi[0], o[0], sx) {
+                    let x = o[0] + (i as f64 + 0.5) * sx;
                     if x <= d.min[0] || x >= d.max[0] {
                         continue;
                     }
-                    for j in lattice_range(lo[1], top, d.min[1], sy) {
-                        let y = d.min[1] + (j as f64 + 0.5) * sy;
+                    for j in lattice_range(lo[1], top, o[1], sy) {
+                        let y = o[1] + (j as f64 + 0.5) * sy;
                         if y >= top || y <= d.min[1] || y >= d.max[1] {
                             continue;
                         }

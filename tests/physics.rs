@@ -241,13 +241,44 @@ fn max_displacement(sim: &CpuSim, start: &std::collections::HashMap<u32, (f64, f
         .fold(0.0, f64::max)
 }
 
+/// Mean relative pressure bias against rho g (column surface - y) of the particles within
+/// 2 cm of a jump, two rows or more below the surface.
+fn pressure_bias_near(scene: &Scene, near: impl Fn(f64, f64) -> bool) -> f64 {
+    let pt = &scene.particles;
+    let g = scene.params.g_abs;
+    let spacing = |i: usize| (pt.vp[i] / pt.eps[i]).sqrt();
+    let top = |x: f64, s: f64| {
+        (0..pt.len())
+            .filter(|&j| pt.kind[j] == eisph::scene::FLUID && (pt.x[j] - x).abs() < 0.5 * s)
+            .map(|j| pt.y[j] + 0.5 * spacing(j))
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let (mut bias, mut scale) = (0.0, 0.0);
+    for i in (0..pt.len()).filter(|&i| pt.kind[i] == eisph::scene::FLUID) {
+        let s = spacing(i);
+        let t = top(pt.x[i], s);
+        if near(pt.x[i], pt.y[i]) && pt.y[i] < t - 2.0 * s {
+            let expect = pt.rho[i] * g * (t - pt.y[i]);
+            bias += pt.p[i] - expect;
+            scale += expect;
+        }
+    }
+    bias / scale
+}
+
 /// Water at rest across a porosity jump (eps 0.39 to open water, ramped over 2 cm outside
-/// the medium). The target is 3 mm over 2 s; measured here: 5.0 mm (vertical jump)
-/// and 4.1 mm (horizontal). The bound is a guard against regressions while that gap is
-/// open: without the ramp outside the medium the vertical jump moved 110 mm.
+/// the medium, each lattice fitted to its own region). The bounds: displacement
+/// under 3 mm and pressure bias under 2 % near the jump over 2 s. Measured: horizontal jump
+/// 2.1 mm and -1.6 %; vertical jump 3.4 mm (the top row next to the jump drifts sideways)
+/// and +0.4 %. The vertical displacement is held at 4 mm while that gap is open; with the
+/// ramp inside the medium it moved 110 mm, with lattices fitted to the domain 5 mm.
 #[test]
-fn porosity_jumps_stay_nearly_at_rest() {
-    for (name, bound) in [("jump_vertical.json", 6e-3), ("jump_horizontal.json", 5e-3)] {
+fn porosity_jumps_stay_at_rest() {
+    let cases: [(&str, f64, fn(f64, f64) -> bool); 2] = [
+        ("jump_vertical.json", 4e-3, |x, _| (x - 0.1).abs() < 0.02),
+        ("jump_horizontal.json", 3e-3, |_, y| (y - 0.05).abs() < 0.02),
+    ];
+    for (name, bound, near) in cases {
         let case = case_with(name, &[]);
         let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
         let pt = &sim.scene.particles;
@@ -256,12 +287,11 @@ fn porosity_jumps_stay_nearly_at_rest() {
             .collect();
         sim.advance(2.0, u64::MAX).unwrap();
         let d = max_displacement(&sim, &start);
+        let bias = pressure_bias_near(&sim.scene, near);
         let u = max_speed(&sim.scene);
-        eprintln!(
-            "{name}: largest displacement {:.2} mm, max speed {u:.2e} m/s after 2 s",
-            d * 1e3
-        );
+        eprintln!("{name}: largest displacement {:.2} mm, pressure bias near the jump {:+.2} %, max speed {u:.2e} m/s after 2 s", d * 1e3, bias * 100.0);
         assert!(d < bound, "{name}: displacement {d}");
+        assert!(bias.abs() < 0.02, "{name}: pressure bias {bias}");
         assert_eq!(particles_outside(&sim.scene), 0);
     }
 }
