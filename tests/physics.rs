@@ -274,7 +274,8 @@ fn pressure_bias_near(scene: &Scene, near: impl Fn(f64, f64) -> bool) -> f64 {
 /// ramp inside the medium it moved 110 mm, with lattices fitted to the domain 5 mm.
 #[test]
 fn porosity_jumps_stay_at_rest() {
-    let cases: [(&str, f64, fn(f64, f64) -> bool); 2] = [
+    type Near = fn(f64, f64) -> bool;
+    let cases: [(&str, f64, Near); 2] = [
         ("jump_vertical.json", 4e-3, |x, _| (x - 0.1).abs() < 0.02),
         ("jump_horizontal.json", 3e-3, |_, y| (y - 0.05).abs() < 0.02),
     ];
