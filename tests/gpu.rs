@@ -312,17 +312,45 @@ fn each_stage_agrees_with_the_cpu_with_salt() {
     stages_agree("lock_exchange.json");
 }
 
+#[test]
+fn each_stage_agrees_with_the_cpu_with_the_paper_free_surface() {
+    // open water: a step within its limit (0.3 h/sqrt(gH) is 1.8e-3 s here)
+    stages_agree_with(
+        "hydrostatic_free.json",
+        &[
+            ("/numerics/free_surface", json!({ "threshold": 0.85 })),
+            ("/numerics/dt", json!({ "fixed_s": 0.0015 })),
+        ],
+    );
+}
+
 fn stages_agree(name: &str) {
+    stages_agree_with(name, &[]);
+}
+
+fn stages_agree_with(name: &str, extra: &[(&str, serde_json::Value)]) {
     let Some(ctx) = for_test(name) else {
         return;
     };
-    let case = common::case_with(name, &[("/numerics/dt", json!({ "fixed_s": 0.01 }))]);
+    let mut edits = vec![("/numerics/dt", json!({ "fixed_s": 0.01 }))];
+    edits.extend(extra.iter().cloned());
+    let case = common::case_with(name, &edits);
+    let dt = match case.numerics.dt {
+        eisph::case::TimeStep::FixedS(dt) => dt,
+        _ => unreachable!("the edits fix dt"),
+    };
     let scene = Scene::from_case(&case).unwrap();
     // run the CPU a few steps so that the state is not a lattice at rest
     let mut warm = CpuSim::new(scene);
     for _ in 0..30 {
-        warm.step_with(0.01);
+        warm.step_with(dt);
     }
+    eprintln!(
+        "{name}: warmed up {} steps of {dt} s, {} particles, max speed {:.2e} m/s",
+        warm.scene.step,
+        warm.scene.particles.len(),
+        eisph::cpu::timestep::max_speed(&warm.scene)
+    );
     let ctx_holder = Some(ctx);
     let mut ctx_opt = ctx_holder;
     for upto in [
@@ -337,7 +365,6 @@ fn stages_agree(name: &str) {
             .unwrap_or_else(|| eisph::gpu::GpuContext::new().unwrap());
         let mut gpu = GpuSim::new(ctx, warm.scene.clone(), 10.0).unwrap();
         let mut cpu = CpuSim::new(warm.scene.clone());
-        let dt = 0.01;
         cpu.sort();
         use eisph::cpu::*;
         if upto >= Stage::Predictor {

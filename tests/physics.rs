@@ -296,3 +296,28 @@ fn porosity_jumps_stay_at_rest() {
         assert_eq!(particles_outside(&sim.scene), 0);
     }
 }
+
+/// The paper's free-surface rule (p = 0 below a kernel-sum threshold) works but rings:
+/// NUMERICS.md's prototype measured 2-5e-2 m/s in free water at rest, the reason the
+/// threshold-free rule is the default. Held here: stable, inside the walls, the pressure
+/// hydrostatic within 10 % and the water slower than 0.1 m/s (measured: 2.4 % and 1.0e-2 m/s
+/// in free water, 5.8 % and 3.6e-3 m/s in the porous box; this rule lets the top row sink
+/// until its kernel sum reaches the threshold, so its p = 0 sits up to a row off the lattice
+/// surface the error is measured from).
+#[test]
+fn paper_threshold_free_surface_runs_at_rest() {
+    for name in ["hydrostatic_free.json", "hydrostatic_porous.json"] {
+        let case = case_with(
+            name,
+            &[("/numerics/free_surface", json!({ "threshold": 0.85 }))],
+        );
+        let sim = run_to(&case, 2.0);
+        let err = hydrostatic_error(&sim.scene);
+        let u = max_speed(&sim.scene);
+        eprintln!(
+            "{name} with the 0.85 threshold: pressure L2 error {err:.4}, max speed {u:.2e} m/s"
+        );
+        assert!(err < 0.10 && u < 0.1, "{name}: {err} {u}");
+        assert_eq!(particles_outside(&sim.scene), 0);
+    }
+}
