@@ -85,16 +85,25 @@ pub fn run(case: &Path, dxs: &[f64], steps: u64, cpu_max: usize, csv: &Path) -> 
         let mut probe = CpuSim::new(scene.clone());
         let pairs_total = pairs(&mut probe);
         let per = pairs_total as f64 / n as f64;
-        let cpu_rate = if n <= cpu_max {
+        let cpu_timed = |threads: usize| -> Result<Option<f64>> {
+            if n > cpu_max {
+                return Ok(None);
+            }
+            crate::cpu::set_threads(threads);
             let mut sim = CpuSim::new(scene.clone());
             sim.step(f64::INFINITY)?;
             let t0 = Instant::now();
             for _ in 0..steps {
                 sim.step(f64::INFINITY)?;
             }
-            Some(steps as f64 * n as f64 / t0.elapsed().as_secs_f64())
+            crate::cpu::set_threads(0);
+            Ok(Some(steps as f64 * n as f64 / t0.elapsed().as_secs_f64()))
+        };
+        let cpu_rate = cpu_timed(1)?;
+        let cpu_all = if cores > 1 {
+            cpu_timed(cores)?
         } else {
-            None
+            cpu_rate
         };
         let gpu_rate = match GpuContext::new() {
             Ok(ctx) => {
@@ -113,19 +122,21 @@ pub fn run(case: &Path, dxs: &[f64], steps: u64, cpu_max: usize, csv: &Path) -> 
             _ => "-".into(),
         };
         println!(
-            "{:>9} {:>10} {:>10.1} {:>14} {:>14} {:>14} {:>14} {:>8}",
+            "{:>9} {:>10} {:>10.1} {:>14} {:>14} {:>14} {:>14} {:>14} {:>8}",
             dx,
             n,
             per,
             f(cpu_rate),
+            f(cpu_all),
             f(gpu_rate),
             f(inter(cpu_rate)),
             f(inter(gpu_rate)),
             ratio
         );
         out.push_str(&format!(
-            "{dx},{n},{per:.2},{},{},{},{},{ratio},\"{adapter}\",\"{}\"\n",
+            "{dx},{n},{per:.2},{},{},{},{},{},{ratio},\"{adapter}\",\"{}\"\n",
             f(cpu_rate),
+            f(cpu_all),
             f(gpu_rate),
             f(inter(cpu_rate)),
             f(inter(gpu_rate)),

@@ -321,3 +321,25 @@ fn paper_threshold_free_surface_runs_at_rest() {
         assert_eq!(particles_outside(&sim.scene), 0);
     }
 }
+
+/// The CPU path's threads split the per-particle loops; each particle's sums are its own,
+/// so one thread and several give the same bits.
+#[test]
+fn threads_do_not_change_the_result() {
+    let case = case_with("bench_porous_box.json", &[("/numerics/dx_m", json!(0.004))]);
+    let scene = Scene::from_case(&case).unwrap();
+    assert!(scene.particles.len() > 4096, "enough particles for the threads to split");
+    let run = |threads: usize| {
+        eisph::cpu::set_threads(threads);
+        let mut sim = CpuSim::new(scene.clone());
+        for _ in 0..3 {
+            sim.step(f64::INFINITY).unwrap();
+        }
+        eisph::cpu::set_threads(0);
+        sim.scene
+    };
+    let (a, b) = (run(1), run(3));
+    assert_eq!(a.particles.x, b.particles.x);
+    assert_eq!(a.particles.p, b.particles.p);
+    assert_eq!(a.particles.uy, b.particles.uy);
+}

@@ -18,13 +18,12 @@ use crate::scene::{Scene, FLUID, INFLOW};
 
 pub fn run(scene: &mut Scene, grid: &Grid, w: &Work, dt: f64) {
     let n = scene.particles.len();
-    let mut new_u = vec![(0.0, 0.0); n];
-    {
+    let new_u = {
         let pt = &scene.particles;
         let prm = &scene.params;
-        for i in 0..n {
+        super::par_map(n, |i| {
             if pt.kind[i] != FLUID {
-                continue;
+                return (0.0, 0.0);
             }
             let pi = pt.p[i] / (pt.rho[i] * pt.rho[i]);
             let capped =
@@ -46,9 +45,9 @@ pub fn run(scene: &mut Scene, grid: &Grid, w: &Work, dt: f64) {
                 gy += c * dy;
             });
             let f = dt * w.s[i] * w.eps_s[i];
-            new_u[i] = (w.usx[i] - f * gx, w.usy[i] - f * gy);
-        }
-    }
+            (w.usx[i] - f * gx, w.usy[i] - f * gy)
+        })
+    };
     let pt = &mut scene.particles;
     for i in 0..n {
         match pt.kind[i] {

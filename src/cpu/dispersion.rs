@@ -62,8 +62,7 @@ pub fn pair_coefficient(
 
 pub fn run(scene: &mut Scene, grid: &Grid, dt: f64) {
     let n = scene.particles.len();
-    let mut dcdt = vec![0.0; n];
-    {
+    let dcdt = {
         let pt = &scene.particles;
         let prm = &scene.params;
         let local: Vec<_> = (0..n)
@@ -85,9 +84,9 @@ pub fn run(scene: &mut Scene, grid: &Grid, dt: f64) {
             h: &pt.h,
             fall: None,
         };
-        for i in 0..n {
+        super::par_map(n, |i| {
             if pt.kind[i] != FLUID {
-                continue;
+                return 0.0;
             }
             let mut sum = 0.0;
             for_neighbours(prm, grid, i, at, |nb| {
@@ -113,9 +112,9 @@ pub fn run(scene: &mut Scene, grid: &Grid, dt: f64) {
                 sum += w * dd * r * dw_dr(r, nb.hij) / (r * r + 1e-6 * nb.hij * nb.hij)
                     * (pt.c[i] - pt.c[j]);
             });
-            dcdt[i] = sum;
-        }
-    }
+            sum
+        })
+    };
     let prm = scene.params.clone();
     let pt = &mut scene.particles;
     for i in 0..n {

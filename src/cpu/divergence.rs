@@ -43,12 +43,11 @@ pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
     let pt = &scene.particles;
     let prm = &scene.params;
     let n = pt.len();
-    for i in 0..n {
+    let wr: &Work = w;
+    let out = super::par_map(n, |i| {
+        let w = wr;
         if pt.kind[i] != FLUID {
-            w.div[i] = 0.0;
-            w.a_diag[i] = 0.0;
-            w.ksum[i] = 0.0;
-            continue;
+            return (0.0, 0.0, 0.0);
         }
         let (mut div, mut a, mut g) = (0.0, 0.0, 0.0);
         let vi = pt.m[i] / (w.eps_s[i] * pt.rho[i]);
@@ -76,6 +75,9 @@ pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
             let g_full = w.gfull_s[i] / (w.h_s[i] * w.h_s[i]);
             a += 2.0 * sei / pt.rho[i] * (g_full - g).max(0.0);
         }
+        (div, a, ksum)
+    });
+    for (i, (div, a, ksum)) in out.into_iter().enumerate() {
         w.div[i] = div;
         w.a_diag[i] = a;
         w.ksum[i] = ksum;

@@ -26,6 +26,51 @@ use crate::scene::{Params, Scene, FLUID};
 use grid::Grid;
 use walls::{images, Image};
 
+static THREADS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Threads of the CPU path's per-particle loops: EISPH_THREADS, else every core. Each
+/// particle's sums are its own, so the result does not depend on the count.
+pub fn threads() -> usize {
+    match THREADS.load(std::sync::atomic::Ordering::Relaxed) {
+        0 => std::env::var("EISPH_THREADS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .filter(|&n| n > 0)
+            .unwrap_or_else(|| {
+                std::thread::available_parallelism()
+                    .map(|n| n.get())
+                    .unwrap_or(1)
+            }),
+        n => n,
+    }
+}
+
+/// Sets the thread count (0: back to EISPH_THREADS or every core); the bench times one.
+pub fn set_threads(n: usize) {
+    THREADS.store(n, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// f(i) for i in 0..n, over the threads in contiguous chunks (sequential below 2 048).
+pub fn par_map<T: Send + Default + Clone>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    let t = threads();
+    if t <= 1 || n < 2048 {
+        return (0..n).map(f).collect();
+    }
+    let mut out = vec![T::default(); n];
+    let chunk = n.div_ceil(t);
+    std::thread::scope(|sc| {
+        for (k, part) in out.chunks_mut(chunk).enumerate() {
+            let f = &f;
+            sc.spawn(move || {
+                for (o, i) in part.iter_mut().zip(k * chunk..) {
+                    *o = f(i);
+                }
+            });
+        }
+    });
+    out
+}
+
 /// Per-step work arrays (the predicted state and the pressure system).
 #[derive(Debug, Clone, Default)]
 pub struct Work {

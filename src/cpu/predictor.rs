@@ -29,7 +29,8 @@ pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
     let prm = &scene.params;
     let v_l = wall_strength(scene);
     let n = pt.len();
-    for i in 0..n {
+    let out = super::par_map(n, |i| {
+        let mut r = Predicted::default();
         match pt.kind[i] {
             FLUID => {
                 let mu_i = prm.viscosity(pt.c[i]);
@@ -68,26 +69,43 @@ pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
                         (s * (pt.ux[i] + dt * fx), s * (pt.uy[i] + dt * fy), s)
                     }
                 };
-                w.usx[i] = ux;
-                w.usy[i] = uy;
-                w.s[i] = s;
-                w.xs[i] = pt.x[i] + dt * ux / eps;
-                w.ys[i] = pt.y[i] + dt * uy / eps;
+                r.u = [ux, uy];
+                r.s = s;
+                r.x = [pt.x[i] + dt * ux / eps, pt.y[i] + dt * uy / eps];
             }
             INFLOW => {
                 let z = &scene.zones[pt.zone[i] as usize];
-                w.usx[i] = z.v[0];
-                w.usy[i] = z.v[1];
-                w.s[i] = 1.0;
-                w.xs[i] = pt.x[i] + dt * z.v[0] / pt.eps[i];
-                w.ys[i] = pt.y[i] + dt * z.v[1] / pt.eps[i];
+                r.u = z.v;
+                r.s = 1.0;
+                r.x = [
+                    pt.x[i] + dt * z.v[0] / pt.eps[i],
+                    pt.y[i] + dt * z.v[1] / pt.eps[i],
+                ];
             }
             _ => {}
         }
-        let loc = scene.materials.at([w.xs[i], w.ys[i]]);
+        r.local = Some(scene.materials.at(r.x));
+        r
+    });
+    for (i, r) in out.into_iter().enumerate() {
+        let loc = r.local.expect("every particle gets its material");
+        w.usx[i] = r.u[0];
+        w.usy[i] = r.u[1];
+        w.s[i] = r.s;
+        w.xs[i] = r.x[0];
+        w.ys[i] = r.x[1];
         w.eps_s[i] = loc.eps;
         w.invk_s[i] = loc.inv_kappa;
         w.h_s[i] = scene.materials.h(loc.eps);
         w.gfull_s[i] = loc.g_full_h2;
     }
+}
+
+/// One particle's predicted state.
+#[derive(Clone, Default)]
+struct Predicted {
+    u: [f64; 2],
+    s: f64,
+    x: [f64; 2],
+    local: Option<crate::material::Local>,
 }

@@ -26,15 +26,15 @@ pub fn run(scene: &mut Scene, grid: &Grid, w: &mut Work, dt: f64) {
 pub fn sweep(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
     let pt = &scene.particles;
     let prm = &scene.params;
-    for i in 0..pt.len() {
+    let wr: &Work = w;
+    let p_next = super::par_map(pt.len(), |i| {
+        let w = wr;
         if pt.kind[i] != FLUID {
-            w.p_next[i] = pt.p[i];
-            continue;
+            return pt.p[i];
         }
         if let FreeSurface::Threshold(t) = prm.free_surface {
             if w.ksum[i] < t {
-                w.p_next[i] = 0.0;
-                continue;
+                return 0.0;
             }
         }
         let sei = w.s[i] * w.eps_s[i];
@@ -48,10 +48,11 @@ pub fn sweep(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
             sum += (sei + w.s[j] * w.eps_s[j]) / pt.rho[i] * geo * pj;
         });
         let b = w.div[i] / dt;
-        w.p_next[i] = if w.a_diag[i] > 0.0 {
+        if w.a_diag[i] > 0.0 {
             (sum - b) / w.a_diag[i]
         } else {
             0.0
-        };
-    }
+        }
+    });
+    w.p_next = p_next;
 }
