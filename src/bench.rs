@@ -57,20 +57,21 @@ pub fn run(case: &Path, dxs: &[f64], steps: u64, cpu_max: usize, csv: &Path) -> 
         .unwrap_or(1);
     println!("machine: {}, {cores} cores", cpu_model());
     println!("adapter: {adapter}");
-    println!("CPU path: single-threaded f64; GPU path: f32; {steps} steps per measurement after one warm-up step");
+    println!("CPU path f64 on one thread (cpu) and on {cores} (cpu_all); GPU path f32; {steps} steps per measurement after one warm-up step");
     println!();
     println!(
-        "{:>9} {:>10} {:>10} {:>14} {:>14} {:>14} {:>14} {:>8}",
+        "{:>9} {:>10} {:>10} {:>14} {:>14} {:>14} {:>14} {:>14} {:>8}",
         "dx_m",
         "particles",
         "pairs/ptcl",
         "cpu_pstep/s",
+        "cpu_all_pst/s",
         "gpu_pstep/s",
         "cpu_inter/s",
         "gpu_inter/s",
         "gpu/cpu"
     );
-    let mut out = String::from("dx_m,particles,neighbours_per_particle,cpu_particle_steps_per_s,gpu_particle_steps_per_s,cpu_interactions_per_s,gpu_interactions_per_s,gpu_over_cpu,adapter,cpu\n");
+    let mut out = String::from("dx_m,particles,neighbours_per_particle,cpu_particle_steps_per_s,cpu_all_threads_particle_steps_per_s,gpu_particle_steps_per_s,cpu_interactions_per_s,gpu_interactions_per_s,gpu_over_cpu,adapter,cpu\n");
     for &dx in &dxs {
         let (c, scene) = prepare(
             case,

@@ -328,7 +328,10 @@ fn paper_threshold_free_surface_runs_at_rest() {
 fn threads_do_not_change_the_result() {
     let case = case_with("bench_porous_box.json", &[("/numerics/dx_m", json!(0.004))]);
     let scene = Scene::from_case(&case).unwrap();
-    assert!(scene.particles.len() > 4096, "enough particles for the threads to split");
+    assert!(
+        scene.particles.len() > 4096,
+        "enough particles for the threads to split"
+    );
     let run = |threads: usize| {
         eisph::cpu::set_threads(threads);
         let mut sim = CpuSim::new(scene.clone());
