@@ -449,6 +449,23 @@ fn seen_at_predicted(code: u32, wj: Pred, dt: f32) -> Seen {
     return Seen(m + fall, dot(P.gravity, m - base));
 }
 
+// A pair (i, j) at x_i - x_j = d with the mean smoothing length h_ij: `ok` when j is
+// within 2 h_ij and not on top of i (src/cpu/mod.rs, for_neighbours).
+struct Pair {
+    d: vec2<f32>,
+    r: f32,
+    r2: f32,
+    hij: f32,
+    ok: bool,
+}
+
+fn pair(d: vec2<f32>, hi: f32, hj: f32) -> Pair {
+    let hij = 0.5 * (hi + hj);
+    let r2 = dot(d, d);
+    let r = sqrt(r2);
+    return Pair(d, r, r2, hij, r2 < 4.0 * hij * hij && r >= 1e-9 * hij);
+}
+
 fn is_identity(im: Image) -> bool {
     return im.flip.x == 0.0 && im.flip.y == 0.0;
 }

@@ -26,16 +26,14 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
         let wj = pred(j);
         let seen = seen_at_predicted(code, wj, dt);
         let g_off = seen.g_off;
-        let d = wi.xs - seen.x;
-        let hij = 0.5 * (wi.h_s + wj.h_s);
-        let r2 = dot(d, d);
-        if (r2 >= 4.0 * hij * hij) {
+        let pr = pair(wi.xs - seen.x, wi.h_s, wj.h_s);
+        if (!pr.ok) {
             continue;
         }
-        let r = sqrt(r2);
-        if (r < 1e-9 * hij) {
-            continue;
-        }
+        let d = pr.d;
+        let hij = pr.hij;
+        let r2 = pr.r2;
+        let r = pr.r;
         let rho_j = dst[j].rho;
         let p_j = dst[j].p + rho_j * g_off;
         var c = 0.0;

@@ -44,16 +44,14 @@ fn rates(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
         if (code != 0u) {
             xj = img_point(image_of(code), xj);
         }
-        let d = pi.pos - xj;
-        let hij = 0.5 * (pi.h + dst[j].h);
-        let r2 = dot(d, d);
-        if (r2 >= 4.0 * hij * hij) {
+        let pr = pair(pi.pos - xj, pi.h, dst[j].h);
+        if (!pr.ok) {
             continue;
         }
-        let r = sqrt(r2);
-        if (r < 1e-9 * hij) {
-            continue;
-        }
+        let d = pr.d;
+        let hij = pr.hij;
+        let r2 = pr.r2;
+        let r = pr.r;
         let dj = disp[j];
         let dd = 0.5 * (di.xy + dj.xy);
         let ev = d / r;

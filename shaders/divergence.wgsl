@@ -35,17 +35,15 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             let inc = dt * wj.s * wj.eps_s * P.gravity;
             uj = img_vel_free(image_of(code), wj.us - inc) + inc;
         }
-        let d = wi.xs - seen.x;
-        let hij = 0.5 * (wi.h_s + wj.h_s);
-        let r2 = dot(d, d);
+        let pr = pair(wi.xs - seen.x, wi.h_s, wj.h_s);
         coef[i * NB + sl] = 0.0;
-        if (r2 >= 4.0 * hij * hij) {
+        if (!pr.ok) {
             continue;
         }
-        let r = sqrt(r2);
-        if (r < 1e-9 * hij) {
-            continue;
-        }
+        let d = pr.d;
+        let hij = pr.hij;
+        let r2 = pr.r2;
+        let r = pr.r;
         let vj = dst[j].m / (wj.eps_s * dst[j].rho);
         let dwdr = dw_dr(r, hij);
         div = div + vj * dot(uj - wi.us, d) * dwdr / r;

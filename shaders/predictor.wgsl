@@ -28,16 +28,14 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                 xj = img_point(im, xj);
                 uj = im.visc_sign * uj;
             }
-            let d = pi.pos - xj;
-            let hij = 0.5 * (pi.h + dst[j].h);
-            let r2 = dot(d, d);
-            if (r2 >= 4.0 * hij * hij) {
+            let pr = pair(pi.pos - xj, pi.h, dst[j].h);
+            if (!pr.ok) {
                 continue;
             }
-            let r = sqrt(r2);
-            if (r < 1e-9 * hij) {
-                continue;
-            }
+            let d = pr.d;
+            let hij = pr.hij;
+            let r2 = pr.r2;
+            let r = pr.r;
             let mu_j = viscosity(dst[j].c);
             let eta2 = 1e-6 * hij * hij;
             let rs = pi.rho + dst[j].rho;

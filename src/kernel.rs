@@ -38,23 +38,24 @@ pub fn dw_dr(r: f64, h: f64) -> f64 {
 /// to the lattice (3 % between h = 1.2 dx and 1.15 dx), so it is computed for the lattice
 /// each medium is seeded on.
 pub fn full_geometric_sum_h2(sx_over_h: f64, sy_over_h: f64) -> f64 {
-    let h = 1.0;
-    let (sx, sy) = (sx_over_h * h, sy_over_h * h);
-    let nx = (2.0 * h / sx).ceil() as i64 + 1;
-    let ny = (2.0 * h / sy).ceil() as i64 + 1;
-    let eta2 = (1e-3 * h) * (1e-3 * h);
-    let mut g = 0.0;
-    for i in -nx..=nx {
-        for j in -ny..=ny {
-            if i == 0 && j == 0 {
-                continue;
-            }
+    let eta2 = 1e-6;
+    lattice_neighbours(sx_over_h, sy_over_h)
+        .map(|(_, _, r)| -sx_over_h * sy_over_h * r * dw_dr(r, 1.0) / (r * r + eta2))
+        .sum()
+}
+
+/// The points (x, y, r) of a lattice of spacings (sx, sy) around a particle at its origin
+/// (the particle itself left out) that can lie within the support 2 of h = 1.
+fn lattice_neighbours(sx: f64, sy: f64) -> impl Iterator<Item = (f64, f64, f64)> {
+    let nx = (2.0 / sx).ceil() as i64 + 1;
+    let ny = (2.0 / sy).ceil() as i64 + 1;
+    (-nx..=nx)
+        .flat_map(move |i| (-ny..=ny).map(move |j| (i, j)))
+        .filter(|&(i, j)| i != 0 || j != 0)
+        .map(move |(i, j)| {
             let (x, y) = (i as f64 * sx, j as f64 * sy);
-            let r = (x * x + y * y).sqrt();
-            g -= sx * sy * r * dw_dr(r, h) / (r * r + eta2);
-        }
-    }
-    g
+            (x, y, (x * x + y * y).sqrt())
+        })
 }
 
 /// Lattice calibration (a, b) of the tensor pair form a e.D.e - b tr D of anisotropic
@@ -65,25 +66,14 @@ pub fn full_geometric_sum_h2(sx_over_h: f64, sy_over_h: f64) -> f64 {
 /// 1/2 sum G r^2 (a e.D.e - b tr D) e_x^2 = D_11 on the seeding lattice gives
 /// a = 2 / (S4 - S22), b = a S22 / S2 (about 3.37 and 0.68 at h = 1.2 dx).
 pub fn dispersion_calibration(sx_over_h: f64, sy_over_h: f64) -> [f64; 2] {
-    let h = 1.0;
-    let (sx, sy) = (sx_over_h * h, sy_over_h * h);
-    let nx = (2.0 * h / sx).ceil() as i64 + 1;
-    let ny = (2.0 * h / sy).ceil() as i64 + 1;
     let (mut s2, mut s4, mut s22) = (0.0, 0.0, 0.0);
-    for i in -nx..=nx {
-        for j in -ny..=ny {
-            if i == 0 && j == 0 {
-                continue;
-            }
-            let (x, y) = (i as f64 * sx, j as f64 * sy);
-            let r = (x * x + y * y).sqrt();
-            let g = -dw_dr(r, h) / r * sx * sy;
-            let (ex, ey) = (x / r, y / r);
-            // averaged over the two axes, for lattices with sx != sy
-            s2 += g * r * r * 0.5 * (ex * ex + ey * ey);
-            s4 += g * r * r * 0.5 * (ex.powi(4) + ey.powi(4));
-            s22 += g * r * r * ex * ex * ey * ey;
-        }
+    for (x, y, r) in lattice_neighbours(sx_over_h, sy_over_h) {
+        let g = -dw_dr(r, 1.0) / r * sx_over_h * sy_over_h;
+        let (ex, ey) = (x / r, y / r);
+        // averaged over the two axes, for lattices with sx != sy
+        s2 += g * r * r * 0.5 * (ex * ex + ey * ey);
+        s4 += g * r * r * 0.5 * (ex.powi(4) + ey.powi(4));
+        s22 += g * r * r * ex * ex * ey * ey;
     }
     let a = 2.0 / (s4 - s22);
     [a, a * s22 / s2]
