@@ -13,7 +13,7 @@ fn inflow_pressure(z: Zone, y: f32) -> f32 {
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
-    if (i >= atomicLoad(&state[S_N_LIVE]) || done()) {
+    if (!stepping(i)) {
         return;
     }
     var q = dst[i];

@@ -216,6 +216,19 @@ fn done() -> bool {
     return atomicLoad(&state[S_DONE]) != 0u;
 }
 
+// Whether invocation i has a live particle to work on in a step that is still running.
+fn stepping(i: u32) -> bool {
+    return i < atomicLoad(&state[S_N_LIVE]) && !done();
+}
+
+// Neighbour-list entries (neighbours.wgsl): j | image code << 28.
+const NB_J_MASK: u32 = 0x0fffffffu;
+
+fn nb_entry(i: u32, sl: u32) -> vec2<u32> {
+    let e = nbr[i * NB + sl];
+    return vec2<u32>(e & NB_J_MASK, e >> 28u);
+}
+
 fn dt_now() -> f32 {
     return bitcast<f32>(atomicLoad(&state[S_DT]));
 }

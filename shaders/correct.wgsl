@@ -5,7 +5,7 @@
 @compute @workgroup_size(64)
 fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
-    if (i >= atomicLoad(&state[S_N_LIVE]) || done()) {
+    if (!stepping(i)) {
         return;
     }
     let pi = dst[i];
@@ -20,9 +20,9 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
     var grad = vec2<f32>(0.0, 0.0);
     let cnt = nbr_count[i];
     for (var sl = 0u; sl < cnt; sl = sl + 1u) {
-        let e = nbr[i * NB + sl];
-        let j = e & 0x0fffffffu;
-        let code = e >> 28u;
+        let entry = nb_entry(i, sl);
+        let j = entry.x;
+        let code = entry.y;
         let wj = pred(j);
         let seen = seen_at_predicted(code, wj, dt);
         let g_off = seen.g_off;
@@ -54,7 +54,7 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
 @compute @workgroup_size(64)
 fn advance(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
-    if (i >= atomicLoad(&state[S_N_LIVE]) || done()) {
+    if (!stepping(i)) {
         return;
     }
     var q = dst[i];

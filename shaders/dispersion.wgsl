@@ -6,7 +6,7 @@
 @compute @workgroup_size(64)
 fn coefficients(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
-    if (i >= atomicLoad(&state[S_N_LIVE]) || done()) {
+    if (!stepping(i)) {
         return;
     }
     let q = dst[i];
@@ -25,7 +25,7 @@ fn coefficients(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) 
 @compute @workgroup_size(64)
 fn rates(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
-    if (i >= atomicLoad(&state[S_N_LIVE]) || done()) {
+    if (!stepping(i)) {
         return;
     }
     let pi = dst[i];
@@ -37,9 +37,9 @@ fn rates(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
     var sum = 0.0;
     let cnt = nbr_count[i];
     for (var sl = 0u; sl < cnt; sl = sl + 1u) {
-        let e = nbr[i * NB + sl];
-        let j = e & 0x0fffffffu;
-        let code = e >> 28u;
+        let entry = nb_entry(i, sl);
+        let j = entry.x;
+        let code = entry.y;
         var xj = dst[j].pos;
         if (code != 0u) {
             xj = img_point(image_of(code), xj);
@@ -82,7 +82,7 @@ fn rates(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
 @compute @workgroup_size(64)
 fn apply(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
-    if (i >= atomicLoad(&state[S_N_LIVE]) || done()) {
+    if (!stepping(i)) {
         return;
     }
     if (dst[i].kind != FLUID) {

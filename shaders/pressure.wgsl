@@ -6,7 +6,7 @@
 @compute @workgroup_size(64)
 fn sweep(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
-    if (i >= atomicLoad(&state[S_N_LIVE]) || done()) {
+    if (!stepping(i)) {
         return;
     }
     if (dst[i].kind != FLUID) {
@@ -23,7 +23,7 @@ fn sweep(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
     let cnt = nbr_count[i];
     let base = i * NB;
     for (var sl = 0u; sl < cnt; sl = sl + 1u) {
-        let j = nbr[base + sl] & 0x0fffffffu;
+        let j = nbr[base + sl] & NB_J_MASK;
         sum = sum + coef[base + sl] * p_cur[j];
     }
     let a = work[i].a_diag;
@@ -37,7 +37,7 @@ fn sweep(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
 @compute @workgroup_size(64)
 fn commit(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
-    if (i >= atomicLoad(&state[S_N_LIVE]) || done()) {
+    if (!stepping(i)) {
         return;
     }
     let p = p_next[i];
