@@ -31,6 +31,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                 nq.c = z.salinity;
                 nq.rho = z.rho;
                 nq.vp = z.vp;
+                nq.vp0 = z.vp;
                 nq.m = z.rho * z.vp;
                 nq.p = inflow_pressure(z, nq.pos.y);
                 // new ids continue the scene's sequence

@@ -65,7 +65,7 @@ struct Params {
     repulsion_cap: f32,
     // the cap applies to porous particles only (eps* < 1)
     cap_porous_only: u32,
-    pad1: u32,
+    n_sinks: u32,
 }
 
 struct Particle {
@@ -82,7 +82,8 @@ struct Particle {
     kind: u32,
     zone: u32,
     id: u32,
-    pad: u32,
+    // the fluid volume the particle was made with (sinks reduce vp and restore it)
+    vp0: f32,
 }
 
 struct Work {
@@ -99,7 +100,8 @@ struct Work {
     // sum over ghost pairs of a_ij rho_j g . (x_ghost - x_j), minus B_i (the constant
     // part of the Jacobi update)
     rhs: f32,
-    pad: f32,
+    // sink term Gamma_i (eq 9)
+    gamma: f32,
 }
 
 // The predicted fields of a neighbour, read field by field: while a stage writes its own
@@ -140,6 +142,22 @@ struct Zone {
     // 0 hydrostatic from `level`, 1 fixed `value`
     p_mode: u32,
     p_value: f32,
+}
+
+// a point sink (sinks.wgsl); the budgets are sums hi + lo of two f32
+struct Sink {
+    pos: vec2<f32>,
+    rate: f32,
+    // 0 SPR, 1 MRPR_K, 2 MRPR_E, 3 CMR
+    method: u32,
+    zeta: f32,
+    cycle: f32,
+    salinity: f32,
+    deleted: u32,
+    int_q: vec2<f32>,
+    extracted: vec2<f32>,
+    salt: vec2<f32>,
+    pad: vec2<f32>,
 }
 
 struct Deletion {
@@ -201,6 +219,7 @@ const S_ZONE0: u32 = 32u;
 @group(0) @binding(18) var<storage, read_write> p_cur: array<f32>;
 // per particle (D_11, D_22, a, b) of the salinity transport
 @group(0) @binding(19) var<storage, read_write> disp: array<vec4<f32>>;
+@group(0) @binding(20) var<storage, read_write> sinks: array<Sink>;
 
 const NB: u32 = 64u;
 

@@ -1,6 +1,6 @@
 // Divergence of u* at x* (eq 22) with free-slip ghosts in the falling frame, the Laplacian
 // diagonal (eq 26 with the semi-implicit factors), the kernel sum, and the threshold-free
-// free-surface fill (src/cpu/divergence.rs).
+// free-surface fill (src/cpu/divergence.rs), and the sinks' Gamma.
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
@@ -55,7 +55,13 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         rhs = rhs + aij * dst[j].rho * g_off;
         ksum = ksum + vj * kw(r, hij);
     }
-    if (P.fs_mode == 0u) {
+    // sink term (src/cpu/sink.rs); inside a sink's support the plain diagonal
+    var gamma = 0.0;
+    for (var k = 0u; k < P.n_sinks; k = k + 1u) {
+        let sk = sinks[k];
+        gamma = gamma + sk.rate * sk.zeta * kw(length(wi.xs - sk.pos), wi.h_s);
+    }
+    if (P.fs_mode == 0u && gamma <= 0.0) {
         let g_full = wi.gfull_s / (wi.h_s * wi.h_s);
         a = a + 2.0 * sei / pi.rho * max(g_full - g, 0.0);
     }
@@ -63,5 +69,6 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     work[i].div = div;
     work[i].a_diag = a;
     work[i].ksum = ksum;
-    work[i].rhs = rhs - div / dt;
+    work[i].gamma = gamma;
+    work[i].rhs = rhs - (div + gamma) / dt;
 }

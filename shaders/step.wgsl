@@ -92,7 +92,20 @@ fn step_begin() {
             dt = min(dt, P.disp_coef / dmax);
         }
         atomicStore(&state[S_DT_NATURAL], bitcast<u32>(dt));
-        dt = min(dt, remaining);
+        // a remainder under 1e-3 of a step is the f32 clock's round-off from the last
+        // batch, not a step to take (a step that short makes a huge pressure where a sink
+        // or the drag needs one step to act)
+        if (remaining < 1e-3 * dt) {
+            atomicStore(&state[S_DONE], 1u);
+            return;
+        }
+        // land on the target without a step much shorter than half the natural one
+        // (src/cpu/timestep.rs, landing)
+        if (remaining <= dt) {
+            dt = remaining;
+        } else if (remaining < 2.0 * dt) {
+            dt = 0.5 * remaining;
+        }
     } else {
         atomicStore(&state[S_DT_NATURAL], bitcast<u32>(dt));
     }

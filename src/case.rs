@@ -33,6 +33,9 @@ pub struct Case {
     pub inflows: Vec<Inflow>,
     #[serde(default)]
     pub deletions: Vec<Deletion>,
+    /// Point sinks (pumping wells), section 2.3 of the paper.
+    #[serde(default)]
+    pub sinks: Vec<Sink>,
     pub numerics: Numerics,
     pub run: Run,
     #[serde(default)]
@@ -201,6 +204,76 @@ pub struct Deletion {
     pub x_range_m: [f64; 2],
     /// Particles above this level (m) are removed.
     pub above_y_m: f64,
+}
+
+/// How a sink removes the fluid it extracts (section 2.3).
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum SinkMethod {
+    /// Single particle removal: the particle nearest the sink is deleted each time the
+    /// extracted volume reaches its fluid volume.
+    Spr,
+    /// Mass reduction, particle removal: every step the sink's particles lose Q dt of fluid
+    /// volume split by kernel weight; when it adds up to the nearest particle's volume that
+    /// particle is deleted and the others get their volume back.
+    MrprK,
+    /// As `mrpr_k`, the loss split evenly.
+    MrprE,
+    /// Continuous mass reduction: the loss split evenly, a particle deleted once it holds
+    /// less than 1 % of its volume (its residual credited against later removals).
+    Cmr,
+}
+
+/// A point sink. The rate is the extracted fluid volume per time: per unit thickness in
+/// 2D (`rate_m2_s`), or in 3D with the tank's thickness (`rate_m3_s` and `thickness_m`).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sink {
+    #[serde(default)]
+    pub name: String,
+    /// Sink point (m).
+    pub point: [f64; 2],
+    pub method: SinkMethod,
+    /// Extraction rate per unit thickness (m^2/s) from the start.
+    #[serde(default)]
+    pub rate_m2_s: Option<f64>,
+    /// Extraction rate (m^3/s) from the start; needs `thickness_m`.
+    #[serde(default)]
+    pub rate_m3_s: Option<f64>,
+    /// Thickness (m) of the 3D tank a `rate_m3_s` is divided by.
+    #[serde(default)]
+    pub thickness_m: Option<f64>,
+    /// Later rates, as [time s, rate] in the unit of the rate given: each holds from its
+    /// time until the next (times increasing).
+    #[serde(default)]
+    pub schedule: Vec<[f64; 2]>,
+}
+
+impl Sink {
+    /// The 2D rate (m^2/s) at time t.
+    pub fn rate_at(&self, t: f64) -> f64 {
+        let scale = match (self.rate_m2_s, self.rate_m3_s, self.thickness_m) {
+            (Some(_), _, _) => 1.0,
+            (None, Some(_), Some(w)) => 1.0 / w,
+            _ => 0.0,
+        };
+        let mut q = self.rate_m2_s.or(self.rate_m3_s).unwrap_or(0.0);
+        for s in &self.schedule {
+            if t >= s[0] {
+                q = s[1];
+            }
+        }
+        q * scale
+    }
+
+    /// The first schedule time after t (infinite when none).
+    pub fn next_change(&self, t: f64) -> f64 {
+        self.schedule
+            .iter()
+            .map(|s| s[0])
+            .find(|&ts| ts > t)
+            .unwrap_or(f64::INFINITY)
+    }
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
@@ -444,6 +517,10 @@ pub enum Diagnostic {
         sea_level_m: f64,
         x_range_m: [f64; 2],
     },
+    /// Upconing under a well: height (m) above `initial_m` of the C = 0.5 contour on the
+    /// vertical line x (the salinity interpolated with the kernel, walking up from the
+    /// floor). Column `apex_height_m`.
+    ApexHeight { x_m: f64, initial_m: f64 },
     /// Mean Darcy velocity (m/s) of the fluid particles inside a box. Columns
     /// `mean_u_m_s_<i>`, `mean_v_m_s_<i>`.
     MeanVelocity { min: [f64; 2], max: [f64; 2] },
@@ -694,6 +771,51 @@ impl Case {
             }
             finite(&format!("{f}.above_y_m"), &[del.above_y_m])?;
         }
+        for (k, sk) in self.sinks.iter().enumerate() {
+            let f = format!("sinks[{k}]");
+            finite(&format!("{f}.point"), &sk.point)?;
+            if !d.contains(sk.point, tol) {
+                return bad(&format!("{f}.point"), "lies outside the domain".into());
+            }
+            match (sk.rate_m2_s, sk.rate_m3_s, sk.thickness_m) {
+                (Some(q), None, None) => non_negative(&format!("{f}.rate_m2_s"), q)?,
+                (None, Some(q), Some(w)) => {
+                    non_negative(&format!("{f}.rate_m3_s"), q)?;
+                    positive(&format!("{f}.thickness_m"), w)?;
+                }
+                (None, Some(_), None) => {
+                    return bad(
+                        &format!("{f}.thickness_m"),
+                        "is needed with rate_m3_s (the 2D rate is rate_m3_s / thickness_m)".into(),
+                    )
+                }
+                (Some(_), None, Some(_)) => {
+                    return bad(
+                        &format!("{f}.thickness_m"),
+                        "goes with rate_m3_s, not with rate_m2_s".into(),
+                    )
+                }
+                (Some(_), Some(_), _) => {
+                    return bad(&f, "give rate_m2_s or rate_m3_s, not both".into())
+                }
+                (None, None, _) => {
+                    return bad(
+                        &f,
+                        "needs a rate: rate_m2_s, or rate_m3_s with thickness_m".into(),
+                    )
+                }
+            }
+            let mut last = f64::NEG_INFINITY;
+            for (j, e) in sk.schedule.iter().enumerate() {
+                let g = format!("{f}.schedule[{j}]");
+                finite(&g, e)?;
+                if e[0] <= last {
+                    return bad(&g, format!("time {} s does not increase", e[0]));
+                }
+                non_negative(&format!("{g}[1]"), e[1])?;
+                last = e[0];
+            }
+        }
         for (k, dg) in self.diagnostics.iter().enumerate() {
             let f = format!("diagnostics[{k}]");
             match *dg {
@@ -702,7 +824,9 @@ impl Case {
                         return bad(&format!("{f}.y_m"), "lies outside the domain".into());
                     }
                 }
-                Diagnostic::InterfaceDepth { x_m, .. } | Diagnostic::WaterTable { x_m } => {
+                Diagnostic::InterfaceDepth { x_m, .. }
+                | Diagnostic::WaterTable { x_m }
+                | Diagnostic::ApexHeight { x_m, .. } => {
                     if !(x_m >= d.min[0] && x_m <= d.max[0]) {
                         return bad(&format!("{f}.x_m"), "lies outside the domain".into());
                     }

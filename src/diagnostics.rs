@@ -22,6 +22,19 @@ pub fn header(scene: &Scene) -> Vec<String> {
     .iter()
     .map(|s| s.to_string())
     .collect();
+    for k in 0..scene.sinks.len() {
+        let p = sink_prefix(scene, k);
+        for c in [
+            "rate_m2_s",
+            "integral_q_m2",
+            "extracted_m2",
+            "salt_m2",
+            "salinity",
+            "deleted",
+        ] {
+            h.push(format!("{p}_{c}"));
+        }
+    }
     for (k, d) in scene.case.diagnostics.iter().enumerate() {
         match d {
             Diagnostic::WaterTable { x_m } => h.push(format!("water_table_m_x{x_m}")),
@@ -36,6 +49,7 @@ pub fn header(scene: &Scene) -> Vec<String> {
                 h.push("lens_depth_m".into());
                 h.push("lens_depth_max_m".into());
             }
+            Diagnostic::ApexHeight { .. } => h.push("apex_height_m".into()),
             Diagnostic::MeanVelocity { .. } => {
                 h.push(format!("mean_u_m_s_{k}"));
                 h.push(format!("mean_v_m_s_{k}"));
@@ -43,6 +57,14 @@ pub fn header(scene: &Scene) -> Vec<String> {
         }
     }
     h
+}
+
+/// Column prefix of sink k: `sink_<name>`, or `sink<k>` when it has no name.
+pub fn sink_prefix(scene: &Scene, k: usize) -> String {
+    match scene.case.sinks[k].name.as_str() {
+        "" => format!("sink{k}"),
+        n => format!("sink_{n}"),
+    }
 }
 
 /// Number of fluid particles outside the closed walls of the domain.
@@ -86,6 +108,11 @@ pub fn water_table(scene: &Scene, x: f64) -> f64 {
 
 /// Shepard-normalised SPH pressure at a point.
 pub fn pressure_at(scene: &Scene, q: [f64; 2]) -> f64 {
+    interpolate(scene, q, |i| scene.particles.p[i])
+}
+
+/// Shepard interpolation of a particle field at a point (NaN where no particle reaches).
+pub fn interpolate(scene: &Scene, q: [f64; 2], f: impl Fn(usize) -> f64) -> f64 {
     let pt = &scene.particles;
     let (mut num, mut den) = (0.0, 0.0);
     for i in 0..pt.len() {
@@ -94,7 +121,7 @@ pub fn pressure_at(scene: &Scene, q: [f64; 2]) -> f64 {
         }
         let r = (pt.x[i] - q[0]).hypot(pt.y[i] - q[1]);
         let w = kernel::w(r, pt.h[i]) * pt.m[i] / (pt.eps[i] * pt.rho[i]);
-        num += w * pt.p[i];
+        num += w * f(i);
         den += w;
     }
     if den > 0.0 {
@@ -112,6 +139,34 @@ pub fn interface_depth(scene: &Scene, x: f64, sea_level: f64) -> f64 {
         - fluid_near(scene, |i| (pt.x[i] - x).abs() <= pt.h[i] && pt.c[i] >= 0.5)
             .map(|i| pt.y[i])
             .fold(f64::NAN, f64::max)
+}
+
+/// Height of the C = 0.5 contour on the vertical line x: walking up from the floor in steps
+/// of dx / 10, the first level where the interpolated salinity falls below 0.5 (NaN if the
+/// line starts fresh).
+pub fn salt_top(scene: &Scene, x: f64) -> f64 {
+    let p = &scene.params;
+    let step = 0.1 * p.dx;
+    let c = |y: f64| interpolate(scene, [x, y], |i| scene.particles.c[i]);
+    let mut y = p.domain_min[1] + 0.5 * p.dx;
+    if !(c(y) >= 0.5) {
+        return f64::NAN;
+    }
+    let mut prev = c(y);
+    while y < p.domain_max[1] {
+        let next = c(y + step);
+        if !(next >= 0.5) {
+            // linear between the two samples (a gap reads as fresh)
+            return if next.is_nan() {
+                y
+            } else {
+                y + step * (prev - 0.5) / (prev - next)
+            };
+        }
+        prev = next;
+        y += step;
+    }
+    y
 }
 
 /// Indices of the fluid particles that satisfy `keep`.
@@ -134,11 +189,27 @@ pub fn row(scene: &Scene) -> Vec<f64> {
         vol,
         scene.inflow_volume,
         scene.deleted_volume,
-        vol - (scene.initial_volume + scene.inflow_volume - scene.deleted_volume),
+        vol - (scene.initial_volume + scene.inflow_volume
+            - scene.deleted_volume
+            - scene.extracted_volume()),
         particles_outside(scene) as f64,
         scene.last_dt,
         scene.salt_volume(),
     ];
+    for s in &scene.sinks {
+        r.extend([
+            s.rate,
+            s.int_q,
+            s.extracted,
+            s.salt,
+            if s.salinity < 0.0 {
+                f64::NAN
+            } else {
+                s.salinity
+            },
+            s.deleted as f64,
+        ]);
+    }
     for d in &scene.case.diagnostics {
         match *d {
             Diagnostic::WaterTable { x_m } => r.push(water_table(scene, x_m)),
@@ -173,6 +244,7 @@ pub fn row(scene: &Scene) -> Vec<f64> {
                 r.push(interface_depth(scene, x_range_m[1], sea_level_m));
                 r.push(max);
             }
+            Diagnostic::ApexHeight { x_m, initial_m } => r.push(salt_top(scene, x_m) - initial_m),
             Diagnostic::Head { point } => r.push(
                 point[1]
                     + pressure_at(scene, point) / (scene.params.rho_fresh * scene.params.g_abs),

@@ -54,7 +54,7 @@ pub struct Params {
     pub grad_capped: u32,
     pub repulsion_cap: f32,
     pub cap_porous_only: u32,
-    pub pad1: u32,
+    pub n_sinks: u32,
 }
 
 #[repr(C)]
@@ -73,7 +73,7 @@ pub struct Particle {
     pub kind: u32,
     pub zone: u32,
     pub id: u32,
-    pub pad: u32,
+    pub vp0: f32,
 }
 
 #[repr(C)]
@@ -90,7 +90,7 @@ pub struct Work {
     pub a_diag: f32,
     pub ksum: f32,
     pub rhs: f32,
-    pub pad: f32,
+    pub gamma: f32,
 }
 
 #[repr(C)]
@@ -123,6 +123,25 @@ pub struct Zone {
     pub vp: f32,
     pub p_mode: u32,
     pub p_value: f32,
+}
+
+/// A point sink and its budgets (shaders/sinks.wgsl). The budgets are unevaluated sums
+/// hi + lo of two f32 (about 48 bits).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, Default)]
+pub struct Sink {
+    pub pos: [f32; 2],
+    pub rate: f32,
+    /// 0 SPR, 1 MRPR_K, 2 MRPR_E, 3 CMR
+    pub method: u32,
+    pub zeta: f32,
+    pub cycle: f32,
+    pub salinity: f32,
+    pub deleted: u32,
+    pub int_q: [f32; 2],
+    pub extracted: [f32; 2],
+    pub salt: [f32; 2],
+    pub pad: [f32; 2],
 }
 
 #[repr(C)]

@@ -45,7 +45,7 @@ impl Backend for CpuSim {
     fn step(&mut self, max_dt: f64) -> Result<f64> {
         let natural = crate::cpu::timestep::dt(&self.scene);
         let dt = if matches!(self.scene.params.dt, TimeStep::Adaptive(_)) {
-            natural.min(max_dt.max(1e-12))
+            crate::cpu::timestep::landing(natural, max_dt.max(1e-12))
         } else {
             natural
         };
@@ -288,6 +288,7 @@ fn run_into(
     let mut frames: Vec<(f64, String)> = Vec::new();
     let mut steps = 0u64;
     let mut k = 0u64;
+    let outputs = ((end - start) / every - 1e-9).ceil().max(0.0) as u64;
     let mut particles;
     loop {
         let scene = backend.scene()?;
@@ -308,7 +309,9 @@ fn run_into(
                 scene.particles.c[i]
             })?;
         }
-        if backend.time() >= end - 1e-9 * every {
+        // the last output is the one at the end time (counted, not compared with the
+        // clock, which the GPU keeps in f32 batches)
+        if k >= outputs || backend.time() >= end - 1e-9 * every {
             break;
         }
         k += 1;
@@ -316,7 +319,14 @@ fn run_into(
         while backend.time() < next - 1e-9 * every {
             // a fixed step may overshoot `next`: the output is then written at the first
             // step past it
-            let n = backend.advance(next, 200)?;
+            // steps end at the sinks' rate changes, so each step has one rate
+            let t = backend.time();
+            let stop = case
+                .sinks
+                .iter()
+                .map(|s| s.next_change(t + 1e-9 * t.abs().max(1.0)))
+                .fold(next, f64::min);
+            let n = backend.advance(stop, 200)?;
             if n == 0 {
                 // within round-off of the output time (the GPU clock is f32)
                 break;

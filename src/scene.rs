@@ -37,6 +37,8 @@ pub struct Particles {
     pub m: Vec<f64>,
     /// Fluid volume Vp = m / rho (m^2 in 2D).
     pub vp: Vec<f64>,
+    /// Fluid volume the particle was made with (sinks reduce vp and restore it).
+    pub vp0: Vec<f64>,
     pub eps: Vec<f64>,
     pub inv_kappa: Vec<f64>,
     pub h: Vec<f64>,
@@ -79,6 +81,7 @@ impl Particles {
         self.rho.push(rho);
         self.m.push(rho * vp);
         self.vp.push(vp);
+        self.vp0.push(vp);
         self.eps.push(1.0);
         self.inv_kappa.push(0.0);
         self.h.push(0.0);
@@ -102,6 +105,7 @@ impl Particles {
         g(&mut self.rho, order);
         g(&mut self.m, order);
         g(&mut self.vp, order);
+        g(&mut self.vp0, order);
         g(&mut self.eps, order);
         g(&mut self.inv_kappa, order);
         g(&mut self.h, order);
@@ -216,6 +220,49 @@ pub struct Scene {
     pub initial_volume: f64,
     /// Time step of the last step (s).
     pub last_dt: f64,
+    /// The point sinks and their budgets, in the order of the case's `sinks`.
+    pub sinks: Vec<SinkState>,
+}
+
+/// A point sink's state: its current rate and its budgets, all fluid volumes per unit
+/// thickness (m^2) in f64.
+#[derive(Debug, Clone)]
+pub struct SinkState {
+    pub point: [f64; 2],
+    pub method: crate::case::SinkMethod,
+    /// Rate (m^2/s) of the current step.
+    pub rate: f64,
+    /// 1 / sum_j V_j W_jk at the predicted positions of the current step (eq 10).
+    pub zeta: f64,
+    /// Integral of Q dt.
+    pub int_q: f64,
+    /// Fluid volume extracted (deleted particles and mass reductions, less restorations).
+    pub extracted: f64,
+    /// Salt extracted, sum of C times the volume.
+    pub salt: f64,
+    /// SPR and MRPR: volume removed since the last deletion (the trigger of the next).
+    pub cycle: f64,
+    /// Salinity of the recently extracted water (a running mean over about five particle
+    /// volumes; -1 before the first extraction): the well's breakthrough curve.
+    pub salinity: f64,
+    pub deleted: u64,
+}
+
+impl SinkState {
+    pub fn new(s: &crate::case::Sink, t: f64) -> SinkState {
+        SinkState {
+            point: s.point,
+            method: s.method,
+            rate: s.rate_at(t),
+            zeta: 0.0,
+            int_q: 0.0,
+            extracted: 0.0,
+            salt: 0.0,
+            cycle: 0.0,
+            salinity: -1.0,
+            deleted: 0,
+        }
+    }
 }
 
 /// Bytes per particle the CPU path needs: the state arrays, the step's work arrays and the
@@ -534,6 +581,11 @@ impl Scene {
             converted_count: 0,
             initial_volume,
             last_dt: 0.0,
+            sinks: case
+                .sinks
+                .iter()
+                .map(|s| SinkState::new(s, case.run.start_time_s))
+                .collect(),
         })
     }
 
@@ -549,6 +601,11 @@ impl Scene {
             .filter(|&i| p.kind[i] == FLUID)
             .map(|i| p.vp[i] * p.c[i])
             .sum()
+    }
+
+    /// Fluid volume extracted by all sinks (m^2).
+    pub fn extracted_volume(&self) -> f64 {
+        self.sinks.iter().map(|s| s.extracted).sum()
     }
 
     /// Fluid volume sum Vp of the fluid particles, in f64.

@@ -115,20 +115,20 @@ fn wgsl_structs_match_their_rust_twins() {
             grad_capped,
             repulsion_cap,
             cap_porous_only,
-            pad1
+            n_sinks
         ]
     );
     check_twin!(
         &m,
         "Particle",
         params::Particle,
-        [pos, vel, p, c, rho, m, vp, eps, invk, h, kind, zone, id, pad]
+        [pos, vel, p, c, rho, m, vp, eps, invk, h, kind, zone, id, vp0]
     );
     check_twin!(
         &m,
         "Work",
         params::Work,
-        [xs, us, eps_s, invk_s, h_s, gfull_s, s, div, a_diag, ksum, rhs, pad]
+        [xs, us, eps_s, invk_s, h_s, gfull_s, s, div, a_diag, ksum, rhs, gamma]
     );
     check_twin!(
         &m,
@@ -146,6 +146,12 @@ fn wgsl_structs_match_their_rust_twins() {
         [a, n, v, thickness, salinity, rho, vp, p_mode, p_value]
     );
     check_twin!(&m, "Deletion", params::Deletion, [x0, x1, above, pad]);
+    check_twin!(
+        &m,
+        "Sink",
+        params::Sink,
+        [pos, rate, method, zeta, cycle, salinity, deleted, int_q, extracted, salt, pad]
+    );
     let s = naga_module(eisph::gpu::PREFIX_SUM, "prefix_sum");
     check_twin!(
         &s,
@@ -488,13 +494,30 @@ fn two_hundred_steps(
             cpu.step_with(dt);
         }
         gpu.sync().unwrap();
+        let sunk = |s: &Scene| s.sinks.iter().map(|k| k.deleted).sum::<u64>();
         events.push((
             k,
             gpu.scene.converted_count,
             cpu.scene.converted_count,
-            gpu.scene.deleted_count,
-            cpu.scene.deleted_count,
+            gpu.scene.deleted_count + sunk(&gpu.scene),
+            cpu.scene.deleted_count + sunk(&cpu.scene),
         ));
+        // the same particles, by id
+        let ids = |s: &Scene| {
+            let mut v: Vec<u32> = (0..s.particles.len())
+                .filter(|&i| s.particles.kind[i] == eisph::scene::FLUID)
+                .map(|i| s.particles.id[i])
+                .collect();
+            v.sort_unstable();
+            v
+        };
+        let (ig, ic) = (ids(&gpu.scene), ids(&cpu.scene));
+        assert!(
+            ig == ic,
+            "{name}: the fluid particles differ after chunk {k} of {chunk} steps: only on the gpu {:?}, only on the cpu {:?}",
+            ig.iter().filter(|i| !ic.contains(i)).collect::<Vec<_>>(),
+            ic.iter().filter(|i| !ig.contains(i)).collect::<Vec<_>>()
+        );
     }
     let g = &gpu.scene;
     let c = &cpu.scene;
@@ -557,6 +580,9 @@ fn two_hundred_steps(
     let header = eisph::diagnostics::header(c);
     for (k, h) in header.iter().enumerate() {
         if h == "max_speed_m_s" || h == "volume_balance_error_m2" || h == "dt_s" {
+            continue;
+        }
+        if rg[k].is_nan() && rc[k].is_nan() {
             continue;
         }
         let scale = rc[k].abs().max(1e-12);
@@ -637,6 +663,23 @@ fn porosity_jump_200_steps_agree() {
         1e-3,
         2e-3,
     );
+}
+
+#[test]
+fn sinks_200_steps_agree() {
+    // every method: the same particles deleted at the same steps, budgets within 1 %
+    for m in ["spr", "mrpr_k", "mrpr_e", "cmr"] {
+        two_hundred_steps(
+            "sink_box.json",
+            &[
+                ("/numerics/dt", json!({ "fixed_s": 0.02 })),
+                ("/sinks/0/method", json!(m)),
+            ],
+            1,
+            1e-3,
+            2e-3,
+        );
+    }
 }
 
 /// The GPU backend through the run loop: outputs at the same times as the CPU.

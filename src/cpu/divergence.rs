@@ -71,7 +71,9 @@ pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
             a += (sei + w.s[j] * w.eps_s[j]) / pt.rho[i] * geo;
             ksum += vj * kw(r, hij);
         });
-        if prm.free_surface == FreeSurface::ThresholdFree {
+        // inside a sink's support the plain diagonal: the fill would read the sink's
+        // compressed or emptied neighbourhood as air and push back against Gamma
+        if prm.free_surface == FreeSurface::ThresholdFree && w.gamma[i] <= 0.0 {
             let g_full = w.gfull_s[i] / (w.h_s[i] * w.h_s[i]);
             a += 2.0 * sei / pt.rho[i] * (g_full - g).max(0.0);
         }

@@ -8,7 +8,8 @@
 //! 4. `pressure`: Jacobi sweeps of eq 28 with the free-surface rule.
 //! 5. `correct`: u^{n+1} from the pressure gradient (eq 29), x^{n+1} (eq 30).
 //! 6. `dispersion`: salinity transport, then density and mass (only where salinity varies).
-//! 7. `boundary`: inflow particles that left their zone become fluid and are refilled;
+//! 7. `sink` (when the scene has sinks): Gamma after the predictor; removal here.
+//! 8. `boundary`: inflow particles that left their zone become fluid and are refilled;
 //!    deletion zones remove particles.
 
 pub mod boundary;
@@ -18,6 +19,7 @@ pub mod divergence;
 pub mod grid;
 pub mod predictor;
 pub mod pressure;
+pub mod sink;
 pub mod timestep;
 pub mod walls;
 
@@ -86,6 +88,8 @@ pub struct Work {
     /// Semi-implicit drag factor s_i = 1 / (1 + dt lambda_i) (1 with explicit drag).
     pub s: Vec<f64>,
     pub div: Vec<f64>,
+    /// Sink term Gamma_i of the pressure equation (eq 9), 1/s.
+    pub gamma: Vec<f64>,
     /// Laplacian diagonal sum_j a_ij with the free-surface fill (a_ij = -A_ij > 0).
     pub a_diag: Vec<f64>,
     /// Kernel sum sum_j V_j W_ij (self included).
@@ -116,6 +120,7 @@ impl Work {
             &mut self.gfull_s,
             &mut self.s,
             &mut self.div,
+            &mut self.gamma,
             &mut self.a_diag,
             &mut self.ksum,
             &mut self.p_next,
@@ -164,6 +169,7 @@ impl CpuSim {
             t(&mut pt.rho);
             t(&mut pt.m);
             t(&mut pt.vp);
+            t(&mut pt.vp0);
             t(&mut pt.eps);
             t(&mut pt.inv_kappa);
             t(&mut pt.h);
@@ -178,11 +184,17 @@ impl CpuSim {
     pub fn step_with(&mut self, dt: f64) {
         self.sort();
         predictor::run(&self.scene, &self.grid, &mut self.work, dt);
+        if !self.scene.sinks.is_empty() {
+            sink::source(&mut self.scene, &self.grid, &mut self.work);
+        }
         divergence::run(&self.scene, &self.grid, &mut self.work, dt);
         pressure::run(&mut self.scene, &self.grid, &mut self.work, dt);
         correct::run(&mut self.scene, &self.grid, &self.work, dt);
         if self.scene.params.has_salt {
             dispersion::run(&mut self.scene, &self.grid, dt);
+        }
+        if !self.scene.sinks.is_empty() {
+            sink::remove(&mut self.scene, &self.grid, dt);
         }
         boundary::run(&mut self.scene, dt);
         self.scene.time += dt;

@@ -1,5 +1,5 @@
 //! Explicit Jacobi pressure update (eq 28): p_i = (sum_j a_ij p_j - B_i) / a_i with
-//! a_ij = -A_ij > 0, B_i = div_i / dt, repeated `pressure_sweeps` times with the same B.
+//! a_ij = -A_ij > 0, B_i = (div_i + Gamma_i) / dt, repeated `pressure_sweeps` times with the same B.
 //! With a threshold, particles whose kernel sum is below it are free-surface particles at
 //! p = 0 (the paper). Inflow particles keep the pressure their zone prescribes.
 
@@ -47,7 +47,7 @@ pub fn sweep(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
             let geo = -vj * r * dw_dr(r, hij) / (r * r + 1e-6 * hij * hij);
             sum += (sei + w.s[j] * w.eps_s[j]) / pt.rho[i] * geo * pj;
         });
-        let b = w.div[i] / dt;
+        let b = (w.div[i] + w.gamma[i]) / dt;
         if w.a_diag[i] > 0.0 {
             (sum - b) / w.a_diag[i]
         } else {

@@ -165,3 +165,18 @@ pub fn check_fixed(scene: &Scene) -> crate::error::Result<()> {
     }
     Ok(())
 }
+
+/// The step that lands on a target `remaining` ahead: the natural step, or the remainder
+/// when it is shorter, or half the remainder when it is under two natural steps, so no step
+/// is much shorter than half the natural one. (A short step is not harmless: the pressure
+/// that cancels a sink's Gamma within one step grows like 1 / dt where dt lambda < 1, and
+/// the next step's Jacobi sweeps start from it.)
+pub fn landing(natural: f64, remaining: f64) -> f64 {
+    if remaining <= natural {
+        remaining
+    } else if remaining < 2.0 * natural {
+        0.5 * remaining
+    } else {
+        natural
+    }
+}

@@ -39,6 +39,7 @@ pub const STAGES: &[(&str, &str)] = &[
     ("correct", include_str!("../../shaders/correct.wgsl")),
     ("dispersion", include_str!("../../shaders/dispersion.wgsl")),
     ("boundary", include_str!("../../shaders/boundary.wgsl")),
+    ("sinks", include_str!("../../shaders/sinks.wgsl")),
 ];
 pub const PREFIX_SUM: &str = include_str!("../../shaders/prefix_sum.wgsl");
 
@@ -82,9 +83,11 @@ struct Pipelines {
     disp_rates: wgpu::ComputePipeline,
     disp_apply: wgpu::ComputePipeline,
     boundary: wgpu::ComputePipeline,
+    sink_source: wgpu::ComputePipeline,
+    sink_remove: wgpu::ComputePipeline,
 }
 
-const BINDINGS: u32 = 20;
+const BINDINGS: u32 = 21;
 
 /// Neighbour-list slots per particle (shaders/common.wgsl, NB).
 pub const NB: usize = 64;
@@ -139,6 +142,7 @@ impl Pipelines {
         let pressure = module("pressure");
         let correct = module("correct");
         let dispersion = module("dispersion");
+        let sinks = module("sinks");
         Pipelines {
             args_total: mk(&step, "args_total"),
             args_live: mk(&step, "args_live"),
@@ -160,6 +164,8 @@ impl Pipelines {
             disp_rates: mk(&dispersion, "rates"),
             disp_apply: mk(&dispersion, "apply"),
             boundary: mk(&module("boundary"), "main"),
+            sink_source: mk(&sinks, "source"),
+            sink_remove: mk(&sinks, "remove"),
         }
     }
 }
@@ -180,6 +186,7 @@ pub struct GpuSim {
     particles: [wgpu::Buffer; 2],
     work: wgpu::Buffer,
     state: wgpu::Buffer,
+    sinks: wgpu::Buffer,
     cell_count: wgpu::Buffer,
     cell_start: wgpu::Buffer,
     args: wgpu::Buffer,
@@ -201,6 +208,34 @@ pub struct GpuSim {
     /// Steps taken as of the last state read.
     steps0: u64,
     last_dt: f64,
+    /// The absolute target time of the current batch (infinite when none).
+    batch_target: f64,
+}
+
+fn to_gpu_sink(s: &crate::scene::SinkState) -> params::Sink {
+    use crate::case::SinkMethod;
+    let split = |v: f64| {
+        let hi = v as f32;
+        [hi, (v - hi as f64) as f32]
+    };
+    params::Sink {
+        pos: [s.point[0] as f32, s.point[1] as f32],
+        rate: s.rate as f32,
+        method: match s.method {
+            SinkMethod::Spr => 0,
+            SinkMethod::MrprK => 1,
+            SinkMethod::MrprE => 2,
+            SinkMethod::Cmr => 3,
+        },
+        zeta: s.zeta as f32,
+        cycle: s.cycle as f32,
+        salinity: s.salinity as f32,
+        deleted: s.deleted as u32,
+        int_q: split(s.int_q),
+        extracted: split(s.extracted),
+        salt: split(s.salt),
+        pad: [0.0; 2],
+    }
 }
 
 fn to_gpu(scene: &Scene, i: usize) -> Particle {
@@ -219,7 +254,7 @@ fn to_gpu(scene: &Scene, i: usize) -> Particle {
         kind: pt.kind[i],
         zone: pt.zone[i],
         id: pt.id[i],
-        pad: 0,
+        vp0: pt.vp0[i] as f32,
     }
 }
 
@@ -314,7 +349,7 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
             0.0
         },
         cap_porous_only: p.cap_porous_only as u32,
-        pad1: 0,
+        n_sinks: scene.sinks.len() as u32,
     }
 }
 
@@ -476,6 +511,8 @@ impl GpuSim {
         let edges_buf = init("ramp edges", bytemuck::cast_slice(&edges));
         let zones_buf = init("zones", bytemuck::cast_slice(&zones));
         let dels_buf = init("deletions", bytemuck::cast_slice(&dels));
+        let sinks: Vec<params::Sink> = scene.sinks.iter().map(to_gpu_sink).collect();
+        let sinks_buf = init("sinks", bytemuck::cast_slice(&sinks));
         let args = mk("args", 16);
         let indirect = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("indirect"),
@@ -512,6 +549,7 @@ impl GpuSim {
                 &coef,
                 &p_cur,
                 &disp,
+                &sinks_buf,
             ];
             let entries: Vec<wgpu::BindGroupEntry> = bufs
                 .iter()
@@ -544,6 +582,7 @@ impl GpuSim {
             particles: [pa, pb],
             work,
             state: state_buf,
+            sinks: sinks_buf,
             cell_count,
             cell_start,
             args,
@@ -560,6 +599,7 @@ impl GpuSim {
             time0,
             steps0,
             last_dt: 0.0,
+            batch_target: f64::INFINITY,
             ctx,
         })
     }
@@ -598,6 +638,7 @@ impl GpuSim {
     fn record_step(&mut self, enc: &mut wgpu::CommandEncoder, upto: Stage) {
         let bg = &self.bind[(self.recorded % 2) as usize];
         let p = &self.pipes;
+        let n_sinks = self.scene.sinks.len();
         fn begin<'e>(
             enc: &'e mut wgpu::CommandEncoder,
             bg: &wgpu::BindGroup,
@@ -640,6 +681,9 @@ impl GpuSim {
                 self.indirect(&mut pass, &p.predictor);
             }
             if upto >= Stage::Divergence {
+                if n_sinks > 0 {
+                    Self::single(&mut pass, &p.sink_source);
+                }
                 self.indirect(&mut pass, &p.divergence);
             }
             if upto >= Stage::Pressure {
@@ -657,6 +701,9 @@ impl GpuSim {
                     self.indirect(&mut pass, &p.disp_coefficients);
                     self.indirect(&mut pass, &p.disp_rates);
                     self.indirect(&mut pass, &p.disp_apply);
+                }
+                if n_sinks > 0 {
+                    Self::single(&mut pass, &p.sink_remove);
                 }
                 self.indirect(&mut pass, &p.boundary);
                 Self::single(&mut pass, &p.step_end);
@@ -751,17 +798,36 @@ impl GpuSim {
 
     /// Starts a batch: the GPU clock restarts at 0 with the given target.
     fn start_batch(&mut self, target: f64) {
+        self.batch_target = target;
         let rel = if target.is_finite() {
             (target - self.time0) as f32
         } else {
             f32::MAX
         };
         self.write_words(state::STEPS, &[0, 0, 0f32.to_bits(), 0, rel.to_bits()]);
+        // a batch does not cross a rate change (the run loop stops there)
+        for (k, s) in self.scene.case.sinks.iter().enumerate() {
+            let rate = s.rate_at(self.time0) as f32;
+            let at = k * std::mem::size_of::<params::Sink>() + 8;
+            self.ctx
+                .queue
+                .write_buffer(&self.sinks, at as u64, bytemuck::bytes_of(&rate));
+        }
     }
 
     /// Ends a batch: folds the GPU clock into the f64 time.
     fn end_batch(&mut self, st: &[u32]) {
-        self.time0 += f32::from_bits(st[state::TIME]) as f64;
+        let rel = f32::from_bits(st[state::TIME]) as f64;
+        let target = f32::from_bits(st[state::TARGET]) as f64;
+        let natural = f32::from_bits(st[state::DT_NATURAL]) as f64;
+        // a batch that reached its target ends on it: the f32 clock's round-off (under
+        // 1e-3 of a step, shaders/step.wgsl) does not accumulate in the f64 time
+        let landed = (target - rel).abs() < 1e-3 * natural + 1e-6 * target;
+        self.time0 = if target < f32::MAX as f64 && landed && self.batch_target.is_finite() {
+            self.batch_target
+        } else {
+            self.time0 + rel
+        };
         self.steps0 += st[state::STEPS] as u64;
         self.last_dt = f32::from_bits(st[state::DT_NATURAL]) as f64;
     }
@@ -798,6 +864,13 @@ impl GpuSim {
         }
         let st = self.read_state()?;
         let parts = self.read_particles()?;
+        let gs: Vec<params::Sink> = match self.scene.sinks.len() {
+            0 => Vec::new(),
+            n => bytemuck::cast_slice(
+                &self.read(&self.sinks, n * std::mem::size_of::<params::Sink>())?,
+            )
+            .to_vec(),
+        };
         let s = &mut self.scene;
         let mut np = crate::scene::Particles::default();
         for q in parts.iter().filter(|q| q.kind != DEAD) {
@@ -815,6 +888,7 @@ impl GpuSim {
             );
             let k = np.len() - 1;
             np.m[k] = q.m as f64;
+            np.vp0[k] = q.vp0 as f64;
             np.eps[k] = q.eps as f64;
             np.inv_kappa[k] = q.invk as f64;
             np.h[k] = q.h as f64;
@@ -830,6 +904,18 @@ impl GpuSim {
             let c = st[state::ZONE0 + z] as u64;
             s.converted_count += c;
             s.inflow_volume += c as f64 * zone.vp;
+        }
+        let t = s.time;
+        for ((st_k, g), c) in s.sinks.iter_mut().zip(&gs).zip(&s.case.sinks) {
+            let ds = |v: [f32; 2]| v[0] as f64 + v[1] as f64;
+            st_k.rate = c.rate_at(t);
+            st_k.zeta = g.zeta as f64;
+            st_k.int_q = ds(g.int_q);
+            st_k.extracted = ds(g.extracted);
+            st_k.salt = ds(g.salt);
+            st_k.cycle = g.cycle as f64;
+            st_k.salinity = g.salinity as f64;
+            st_k.deleted = g.deleted as u64;
         }
         s.deleted_count = st[state::DEL_COUNT] as u64;
         s.deleted_volume =

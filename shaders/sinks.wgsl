@@ -1,0 +1,213 @@
+// Point sinks (src/cpu/sink.rs). One invocation does every sink in turn, visiting the fluid
+// particles of the 3 x 3 cell block around the sink in sort order, as the CPU does, so both
+// paths pick the same particles. `source` (after the predictor) sets zeta; the divergence
+// pass then adds Gamma. `remove` (after the correction and dispersion) takes the fluid out.
+
+const CMR_RESIDUAL: f32 = 0.01;
+const SALINITY_WINDOW: f32 = 5.0;
+const TIE: f32 = 1e-3;
+
+// hi + lo sums of two f32 (Knuth's two-sum; Vulkan rounds add and subtract correctly)
+fn ds_add(a: vec2<f32>, b: f32) -> vec2<f32> {
+    let s = a.x + b;
+    let bb = s - a.x;
+    let e = (a.x - (s - bb)) + (b - bb) + a.y;
+    let hi = s + e;
+    return vec2<f32>(hi, e - (hi - s));
+}
+
+struct Block {
+    x0: u32,
+    x1: u32,
+    y0: u32,
+    y1: u32,
+}
+
+fn block_of(p: vec2<f32>) -> Block {
+    let c = cell_coords(p);
+    return Block(select(c.x - 1u, 0u, c.x == 0u), min(c.x + 1u, P.nx - 1u), select(c.y - 1u, 0u, c.y == 0u), min(c.y + 1u, P.ny - 1u));
+}
+
+@compute @workgroup_size(1)
+fn source() {
+    if (done()) {
+        return;
+    }
+    for (var k = 0u; k < P.n_sinks; k = k + 1u) {
+        let pk = sinks[k].pos;
+        let b = block_of(pk);
+        var norm = 0.0;
+        for (var row = b.y0; row <= b.y1; row = row + 1u) {
+            let lo = cell_start[row * P.nx + b.x0];
+            let hi = cell_start[row * P.nx + b.x1 + 1u];
+            for (var j = lo; j < hi; j = j + 1u) {
+                if (dst[j].kind != FLUID) {
+                    continue;
+                }
+                let wj = work[j];
+                norm = norm + dst[j].m / (wj.eps_s * dst[j].rho) * kw(length(wj.xs - pk), wj.h_s);
+            }
+        }
+        var zeta = 0.0;
+        if (norm > 0.0) {
+            zeta = 1.0 / norm;
+        }
+        sinks[k].zeta = zeta;
+    }
+}
+
+fn book(k: u32, v: f32, c: f32, vref: f32) {
+    sinks[k].extracted = ds_add(sinks[k].extracted, v);
+    sinks[k].salt = ds_add(sinks[k].salt, v * c);
+    if (v > 0.0) {
+        let s = sinks[k].salinity;
+        if (s < 0.0) {
+            sinks[k].salinity = c;
+        } else {
+            let a = min(v / (SALINITY_WINDOW * vref), 1.0);
+            sinks[k].salinity = s + a * (c - s);
+        }
+    }
+}
+
+fn take_volume(k: u32, j: u32, v: f32, vref: f32) {
+    let vp = dst[j].vp - v;
+    dst[j].vp = vp;
+    dst[j].m = dst[j].rho * vp;
+    book(k, v, dst[j].c, vref);
+}
+
+fn delete_particle(k: u32, j: u32, vref: f32) {
+    book(k, dst[j].vp, dst[j].c, vref);
+    dst[j].kind = DEAD;
+    sinks[k].deleted = sinks[k].deleted + 1u;
+}
+
+fn r2_of(j: u32, pk: vec2<f32>) -> f32 {
+    let d = dst[j].pos - pk;
+    return dot(d, d);
+}
+
+fn in_support(j: u32, pk: vec2<f32>) -> bool {
+    let h = dst[j].h;
+    return dst[j].kind == FLUID && r2_of(j, pk) < 4.0 * h * h;
+}
+
+@compute @workgroup_size(1)
+fn remove() {
+    if (done()) {
+        return;
+    }
+    let dt = dt_now();
+    for (var k = 0u; k < P.n_sinks; k = k + 1u) {
+        let pk = sinks[k].pos;
+        let method = sinks[k].method;
+        let dv = sinks[k].rate * dt;
+        sinks[k].int_q = ds_add(sinks[k].int_q, dv);
+        let b = block_of(pk);
+        // the smallest distance, and the kernel-weight sum of the support
+        var best = 1e30;
+        var wsum = 0.0;
+        var count = 0u;
+        for (var row = b.y0; row <= b.y1; row = row + 1u) {
+            let lo = cell_start[row * P.nx + b.x0];
+            let hi = cell_start[row * P.nx + b.x1 + 1u];
+            for (var j = lo; j < hi; j = j + 1u) {
+                if (dst[j].kind != FLUID) {
+                    continue;
+                }
+                let d = r2_of(j, pk);
+                best = min(best, d);
+                if (in_support(j, pk)) {
+                    wsum = wsum + kw(sqrt(d), dst[j].h);
+                    count = count + 1u;
+                }
+            }
+        }
+        // nearest: the smallest id within TIE dx^2 of it (exact ties on symmetry lines)
+        var n = 0xffffffffu;
+        var nid = 0xffffffffu;
+        let lim = best + TIE * P.dx * P.dx;
+        for (var row = b.y0; row <= b.y1; row = row + 1u) {
+            let lo = cell_start[row * P.nx + b.x0];
+            let hi = cell_start[row * P.nx + b.x1 + 1u];
+            for (var j = lo; j < hi; j = j + 1u) {
+                if (dst[j].kind == FLUID && r2_of(j, pk) <= lim && dst[j].id < nid) {
+                    nid = dst[j].id;
+                    n = j;
+                }
+            }
+        }
+        if (n == 0xffffffffu) {
+            continue;
+        }
+        let vref = dst[n].vp0;
+        if (method == 0u) {
+            let cyc = sinks[k].cycle + dv;
+            let vn = dst[n].vp;
+            if (cyc >= vn) {
+                sinks[k].cycle = cyc - vn;
+                delete_particle(k, n, vref);
+            } else {
+                sinks[k].cycle = cyc;
+            }
+        } else if (method == 1u || method == 2u) {
+            for (var row = b.y0; row <= b.y1; row = row + 1u) {
+                let lo = cell_start[row * P.nx + b.x0];
+                let hi = cell_start[row * P.nx + b.x1 + 1u];
+                for (var j = lo; j < hi; j = j + 1u) {
+                    if (!in_support(j, pk)) {
+                        continue;
+                    }
+                    var f = 1.0 / f32(count);
+                    if (method == 1u) {
+                        f = kw(sqrt(r2_of(j, pk)), dst[j].h) / wsum;
+                    }
+                    take_volume(k, j, min(dv * f, dst[j].vp * (1.0 - CMR_RESIDUAL)), vref);
+                }
+            }
+            let cyc = sinks[k].cycle + dv;
+            let v0 = dst[n].vp0;
+            if (cyc >= v0) {
+                sinks[k].cycle = cyc - v0;
+                delete_particle(k, n, vref);
+                for (var row = b.y0; row <= b.y1; row = row + 1u) {
+                    let lo = cell_start[row * P.nx + b.x0];
+                    let hi = cell_start[row * P.nx + b.x1 + 1u];
+                    for (var j = lo; j < hi; j = j + 1u) {
+                        if (j != n && dst[j].kind == FLUID && dst[j].vp < dst[j].vp0) {
+                            take_volume(k, j, dst[j].vp - dst[j].vp0, vref);
+                        }
+                    }
+                }
+            } else {
+                sinks[k].cycle = cyc;
+            }
+        } else {
+            let iq = sinks[k].int_q;
+            let ex = sinks[k].extracted;
+            let owed = (iq.x - ex.x) + (iq.y - ex.y);
+            if (owed > 0.0 && count > 0u) {
+                let each = owed / f32(count);
+                for (var row = b.y0; row <= b.y1; row = row + 1u) {
+                    let lo = cell_start[row * P.nx + b.x0];
+                    let hi = cell_start[row * P.nx + b.x1 + 1u];
+                    for (var j = lo; j < hi; j = j + 1u) {
+                        if (in_support(j, pk)) {
+                            take_volume(k, j, min(each, dst[j].vp), vref);
+                        }
+                    }
+                }
+            }
+            for (var row = b.y0; row <= b.y1; row = row + 1u) {
+                let lo = cell_start[row * P.nx + b.x0];
+                let hi = cell_start[row * P.nx + b.x1 + 1u];
+                for (var j = lo; j < hi; j = j + 1u) {
+                    if (in_support(j, pk) && dst[j].vp < CMR_RESIDUAL * dst[j].vp0) {
+                        delete_particle(k, j, vref);
+                    }
+                }
+            }
+        }
+    }
+}

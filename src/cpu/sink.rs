@@ -1,0 +1,191 @@
+//! Point sinks (section 2.3, eq 8-11; NUMERICS.md): the source term Gamma of the pressure
+//! equation, and the removal of the extracted fluid.
+//!
+//! `source` runs after the predictor. For each sink k, 1/zeta_k = sum_j V_j W(x_j* - x_k,
+//! h_j*) over the fluid particles at their predicted positions, and Gamma_i = sum_k Q_k
+//! zeta_k W(x_i* - x_k, h_i*), so that sum_i V_i Gamma_i = Q_k to round-off. B_i of the
+//! Jacobi update is then (div_i + Gamma_i) / dt.
+//!
+//! `remove` runs after the correction. The candidates are the fluid particles in the 3 x 3
+//! block of grid cells around the sink (cells are wider than 2 h_max), visited in the order
+//! of the sort, so the GPU pass visits the same ones in the same order:
+//! - SPR: the volume Q dt accumulates; when it reaches the fluid volume of the particle
+//!   nearest the sink, that particle is deleted.
+//! - MRPR_K / MRPR_E: every step the particles within 2h lose Q dt of fluid volume (split by
+//!   kernel weight, or evenly); when the accumulated Q dt reaches the nearest particle's
+//!   original volume, it is deleted and the others get their volume back.
+//! - CMR: every step the particles within 2h lose, evenly, the volume still owed (the
+//!   integral of Q dt less what has been extracted, so the 1 % residual a deleted particle
+//!   takes with it is credited against later removals); a particle below 1 % of its volume
+//!   is deleted.
+//!
+//! Budgets, per sink, in f64: the integral of Q dt, the extracted volume (deletions plus
+//! reductions less restorations) and the extracted salt.
+
+use super::Work;
+use crate::case::SinkMethod;
+use crate::cpu::grid::Grid;
+use crate::kernel::w as kw;
+use crate::scene::{Scene, DEAD, FLUID};
+
+/// A particle holding less than this fraction of its volume is deleted (CMR).
+pub const CMR_RESIDUAL: f64 = 0.01;
+/// Squared distances within this many dx^2 of the nearest count as ties.
+pub const TIE: f64 = 1e-3;
+/// The breakthrough salinity is a running mean over this many particle volumes.
+pub const SALINITY_WINDOW: f64 = 5.0;
+
+/// Fluid particles in the 3 x 3 cell block around p, in sort order.
+fn candidates(scene: &Scene, grid: &Grid, p: [f64; 2]) -> Vec<usize> {
+    let kind = &scene.particles.kind;
+    let mut out = Vec::new();
+    grid.for_block(p[0], p[1], |range| {
+        out.extend(range.filter(|&j| j < kind.len() && kind[j] == FLUID));
+    });
+    out
+}
+
+/// Sets each sink's rate for this step, its zeta, and w.gamma.
+pub fn source(scene: &mut Scene, grid: &Grid, w: &mut Work) {
+    w.gamma.iter_mut().for_each(|g| *g = 0.0);
+    let t = scene.time;
+    for k in 0..scene.sinks.len() {
+        let rate = scene.case.sinks[k].rate_at(t);
+        let pk = scene.sinks[k].point;
+        let cand = candidates(scene, grid, pk);
+        let pt = &scene.particles;
+        let weight = |j: usize| {
+            let r = (w.xs[j] - pk[0]).hypot(w.ys[j] - pk[1]);
+            kw(r, w.h_s[j])
+        };
+        let norm: f64 = cand
+            .iter()
+            .map(|&j| pt.m[j] / (w.eps_s[j] * pt.rho[j]) * weight(j))
+            .sum();
+        let zeta = if norm > 0.0 { 1.0 / norm } else { 0.0 };
+        for &j in &cand {
+            w.gamma[j] += rate * zeta * weight(j);
+        }
+        let s = &mut scene.sinks[k];
+        s.rate = rate;
+        s.zeta = zeta;
+    }
+}
+
+/// Books the removal of volume v of salinity c (a restoration when v < 0).
+fn book(s: &mut crate::scene::SinkState, v: f64, c: f64, vref: f64) {
+    s.extracted += v;
+    s.salt += v * c;
+    if v > 0.0 {
+        if s.salinity < 0.0 {
+            s.salinity = c;
+        } else {
+            let a = (v / (SALINITY_WINDOW * vref)).min(1.0);
+            s.salinity += a * (c - s.salinity);
+        }
+    }
+}
+
+/// Removes the extracted fluid (after the correction, at x^{n+1}).
+pub fn remove(scene: &mut Scene, grid: &Grid, dt: f64) {
+    for k in 0..scene.sinks.len() {
+        let pk = scene.sinks[k].point;
+        let cand = candidates(scene, grid, pk);
+        let mut s = scene.sinks[k].clone();
+        let pt = &mut scene.particles;
+        let dv = s.rate * dt;
+        s.int_q += dv;
+        let r2 = |pt: &crate::scene::Particles, j: usize| {
+            let (dx, dy) = (pt.x[j] - pk[0], pt.y[j] - pk[1]);
+            dx * dx + dy * dy
+        };
+        // nearest: the smallest id among those within TIE of the smallest distance (a
+        // sink on a symmetry line has exact ties, which round-off would break at random)
+        let best = cand
+            .iter()
+            .map(|&j| r2(pt, j))
+            .fold(f64::INFINITY, f64::min);
+        let tie = TIE * scene.params.dx * scene.params.dx;
+        let nearest = cand
+            .iter()
+            .copied()
+            .filter(|&j| r2(pt, j) <= best + tie)
+            .min_by_key(|&j| pt.id[j]);
+        let Some(n) = nearest else {
+            scene.sinks[k] = s;
+            continue;
+        };
+        let vref = pt.vp0[n];
+        let support: Vec<usize> = cand
+            .iter()
+            .copied()
+            .filter(|&j| r2(pt, j) < 4.0 * pt.h[j] * pt.h[j])
+            .collect();
+        let delete = |pt: &mut crate::scene::Particles, s: &mut crate::scene::SinkState, j| {
+            book(s, pt.vp[j], pt.c[j], vref);
+            pt.kind[j] = DEAD;
+            s.deleted += 1;
+        };
+        match s.method {
+            SinkMethod::Spr => {
+                s.cycle += dv;
+                if s.cycle >= pt.vp[n] {
+                    s.cycle -= pt.vp[n];
+                    delete(pt, &mut s, n);
+                }
+            }
+            SinkMethod::MrprK | SinkMethod::MrprE => {
+                let wsum: f64 = support.iter().map(|&j| kw(r2(pt, j).sqrt(), pt.h[j])).sum();
+                for &j in &support {
+                    let f = if s.method == SinkMethod::MrprK {
+                        kw(r2(pt, j).sqrt(), pt.h[j]) / wsum
+                    } else {
+                        1.0 / support.len() as f64
+                    };
+                    let take = (dv * f).min(pt.vp[j] * (1.0 - CMR_RESIDUAL));
+                    reduce(pt, &mut s, j, take, vref);
+                }
+                s.cycle += dv;
+                if s.cycle >= pt.vp0[n] {
+                    s.cycle -= pt.vp0[n];
+                    delete(pt, &mut s, n);
+                    for &j in &cand {
+                        if j != n && pt.vp[j] < pt.vp0[j] {
+                            let back = pt.vp[j] - pt.vp0[j];
+                            reduce(pt, &mut s, j, back, vref);
+                        }
+                    }
+                }
+            }
+            SinkMethod::Cmr => {
+                let owed = s.int_q - s.extracted;
+                if owed > 0.0 && !support.is_empty() {
+                    let each = owed / support.len() as f64;
+                    for &j in &support {
+                        let take = each.min(pt.vp[j]);
+                        reduce(pt, &mut s, j, take, vref);
+                    }
+                }
+                for &j in &support {
+                    if pt.vp[j] < CMR_RESIDUAL * pt.vp0[j] {
+                        delete(pt, &mut s, j);
+                    }
+                }
+            }
+        }
+        scene.sinks[k] = s;
+    }
+}
+
+/// Takes volume v from particle j (gives it back when v < 0); its mass follows.
+fn reduce(
+    pt: &mut crate::scene::Particles,
+    s: &mut crate::scene::SinkState,
+    j: usize,
+    v: f64,
+    vref: f64,
+) {
+    pt.vp[j] -= v;
+    pt.m[j] = pt.rho[j] * pt.vp[j];
+    book(s, v, pt.c[j], vref);
+}
