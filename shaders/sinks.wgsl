@@ -4,6 +4,7 @@
 // pass then adds Gamma. `remove` (after the correction and dispersion) takes the fluid out.
 
 const CMR_RESIDUAL: f32 = 0.01;
+const CMR_OVERSHOOT: f32 = 0.05;
 const SALINITY_WINDOW: f32 = 5.0;
 const TIE: f32 = 1e-3;
 
@@ -204,7 +205,12 @@ fn remove() {
                 let hi = cell_start[row * P.nx + b.x1 + 1u];
                 for (var j = lo; j < hi; j = j + 1u) {
                     if (in_support(j, pk) && dst[j].vp < CMR_RESIDUAL * dst[j].vp0) {
-                        delete_particle(k, j, vref);
+                        let ex2 = sinks[k].extracted;
+                        let iq2 = sinks[k].int_q;
+                        let ahead = (ex2.x - iq2.x) + (ex2.y - iq2.y) + dst[j].vp;
+                        if (ahead <= CMR_OVERSHOOT * dst[j].vp0) {
+                            delete_particle(k, j, vref);
+                        }
                     }
                 }
             }

@@ -19,10 +19,10 @@ struct Measured {
     worst_budget: f64,
     /// Smallest kernel sum at the sink (1 / zeta) at 0.5 t_p after a deletion.
     worst_recovery: f64,
-    /// Water-table fall rate over [20, 40] s, least squares, against Q / (W eps).
+    /// Water-table fall rate over [20, 60] s, least squares, against Q / (W eps).
     drawdown: f64,
-    /// Inward flux through a ring of radius 3 cm around the sink, averaged over [20, 40]
-    /// s (26 t_p), against Q.
+    /// Inward flux through a ring of radius 3 cm around the sink, averaged over [20, 60]
+    /// s (52 t_p), against Q.
     ring: f64,
 }
 
@@ -58,7 +58,7 @@ fn run_sink_box(method: &str) -> Measured {
         "sink_box.json",
         &[
             ("/sinks/0/method", json!(method)),
-            ("/run/end_time_s", json!(40.0)),
+            ("/run/end_time_s", json!(60.0)),
         ],
     );
     let scene = Scene::from_case(&case).unwrap();
@@ -79,9 +79,9 @@ fn run_sink_box(method: &str) -> Measured {
     let (mut ring_sum, mut ring_n) = (0.0, 0usize);
     let mut last_deletion = f64::NAN;
     let mut next_table = 20.0;
-    while sim.time() < 40.0 - 1e-9 {
+    while sim.time() < 60.0 - 1e-9 {
         let before = sim.scene.sinks[0].deleted;
-        sim.step(40.0 - sim.time()).unwrap();
+        sim.step(60.0 - sim.time()).unwrap();
         let s = &sim.scene;
         let k = &s.sinks[0];
         if k.deleted > before {
@@ -98,7 +98,9 @@ fn run_sink_box(method: &str) -> Measured {
         }
         if s.time >= next_table - 1e-9 {
             ts.push(s.time);
-            tables.push(0.5 * (water_table(s, 0.02) + water_table(s, 0.18)));
+            // four columns away from the sink: the surface jitters by a fraction of a row
+            let xs = [0.02, 0.06, 0.14, 0.18];
+            tables.push(xs.iter().map(|&x| water_table(s, x)).sum::<f64>() / 4.0);
             next_table += 1.0;
         }
     }
@@ -129,7 +131,9 @@ fn check(method: &str, budget_tol: f64) {
         "{method}: kernel sum at the sink {} half a t_p after a deletion",
         m.worst_recovery
     );
-    // a closed box: once the cone is established the surface falls at Q / (W eps); 3 %
+    // a closed box: once the cone is established (its diffusion time is about 3 s) the
+    // surface falls at Q / (W eps); 3 %, over 40 s (over 20 s windows the rows' jitter
+    // alone moves the fitted rate by up to 5 %)
     assert!(
         (m.drawdown - 1.0).abs() < 0.03,
         "{method}: the surface falls at {} of Q / (W eps)",

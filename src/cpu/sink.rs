@@ -30,6 +30,9 @@ use crate::scene::{Scene, DEAD, FLUID};
 
 /// A particle holding less than this fraction of its volume is deleted (CMR).
 pub const CMR_RESIDUAL: f64 = 0.01;
+/// CMR deletes no more spent particles in a step than keep the extracted volume within
+/// this fraction of a particle above the integral of Q dt.
+pub const CMR_OVERSHOOT: f64 = 0.05;
 /// Squared distances within this many dx^2 of the nearest count as ties.
 pub const TIE: f64 = 1e-3;
 /// The breakthrough salinity is a running mean over this many particle volumes.
@@ -166,8 +169,13 @@ pub fn remove(scene: &mut Scene, grid: &Grid, dt: f64) {
                         reduce(pt, &mut s, j, take, vref);
                     }
                 }
+                // delete the spent particles, but no more in one step than keeps the
+                // extraction within CMR_OVERSHOOT of a particle ahead of the integral (the
+                // even split empties particles together; the rest go in later steps)
                 for &j in &support {
-                    if pt.vp[j] < CMR_RESIDUAL * pt.vp0[j] {
+                    if pt.vp[j] < CMR_RESIDUAL * pt.vp0[j]
+                        && s.extracted + pt.vp[j] - s.int_q <= CMR_OVERSHOOT * pt.vp0[j]
+                    {
                         delete(pt, &mut s, j);
                     }
                 }
