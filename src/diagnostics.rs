@@ -149,13 +149,14 @@ pub fn salt_top(scene: &Scene, x: f64) -> f64 {
     let step = 0.1 * p.dx;
     let c = |y: f64| interpolate(scene, [x, y], |i| scene.particles.c[i]);
     let mut y = p.domain_min[1] + 0.5 * p.dx;
-    if !(c(y) >= 0.5) {
+    let mut prev = c(y);
+    let fresh = |v: f64| v.is_nan() || v < 0.5;
+    if fresh(prev) {
         return f64::NAN;
     }
-    let mut prev = c(y);
     while y < p.domain_max[1] {
         let next = c(y + step);
-        if !(next >= 0.5) {
+        if fresh(next) {
             // linear between the two samples (a gap reads as fresh)
             return if next.is_nan() {
                 y
