@@ -189,12 +189,42 @@ pub struct Inflow {
     pub segment: [[f64; 2]; 2],
     /// Zone depth (m); at least the kernel support 2h.
     pub thickness_m: f64,
-    /// Darcy velocity (m/s) of the inflow; it must cross the segment.
+    /// Darcy velocity (m/s) of the inflow; it must cross the segment. With
+    /// `head_dependent` only its direction counts.
     pub velocity_m_s: [f64; 2],
     /// Relative salinity C in [0, 1] of the water that enters.
     #[serde(default)]
     pub salinity: f64,
     pub pressure: InflowPressure,
+    /// The inflow speed follows the head inside the model (eq 15-16 as read in
+    /// NUMERICS.md): q = M (H_b - H_t) / (length thickness), never negative.
+    #[serde(default)]
+    pub head_dependent: Option<HeadDependent>,
+}
+
+/// A head-dependent inflow (the Werner et al. 2009 side boundaries).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeadDependent {
+    /// Conductance M (m^2/s).
+    pub conductance_m2_s: f64,
+    /// The length (m) of the conductance's denominator.
+    pub length_m: f64,
+    /// Tank thickness (m).
+    pub thickness_m: f64,
+    /// Boundary head H_b (m).
+    pub boundary_head_m: f64,
+    /// Points where the internal head H_t is read: the mean of y + p / (rho_fresh |g|)
+    /// there, the pressure interpolated with the kernel.
+    pub probes: Vec<[f64; 2]>,
+}
+
+impl HeadDependent {
+    /// Inflow Darcy speed (m/s) for the internal head h_t.
+    pub fn speed(&self, h_t: f64) -> f64 {
+        (self.conductance_m2_s * (self.boundary_head_m - h_t) / (self.length_m * self.thickness_m))
+            .max(0.0)
+    }
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
@@ -755,6 +785,25 @@ impl Case {
                         2.0 * h
                     ),
                 );
+            }
+            if let Some(hd) = &inf.head_dependent {
+                let g = format!("{f}.head_dependent");
+                positive(&format!("{g}.conductance_m2_s"), hd.conductance_m2_s)?;
+                positive(&format!("{g}.length_m"), hd.length_m)?;
+                positive(&format!("{g}.thickness_m"), hd.thickness_m)?;
+                finite(&format!("{g}.boundary_head_m"), &[hd.boundary_head_m])?;
+                if hd.probes.is_empty() {
+                    return bad(&format!("{g}.probes"), "needs at least one point".into());
+                }
+                for (j, p) in hd.probes.iter().enumerate() {
+                    finite(&format!("{g}.probes[{j}]"), p)?;
+                    if !d.contains(*p, tol) {
+                        return bad(
+                            &format!("{g}.probes[{j}]"),
+                            "lies outside the domain".into(),
+                        );
+                    }
+                }
             }
             if let InflowPressure::Fixed { pa } = inf.pressure {
                 finite(&format!("{f}.pressure.fixed.pa"), &[pa])?;

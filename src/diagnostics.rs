@@ -31,9 +31,14 @@ pub fn header(scene: &Scene) -> Vec<String> {
             "salt_m2",
             "salinity",
             "deleted",
+            "min_spacing",
+            "mean_spacing",
         ] {
             h.push(format!("{p}_{c}"));
         }
+    }
+    if scene.zones.iter().any(|z| z.head.is_some()) {
+        h.push("drawdown_m".into());
     }
     for (k, d) in scene.case.diagnostics.iter().enumerate() {
         match d {
@@ -64,6 +69,34 @@ pub fn sink_prefix(scene: &Scene, k: usize) -> String {
     match scene.case.sinks[k].name.as_str() {
         "" => format!("sink{k}"),
         n => format!("sink_{n}"),
+    }
+}
+
+/// Clumping at a sink: the smallest and the mean nearest-neighbour distance of the fluid
+/// particles within 2h of the sink point, each over the particle's lattice spacing
+/// dx / sqrt(eps) (1 on an undisturbed lattice; NaN when none is there).
+pub fn sink_spacing(scene: &Scene, c: [f64; 2]) -> (f64, f64) {
+    let pt = &scene.particles;
+    let fluid: Vec<usize> = (0..pt.len()).filter(|&i| pt.kind[i] == FLUID).collect();
+    let (mut lo, mut sum, mut n) = (f64::INFINITY, 0.0, 0usize);
+    for &i in &fluid {
+        if (pt.x[i] - c[0]).hypot(pt.y[i] - c[1]) >= 2.0 * pt.h[i] {
+            continue;
+        }
+        let near = fluid
+            .iter()
+            .filter(|&&j| j != i)
+            .map(|&j| (pt.x[i] - pt.x[j]).hypot(pt.y[i] - pt.y[j]))
+            .fold(f64::INFINITY, f64::min);
+        let rel = near / (scene.params.dx / pt.eps[i].sqrt());
+        lo = lo.min(rel);
+        sum += rel;
+        n += 1;
+    }
+    if n == 0 {
+        (f64::NAN, f64::NAN)
+    } else {
+        (lo, sum / n as f64)
     }
 }
 
@@ -210,6 +243,12 @@ pub fn row(scene: &Scene) -> Vec<f64> {
             },
             s.deleted as f64,
         ]);
+        let (lo, mean) = sink_spacing(scene, s.point);
+        r.extend([lo, mean]);
+    }
+    // H_b - H_t of the first head-dependent zone
+    if let Some(hd) = scene.zones.iter().find_map(|z| z.head.as_ref()) {
+        r.push(hd.boundary_head_m - crate::cpu::boundary::internal_head(scene, hd));
     }
     for d in &scene.case.diagnostics {
         match *d {

@@ -134,6 +134,8 @@ pub struct InflowZone {
     pub vp: f64,
     /// Volume rate (m^2/s) = |v . n| length.
     pub rate: f64,
+    /// The speed follows the internal head (set every step by cpu::boundary::heads).
+    pub head: Option<crate::case::HeadDependent>,
 }
 
 impl InflowZone {
@@ -361,6 +363,7 @@ impl Scene {
                 rows,
                 vp: (len / cols as f64) * (z.thickness_m / rows as f64) * eps,
                 rate: vn * len,
+                head: z.head_dependent.clone(),
             });
         }
         for (k, z) in zones.iter().enumerate() {

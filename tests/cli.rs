@@ -63,7 +63,42 @@ fn broken_scenes_get_clear_errors() {
     let pretty = |v: Value| serde_json::to_string_pretty(&v).unwrap();
     let inflow = json!([{ "segment": [[0.0, 0.12], [0.1, 0.12]], "thickness_m": 0.01,
         "velocity_m_s": [0.0, -1e-3], "pressure": { "fixed": { "pa": 0.0 } } }]);
+    let sink = |v: Value| edit(base(), "/sinks", json!([v]));
     let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "sink without a rate",
+            pretty(sink(json!({ "point": [0.05, 0.03], "method": "spr" }))),
+            vec!["sinks[0]", "needs a rate"],
+        ),
+        (
+            "sink in m^3/s without a thickness",
+            pretty(sink(
+                json!({ "point": [0.05, 0.03], "method": "cmr", "rate_m3_s": 1e-7 }),
+            )),
+            vec!["sinks[0].thickness_m", "rate_m3_s"],
+        ),
+        (
+            "sink outside the domain",
+            pretty(sink(
+                json!({ "point": [5.0, 0.03], "method": "spr", "rate_m2_s": 1e-6 }),
+            )),
+            vec!["sinks[0].point", "outside the domain"],
+        ),
+        (
+            "sink with an unknown method",
+            pretty(sink(
+                json!({ "point": [0.05, 0.03], "method": "fast", "rate_m2_s": 1e-6 }),
+            )),
+            vec!["sinks[0].method", "unknown variant"],
+        ),
+        (
+            "sink schedule going back in time",
+            pretty(sink(
+                json!({ "point": [0.05, 0.03], "method": "spr", "rate_m2_s": 1e-6,
+                "schedule": [[10.0, 0.0], [5.0, 1e-6]] }),
+            )),
+            vec!["sinks[0].schedule[1]", "does not increase"],
+        ),
         (
             "unknown field",
             pretty(edit(base(), "/domian", json!(1))),

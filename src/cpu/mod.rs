@@ -182,6 +182,9 @@ impl CpuSim {
 
     /// One full step with the time step dt.
     pub fn step_with(&mut self, dt: f64) {
+        if self.scene.zones.iter().any(|z| z.head.is_some()) {
+            boundary::heads(&mut self.scene);
+        }
         self.sort();
         predictor::run(&self.scene, &self.grid, &mut self.work, dt);
         if !self.scene.sinks.is_empty() {

@@ -366,6 +366,13 @@ impl GpuSim {
                 ),
             });
         }
+        if scene.zones.iter().any(|z| z.head.is_some()) {
+            return Err(Error::Invalid {
+                field: "inflows".into(),
+                reason: "head-dependent inflow runs on the CPU path only (pass --backend cpu)"
+                    .into(),
+            });
+        }
         let device = &ctx.device;
         let p = &scene.params;
         let grid = Grid::new(p.domain_min, p.domain_max, 2.0 * p.h_max * CELL_MARGIN);
