@@ -247,8 +247,9 @@ pub fn row(scene: &Scene) -> Vec<f64> {
         r.extend([lo, mean]);
     }
     // H_b - H_t of the first head-dependent zone
-    if let Some(hd) = scene.zones.iter().find_map(|z| z.head.as_ref()) {
-        r.push(hd.boundary_head_m - crate::cpu::boundary::internal_head(scene, hd));
+    if let Some(z) = scene.zones.iter().find(|z| z.head.is_some()) {
+        let hd = z.head.as_ref().expect("found");
+        r.push(hd.boundary_head_m - crate::cpu::boundary::internal_head(scene, hd, z.head_offset));
     }
     for d in &scene.case.diagnostics {
         match *d {

@@ -136,6 +136,11 @@ pub struct InflowZone {
     pub rate: f64,
     /// The speed follows the internal head (set every step by cpu::boundary::heads).
     pub head: Option<crate::case::HeadDependent>,
+    /// Added to the probes' head reading so that the initial state, at rest at the
+    /// boundary head, reads H_b (the SPH reading of a hydrostatic field is off by the
+    /// lattice's half-row surface offset and its 1.008 gradient factor: 2 mm in the upconing
+    /// tank, against a 2.7 cm drawdown).
+    pub head_offset: f64,
 }
 
 impl InflowZone {
@@ -364,6 +369,7 @@ impl Scene {
                 vp: (len / cols as f64) * (z.thickness_m / rows as f64) * eps,
                 rate: vn * len,
                 head: z.head_dependent.clone(),
+                head_offset: 0.0,
             });
         }
         for (k, z) in zones.iter().enumerate() {
@@ -518,6 +524,26 @@ impl Scene {
             let top = surface.at(parts.x[i]) + half;
             parts.p[i] = parts.rho[i] * g_abs * (top - parts.y[i]).max(0.0);
         }
+        // layered water (fresh over salt): each particle above i in its lattice column
+        // adds (rho_j - rho_i) g times its row height, so the pressure integrates the
+        // density of the column instead of taking i's own all the way up
+        if parts.rho.iter().any(|&r| r != parts.rho[0]) {
+            let mut columns: std::collections::HashMap<u64, Vec<usize>> = Default::default();
+            for &i in &fluid_idx {
+                columns.entry(parts.x[i].to_bits()).or_default().push(i);
+            }
+            for col in columns.values_mut() {
+                col.sort_by(|&a, &b| parts.y[b].total_cmp(&parts.y[a]));
+                // walking down: sum of rho_j s_j and of s_j over the particles above
+                let (mut mass, mut height) = (0.0, 0.0);
+                for &i in col.iter() {
+                    parts.p[i] += g_abs * (mass - parts.rho[i] * height);
+                    let sy = materials.lattice_at([parts.x[i], parts.y[i]])[1];
+                    mass += parts.rho[i] * sy;
+                    height += sy;
+                }
+            }
+        }
         for i in 0..parts.len() {
             if parts.kind[i] == INFLOW {
                 parts.p[i] = zones[parts.zone[i] as usize].pressure_at(parts.y[i], g_abs);
@@ -569,7 +595,7 @@ impl Scene {
             cap_porous_only: n.pressure_gradient == crate::case::PressureGradient::Auto,
         };
         let initial_volume = fluid_idx.iter().map(|&i| parts.vp[i]).sum();
-        Ok(Scene {
+        let mut scene = Scene {
             case: case.clone(),
             params,
             materials,
@@ -589,7 +615,14 @@ impl Scene {
                 .iter()
                 .map(|s| SinkState::new(s, case.run.start_time_s))
                 .collect(),
-        })
+        };
+        for k in 0..scene.zones.len() {
+            if let Some(hd) = scene.zones[k].head.clone() {
+                scene.zones[k].head_offset =
+                    hd.boundary_head_m - crate::cpu::boundary::internal_head(&scene, &hd, 0.0);
+            }
+        }
+        Ok(scene)
     }
 
     /// Number of fluid particles.

@@ -9,21 +9,23 @@
 use crate::scene::{Scene, BOTTOM, DEAD, FLUID, INFLOW, LEFT, RIGHT, TOP};
 
 /// The internal head H_t of a head-dependent zone: the mean over its probes of
-/// y + p / (rho_fresh |g|), the pressure interpolated with the kernel.
-pub fn internal_head(scene: &Scene, hd: &crate::case::HeadDependent) -> f64 {
+/// y + p / (rho_fresh |g|), the pressure interpolated with the kernel, plus the zone's
+/// calibration offset.
+pub fn internal_head(scene: &Scene, hd: &crate::case::HeadDependent, offset: f64) -> f64 {
     let rg = scene.params.rho_fresh * scene.params.g_abs;
-    hd.probes
-        .iter()
-        .map(|&q| q[1] + crate::diagnostics::pressure_at(scene, q) / rg)
-        .sum::<f64>()
-        / hd.probes.len() as f64
+    offset
+        + hd.probes
+            .iter()
+            .map(|&q| q[1] + crate::diagnostics::pressure_at(scene, q) / rg)
+            .sum::<f64>()
+            / hd.probes.len() as f64
 }
 
 /// Sets the speed of each head-dependent zone from the current heads (before the step).
 pub fn heads(scene: &mut Scene) {
     for k in 0..scene.zones.len() {
         if let Some(hd) = scene.zones[k].head.clone() {
-            let q = hd.speed(internal_head(scene, &hd));
+            let q = hd.speed(internal_head(scene, &hd, scene.zones[k].head_offset));
             let z = &mut scene.zones[k];
             z.v = [z.n[0] * q, z.n[1] * q];
         }
