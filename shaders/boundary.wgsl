@@ -71,3 +71,52 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     }
     dst[i] = q;
 }
+
+// Head-dependent inflow (src/cpu/boundary.rs, heads): before the predictor, each such
+// zone's velocity becomes n head_coef (H_b - H_t), never negative, H_t the mean over its
+// probes of y + p / (rho_f |g|) with p interpolated over the fluid particles (Shepard), plus
+// the zone's calibration offset.
+@compute @workgroup_size(1)
+fn heads() {
+    if (done()) {
+        return;
+    }
+    let rg = P.rho_f * P.g_abs;
+    for (var z = 0u; z < P.n_zones; z = z + 1u) {
+        let zn = zones[z];
+        if (zn.head_coef <= 0.0) {
+            continue;
+        }
+        var sum = 0.0;
+        for (var k = 0u; k < zn.probe_count; k = k + 1u) {
+            let q = verts[zn.probe_start + k];
+            let c = cell_coords(q);
+            let x0 = select(c.x - 1u, 0u, c.x == 0u);
+            let x1 = min(c.x + 1u, P.nx - 1u);
+            let y0 = select(c.y - 1u, 0u, c.y == 0u);
+            let y1 = min(c.y + 1u, P.ny - 1u);
+            var num = 0.0;
+            var den = 0.0;
+            for (var row = y0; row <= y1; row = row + 1u) {
+                let lo = cell_start[row * P.nx + x0];
+                let hi = cell_start[row * P.nx + x1 + 1u];
+                for (var j = lo; j < hi; j = j + 1u) {
+                    let pj = dst[j];
+                    if (pj.kind != FLUID) {
+                        continue;
+                    }
+                    let w = kw(length(pj.pos - q), pj.h) * pj.m / (pj.eps * pj.rho);
+                    num = num + w * pj.p;
+                    den = den + w;
+                }
+            }
+            var p = 0.0;
+            if (den > 0.0) {
+                p = num / den;
+            }
+            sum = sum + q.y + p / rg;
+        }
+        let ht = zn.head_offset + sum / f32(zn.probe_count);
+        zones[z].v = zn.n * max(zn.head_coef * (zn.head_b - ht), 0.0);
+    }
+}

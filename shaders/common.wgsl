@@ -142,6 +142,14 @@ struct Zone {
     // 0 hydrostatic from `level`, 1 fixed `value`
     p_mode: u32,
     p_value: f32,
+    // head-dependent inflow (sinks.wgsl, heads): speed = head_coef (H_b - H_t); 0 when
+    // the velocity is fixed
+    head_coef: f32,
+    head_b: f32,
+    head_offset: f32,
+    probe_start: u32,
+    probe_count: u32,
+    pad: u32,
 }
 
 // a point sink (sinks.wgsl); the budgets are sums hi + lo of two f32

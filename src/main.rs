@@ -106,10 +106,6 @@ fn make_backend(
             let ctx = eisph::gpu::GpuContext::new()?;
             Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?)
         }
-        None if scene.zones.iter().any(|z| z.head.is_some()) => {
-            eprintln!("head-dependent inflow runs on the CPU path only: running on the CPU");
-            Box::new(eisph::cpu::CpuSim::new(scene))
-        }
         None => match eisph::gpu::GpuContext::new() {
             Ok(ctx) => Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?),
             Err(e) => {

@@ -123,6 +123,15 @@ pub struct Zone {
     pub vp: f32,
     pub p_mode: u32,
     pub p_value: f32,
+    /// Head-dependent inflow (shaders/sinks.wgsl, heads): speed = head_coef (H_b - H_t),
+    /// H_t the mean head at the probes verts[probe_start..+probe_count] plus head_offset;
+    /// head_coef 0 for a zone of fixed velocity.
+    pub head_coef: f32,
+    pub head_b: f32,
+    pub head_offset: f32,
+    pub probe_start: u32,
+    pub probe_count: u32,
+    pub pad: u32,
 }
 
 /// A point sink and its budgets (shaders/sinks.wgsl). The budgets are unevaluated sums

@@ -143,7 +143,23 @@ fn wgsl_structs_match_their_rust_twins() {
         &m,
         "Zone",
         params::Zone,
-        [a, n, v, thickness, salinity, rho, vp, p_mode, p_value]
+        [
+            a,
+            n,
+            v,
+            thickness,
+            salinity,
+            rho,
+            vp,
+            p_mode,
+            p_value,
+            head_coef,
+            head_b,
+            head_offset,
+            probe_start,
+            probe_count,
+            pad
+        ]
     );
     check_twin!(&m, "Deletion", params::Deletion, [x0, x1, above, pad]);
     check_twin!(
@@ -482,7 +498,12 @@ fn two_hundred_steps(
 ) {
     let Some(ctx) = for_test(name) else { return };
     let case = common::case_with(name, edits);
-    let (mut gpu, mut cpu) = gpu_and_cpu(&case, 1e3, ctx);
+    // the inflow pool sized for twice the 200 steps
+    let span = match case.numerics.dt {
+        eisph::case::TimeStep::FixedS(dt) => 400.0 * dt,
+        _ => panic!("{name}: the comparison runs at a fixed dt"),
+    };
+    let (mut gpu, mut cpu) = gpu_and_cpu(&case, span, ctx);
     let mut events = Vec::new();
     for k in 0..200 / chunk {
         gpu.step_n(chunk).unwrap();
@@ -680,6 +701,29 @@ fn sinks_200_steps_agree() {
             2e-3,
         );
     }
+}
+
+#[test]
+fn head_dependent_inflow_200_steps_agree() {
+    // a well drawing down a box fed by a head-dependent side inflow: the zone's speed
+    // follows the head at two probes (on the GPU from the GPU's particles); a column of
+    // refills and the sink's deletions at the same steps
+    let zone = json!([{ "name": "side", "segment": [[0.032, 0.008], [0.032, 0.12]],
+        "thickness_m": 0.032, "velocity_m_s": [1e-6, 0.0], "salinity": 0.0,
+        "pressure": { "hydrostatic": { "level_m": 0.12 } },
+        "head_dependent": { "conductance_m2_s": 5e-4, "length_m": 0.1, "thickness_m": 0.01,
+            "boundary_head_m": 0.12, "probes": [[0.1, 0.06], [0.15, 0.06]] } }]);
+    two_hundred_steps(
+        "sink_box.json",
+        &[
+            ("/numerics/dt", json!({ "fixed_s": 0.02 })),
+            ("/inflows", zone),
+        ],
+        1,
+        // the fastest motion of these tests (the inflow face): 2e-3 of a spacing
+        2e-3,
+        2e-3,
+    );
 }
 
 /// The GPU backend through the run loop: outputs at the same times as the CPU.

@@ -85,6 +85,7 @@ struct Pipelines {
     boundary: wgpu::ComputePipeline,
     sink_source: wgpu::ComputePipeline,
     sink_remove: wgpu::ComputePipeline,
+    heads: wgpu::ComputePipeline,
 }
 
 const BINDINGS: u32 = 21;
@@ -143,6 +144,7 @@ impl Pipelines {
         let correct = module("correct");
         let dispersion = module("dispersion");
         let sinks = module("sinks");
+        let boundary = module("boundary");
         Pipelines {
             args_total: mk(&step, "args_total"),
             args_live: mk(&step, "args_live"),
@@ -163,7 +165,8 @@ impl Pipelines {
             disp_coefficients: mk(&dispersion, "coefficients"),
             disp_rates: mk(&dispersion, "rates"),
             disp_apply: mk(&dispersion, "apply"),
-            boundary: mk(&module("boundary"), "main"),
+            boundary: mk(&boundary, "main"),
+            heads: mk(&boundary, "heads"),
             sink_source: mk(&sinks, "source"),
             sink_remove: mk(&sinks, "remove"),
         }
@@ -366,22 +369,26 @@ impl GpuSim {
                 ),
             });
         }
-        if scene.zones.iter().any(|z| z.head.is_some()) {
-            return Err(Error::Invalid {
-                field: "inflows".into(),
-                reason: "head-dependent inflow runs on the CPU path only (pass --backend cpu)"
-                    .into(),
-            });
-        }
         let device = &ctx.device;
         let p = &scene.params;
         let grid = Grid::new(p.domain_min, p.domain_max, 2.0 * p.h_max * CELL_MARGIN);
         let n = scene.particles.len();
         let span = (end_time - scene.time).max(0.0);
+        let p = &scene.params;
         let extra: f64 = scene
             .zones
             .iter()
-            .map(|z| z.rate * span / z.vp * 1.05 + (z.cols * z.rows) as f64 + 16.0)
+            .map(|z| {
+                // a head-dependent zone at its largest speed (H_t at the floor)
+                let rate = match &z.head {
+                    Some(hd) => {
+                        let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
+                        hd.speed(p.domain_min[1]) * len
+                    }
+                    None => z.rate,
+                };
+                rate * span / z.vp * 1.05 + (z.cols * z.rows) as f64 + 16.0
+            })
             .sum();
         let capacity = n + extra.ceil() as usize + 64;
         let limits = device.limits();
@@ -481,10 +488,37 @@ impl GpuSim {
                 ]
             }));
         }
+        // head probes after the polygon vertices
+        let mut probe_at = Vec::new();
+        for z in &scene.zones {
+            probe_at.push(verts.len() as u32);
+            if let Some(hd) = &z.head {
+                verts.extend(hd.probes.iter().map(|v| [v[0] as f32, v[1] as f32]));
+            }
+        }
         let zones: Vec<Zone> = scene
             .zones
             .iter()
-            .map(|z| Zone {
+            .zip(&probe_at)
+            .map(|(z, &probe_start)| Zone {
+                head_coef: z
+                    .head
+                    .as_ref()
+                    .map(|hd| (hd.conductance_m2_s / (hd.length_m * hd.thickness_m)) as f32)
+                    .unwrap_or(0.0),
+                head_b: z
+                    .head
+                    .as_ref()
+                    .map(|hd| hd.boundary_head_m as f32)
+                    .unwrap_or(0.0),
+                head_offset: z.head_offset as f32,
+                probe_start,
+                probe_count: z
+                    .head
+                    .as_ref()
+                    .map(|hd| hd.probes.len() as u32)
+                    .unwrap_or(0),
+                pad: 0,
                 a: [z.a[0] as f32, z.a[1] as f32],
                 n: [z.n[0] as f32, z.n[1] as f32],
                 v: [z.v[0] as f32, z.v[1] as f32],
@@ -646,6 +680,7 @@ impl GpuSim {
         let bg = &self.bind[(self.recorded % 2) as usize];
         let p = &self.pipes;
         let n_sinks = self.scene.sinks.len();
+        let has_heads = self.scene.zones.iter().any(|z| z.head.is_some());
         fn begin<'e>(
             enc: &'e mut wgpu::CommandEncoder,
             bg: &wgpu::BindGroup,
@@ -684,6 +719,9 @@ impl GpuSim {
         }
         {
             let mut pass = begin(enc, bg, "physics");
+            if upto >= Stage::Predictor && has_heads {
+                Self::single(&mut pass, &p.heads);
+            }
             if upto >= Stage::Predictor {
                 self.indirect(&mut pass, &p.predictor);
             }
