@@ -36,6 +36,9 @@ pub struct Case {
     /// Point sinks (pumping wells), section 2.3 of the paper.
     #[serde(default)]
     pub sinks: Vec<Sink>,
+    /// A sea behind one side wall, exchanging water with the aquifer (optional).
+    #[serde(default)]
+    pub sea: Option<Sea>,
     pub numerics: Numerics,
     pub run: Run,
     #[serde(default)]
@@ -234,6 +237,47 @@ pub struct Deletion {
     pub x_range_m: [f64; 2],
     /// Particles above this level (m) are removed.
     pub above_y_m: f64,
+}
+
+/// The side wall a sea lies behind.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    Left,
+    Right,
+}
+
+fn d_one() -> f64 {
+    1.0
+}
+fn d_two() -> f64 {
+    2.0
+}
+fn d_lattice_factor() -> f64 {
+    1.008
+}
+
+/// A sea boundary: the side is an ordinary wall, and the fluid particles of a band along
+/// it exchange water with a sea at rest through a head-dependent source term of the
+/// pressure equation (README: the sea boundary).
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sea {
+    pub side: Side,
+    /// Sea level (m).
+    pub level_m: f64,
+    /// Salinity C of the sea water, in [0, 1]; default 1.
+    #[serde(default = "d_one")]
+    pub salinity: f64,
+    /// c, the factor by which the SPH gradient reads a hydrostatic pressure; default 1.008.
+    #[serde(default = "d_lattice_factor")]
+    pub lattice_factor: f64,
+    /// L_c of q = K (h - h_sea) / L_c, in lattice spacings; default 1.
+    #[serde(default = "d_one")]
+    pub exchange_length_spacings: f64,
+    /// Width of the exchange band along the wall, in smoothing lengths; default 2.
+    #[serde(default = "d_two")]
+    pub band_width_h: f64,
 }
 
 /// How a sink removes the fluid it extracts (section 2.3).
@@ -819,6 +863,28 @@ impl Case {
                 );
             }
             finite(&format!("{f}.above_y_m"), &[del.above_y_m])?;
+        }
+        if let Some(sea) = &self.sea {
+            let wall = match sea.side {
+                Side::Left => self.walls.left,
+                Side::Right => self.walls.right,
+            };
+            if wall == WallKind::Open {
+                return bad(
+                    "sea.side",
+                    "the sea lies behind a wall: that side must be no_slip or free_slip".into(),
+                );
+            }
+            if !(sea.level_m > d.min[1] && sea.level_m < d.max[1]) {
+                return bad(
+                    "sea.level_m",
+                    format!("{} m lies outside the domain", sea.level_m),
+                );
+            }
+            unit_interval("sea.salinity", sea.salinity)?;
+            positive("sea.lattice_factor", sea.lattice_factor)?;
+            positive("sea.exchange_length_spacings", sea.exchange_length_spacings)?;
+            positive("sea.band_width_h", sea.band_width_h)?;
         }
         for (k, sk) in self.sinks.iter().enumerate() {
             let f = format!("sinks[{k}]");

@@ -40,6 +40,17 @@ pub fn header(scene: &Scene) -> Vec<String> {
     if scene.zones.iter().any(|z| z.head.is_some()) {
         h.push("drawdown_m".into());
     }
+    if scene.case.sea.is_some() {
+        for c in [
+            "sea_out_integral_m2",
+            "sea_deleted_m2",
+            "sea_in_integral_m2",
+            "sea_inserted_m2",
+            "sea_salt_in_m2",
+        ] {
+            h.push(c.into());
+        }
+    }
     for (k, d) in scene.case.diagnostics.iter().enumerate() {
         match d {
             Diagnostic::WaterTable { x_m } => h.push(format!("water_table_m_x{x_m}")),
@@ -245,6 +256,10 @@ pub fn row(scene: &Scene) -> Vec<f64> {
         ]);
         let (lo, mean) = sink_spacing(scene, s.point);
         r.extend([lo, mean]);
+    }
+    if scene.case.sea.is_some() {
+        let s = &scene.sea;
+        r.extend([s.int_out, s.deleted, s.int_in, s.inserted, s.salt_in]);
     }
     // H_b - H_t of the first head-dependent zone
     if let Some(z) = scene.zones.iter().find(|z| z.head.is_some()) {

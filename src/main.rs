@@ -106,6 +106,10 @@ fn make_backend(
             let ctx = eisph::gpu::GpuContext::new()?;
             Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?)
         }
+        None if scene.case.sea.is_some() => {
+            eprintln!("the sea boundary runs on the CPU path only for now: running on the CPU");
+            Box::new(eisph::cpu::CpuSim::new(scene))
+        }
         None => match eisph::gpu::GpuContext::new() {
             Ok(ctx) => Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?),
             Err(e) => {

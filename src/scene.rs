@@ -39,6 +39,9 @@ pub struct Particles {
     pub vp: Vec<f64>,
     /// Fluid volume the particle was made with (sinks reduce vp and restore it).
     pub vp0: Vec<f64>,
+    /// Volume exchanged with a sea boundary since the particle entered its band (m^2;
+    /// positive out of the aquifer): which particle leaves or has a neighbour inserted.
+    pub sea_acc: Vec<f64>,
     pub eps: Vec<f64>,
     pub inv_kappa: Vec<f64>,
     pub h: Vec<f64>,
@@ -82,6 +85,7 @@ impl Particles {
         self.m.push(rho * vp);
         self.vp.push(vp);
         self.vp0.push(vp);
+        self.sea_acc.push(0.0);
         self.eps.push(1.0);
         self.inv_kappa.push(0.0);
         self.h.push(0.0);
@@ -106,6 +110,7 @@ impl Particles {
         g(&mut self.m, order);
         g(&mut self.vp, order);
         g(&mut self.vp0, order);
+        g(&mut self.sea_acc, order);
         g(&mut self.eps, order);
         g(&mut self.inv_kappa, order);
         g(&mut self.h, order);
@@ -229,6 +234,25 @@ pub struct Scene {
     pub last_dt: f64,
     /// The point sinks and their budgets, in the order of the case's `sinks`.
     pub sinks: Vec<SinkState>,
+    /// The sea boundary's budgets (all zero without one).
+    pub sea: SeaBudget,
+}
+
+/// Volumes per unit thickness (m^2) a sea boundary has exchanged, in f64.
+#[derive(Debug, Clone, Default)]
+pub struct SeaBudget {
+    /// Integral over the band of the outflow q (V Gamma where Gamma > 0) dt.
+    pub int_out: f64,
+    /// Integral of the inflow (-V Gamma where Gamma < 0) dt.
+    pub int_in: f64,
+    /// Fluid volume of the particles deleted, and of those inserted.
+    pub deleted: f64,
+    pub inserted: f64,
+    /// Salt (C times volume) that left and that entered.
+    pub salt_out: f64,
+    pub salt_in: f64,
+    pub deleted_count: u64,
+    pub inserted_count: u64,
 }
 
 /// A point sink's state: its current rate and its budgets, all fluid volumes per unit
@@ -551,7 +575,9 @@ impl Scene {
         }
         let water_depth = (ymax - ymin + dx).max(dx);
         let c0 = parts.c.first().copied().unwrap_or(0.0);
-        let has_salt = parts.c.iter().any(|&c| c != c0) || zones.iter().any(|z| z.salinity != c0);
+        let has_salt = parts.c.iter().any(|&c| c != c0)
+            || zones.iter().any(|z| z.salinity != c0)
+            || case.sea.is_some_and(|s| s.salinity != c0);
         let h_max = materials.h(materials.min_eps());
         let wall_spacing = dx / 2.0;
         let params = Params {
@@ -615,6 +641,7 @@ impl Scene {
                 .iter()
                 .map(|s| SinkState::new(s, case.run.start_time_s))
                 .collect(),
+            sea: SeaBudget::default(),
         };
         for k in 0..scene.zones.len() {
             if let Some(hd) = scene.zones[k].head.clone() {
@@ -639,9 +666,9 @@ impl Scene {
             .sum()
     }
 
-    /// Fluid volume extracted by all sinks (m^2).
+    /// Fluid volume extracted by all sinks, less what a sea boundary put in (m^2).
     pub fn extracted_volume(&self) -> f64 {
-        self.sinks.iter().map(|s| s.extracted).sum()
+        self.sinks.iter().map(|s| s.extracted).sum::<f64>() + self.sea.deleted - self.sea.inserted
     }
 
     /// Fluid volume sum Vp of the fluid particles, in f64.

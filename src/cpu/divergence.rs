@@ -47,7 +47,7 @@ pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
     let out = super::par_map(n, |i| {
         let w = wr;
         if pt.kind[i] != FLUID {
-            return (0.0, 0.0, 0.0);
+            return (0.0, 0.0, 0.0, (0.0, 0.0));
         }
         let (mut div, mut a, mut g) = (0.0, 0.0, 0.0);
         let vi = pt.m[i] / (w.eps_s[i] * pt.rho[i]);
@@ -77,11 +77,16 @@ pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
             let g_full = w.gfull_s[i] / (w.h_s[i] * w.h_s[i]);
             a += 2.0 * sei / pt.rho[i] * (g_full - g).max(0.0);
         }
-        (div, a, ksum)
+        let sea = match &scene.case.sea {
+            Some(sea) => crate::cpu::sea::coefficients(scene, sea, w, i, ksum),
+            None => (0.0, 0.0),
+        };
+        (div, a, ksum, sea)
     });
-    for (i, (div, a, ksum)) in out.into_iter().enumerate() {
+    for (i, (div, a, ksum, sea)) in out.into_iter().enumerate() {
         w.div[i] = div;
         w.a_diag[i] = a;
         w.ksum[i] = ksum;
+        (w.sea_alpha[i], w.sea_p[i]) = sea;
     }
 }

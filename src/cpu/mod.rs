@@ -19,6 +19,7 @@ pub mod divergence;
 pub mod grid;
 pub mod predictor;
 pub mod pressure;
+pub mod sea;
 pub mod sink;
 pub mod timestep;
 pub mod walls;
@@ -90,6 +91,13 @@ pub struct Work {
     pub div: Vec<f64>,
     /// Sink term Gamma_i of the pressure equation (eq 9), 1/s.
     pub gamma: Vec<f64>,
+    /// Volume rate V_i Gamma_i (m^2/s) a sea boundary's band exchanges through particle i
+    /// (positive out of the aquifer).
+    pub sea_q: Vec<f64>,
+    /// Sea band: Gamma_i = sea_alpha_i (p_i - sea_p_i), implicit in the Jacobi sweeps
+    /// (sea_alpha 0 outside the band).
+    pub sea_alpha: Vec<f64>,
+    pub sea_p: Vec<f64>,
     /// Laplacian diagonal sum_j a_ij with the free-surface fill (a_ij = -A_ij > 0).
     pub a_diag: Vec<f64>,
     /// Kernel sum sum_j V_j W_ij (self included).
@@ -121,6 +129,9 @@ impl Work {
             &mut self.s,
             &mut self.div,
             &mut self.gamma,
+            &mut self.sea_q,
+            &mut self.sea_alpha,
+            &mut self.sea_p,
             &mut self.a_diag,
             &mut self.ksum,
             &mut self.p_next,
@@ -170,6 +181,7 @@ impl CpuSim {
             t(&mut pt.m);
             t(&mut pt.vp);
             t(&mut pt.vp0);
+            t(&mut pt.sea_acc);
             t(&mut pt.eps);
             t(&mut pt.inv_kappa);
             t(&mut pt.h);
@@ -198,6 +210,9 @@ impl CpuSim {
         }
         if !self.scene.sinks.is_empty() {
             sink::remove(&mut self.scene, &self.grid, dt);
+        }
+        if self.scene.case.sea.is_some() {
+            sea::exchange(&mut self.scene, &self.work, dt);
         }
         boundary::run(&mut self.scene, dt);
         self.scene.time += dt;

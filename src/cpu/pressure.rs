@@ -20,6 +20,14 @@ pub fn run(scene: &mut Scene, grid: &Grid, w: &mut Work, dt: f64) {
             }
         }
     }
+    // the sea band's exchange at the final pressure (volume rate V_i Gamma_i)
+    if scene.case.sea.is_some() {
+        let pt = &scene.particles;
+        for i in 0..n {
+            let gamma = w.sea_alpha[i] * (pt.p[i] - w.sea_p[i]);
+            w.sea_q[i] = gamma * pt.m[i] / (w.eps_s[i] * pt.rho[i]);
+        }
+    }
 }
 
 /// One Jacobi sweep into w.p_next from scene.particles.p.
@@ -48,8 +56,10 @@ pub fn sweep(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
             sum += (sei + w.s[j] * w.eps_s[j]) / pt.rho[i] * geo * pj;
         });
         let b = (w.div[i] + w.gamma[i]) / dt;
-        if w.a_diag[i] > 0.0 {
-            (sum - b) / w.a_diag[i]
+        // a sea band's Gamma = alpha (p_i - p_sea), taken implicitly
+        let (al, ps) = (w.sea_alpha[i] / dt, w.sea_p[i]);
+        if w.a_diag[i] + al > 0.0 {
+            (sum - b + al * ps) / (w.a_diag[i] + al)
         } else {
             0.0
         }

@@ -369,6 +369,13 @@ impl GpuSim {
                 ),
             });
         }
+        if scene.case.sea.is_some() {
+            return Err(Error::Invalid {
+                field: "sea".into(),
+                reason: "the sea boundary runs on the CPU path only for now (pass --backend cpu)"
+                    .into(),
+            });
+        }
         let device = &ctx.device;
         let p = &scene.params;
         let grid = Grid::new(p.domain_min, p.domain_max, 2.0 * p.h_max * CELL_MARGIN);

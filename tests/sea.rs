@@ -1,0 +1,90 @@
+//! The sea boundary (CPU path) at dt = 2e-2 s: a porous box at sea level stays at rest, and
+//! a box whose water table starts above sea level drains towards it as the linearised 2D
+//! Darcy solution says. Run with `cargo test --release`.
+
+mod common;
+
+use common::{case_with, hydrostatic_error};
+use eisph::cpu::CpuSim;
+use eisph::diagnostics::{particles_outside, water_table};
+use eisph::run::Backend;
+use eisph::Scene;
+
+#[test]
+fn porous_box_at_sea_level_stays_at_rest() {
+    let case = case_with("sea_rest.json", &[]);
+    let scene = Scene::from_case(&case).unwrap();
+    let n0 = scene.fluid_count() as f64;
+    let mut sim = CpuSim::new(scene);
+    sim.advance(20.0, u64::MAX).unwrap();
+    let s = &sim.scene;
+    let speed = eisph::cpu::timestep::max_speed(s);
+    let err = hydrostatic_error(s);
+    let n = s.fluid_count() as f64;
+    eprintln!(
+        "sea boundary at rest, 20 s: max speed {speed:.2e} m/s, pressure L2 error {:.3} %, particles {n0} -> {n}, exchanged out {:.2e} in {:.2e} m^2",
+        100.0 * err,
+        s.sea.int_out,
+        s.sea.int_in
+    );
+    // the bounds: speeds about 1e-5 m/s, pressure within 1 %, count within 1 %
+    assert!(speed < 2e-5, "max speed {speed}");
+    assert!(err < 0.01, "pressure L2 error {err}");
+    assert!((n - n0).abs() <= 0.01 * n0, "particles {n0} -> {n}");
+    assert_eq!(particles_outside(s), 0);
+}
+
+/// Water table at the far wall x = 0 of a box 0 < x < w, depth d, sea at x = w, starting
+/// flat eta0 above sea level: the linearised 2D Darcy solution (Laplace's equation for the
+/// head, fixed head at the sea wall, no flow at the far wall and the floor, the linearised
+/// free surface eps d eta / dt = K d phi / dy), summed over its modes
+/// cos(k x) cosh(k y), k = (n + 1/2) pi / w, each decaying at K k tanh(k d) / eps.
+fn darcy_far_wall(eta0: f64, t: f64, w: f64, d: f64, k_cond: f64, eps: f64) -> f64 {
+    (0..4000)
+        .map(|n| {
+            let k = (n as f64 + 0.5) * std::f64::consts::PI / w;
+            let a = 2.0 * eta0 * if n % 2 == 0 { 1.0 } else { -1.0 }
+                / ((n as f64 + 0.5) * std::f64::consts::PI);
+            a * (-k_cond * k * (k * d).tanh() / eps * t).exp()
+        })
+        .sum()
+}
+
+#[test]
+fn box_drains_to_sea_level_as_darcy_says() {
+    let case = case_with("sea_drainage.json", &[]);
+    let sea = case.sea.unwrap();
+    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+    let x_far = 0.02;
+    // the lattice's own starting table (rows 8 mm apart: 0.144 m for the 0.1476 m asked)
+    let eta0 = water_table(&sim.scene, x_far) - sea.level_m;
+    let mut worst: f64 = 0.0;
+    for t in [10.0, 20.0, 40.0] {
+        sim.advance(t, u64::MAX).unwrap();
+        let got = water_table(&sim.scene, x_far);
+        let want = sea.level_m + darcy_far_wall(eta0, t, 0.2, sea.level_m, 4.5e-3, 0.39);
+        eprintln!("t = {t} s: table {got:.5} m, Darcy {want:.5} m");
+        worst = worst.max((got - want).abs());
+    }
+    let s = &sim.scene;
+    let vp = s.particles.vp[0];
+    eprintln!(
+        "drainage: worst {:.2} mm; outflow integral {:.3e}, deleted {:.3e} ({} particles); inflow integral {:.3e}, inserted {:.3e}",
+        worst * 1e3,
+        s.sea.int_out,
+        s.sea.deleted,
+        s.sea.deleted_count,
+        s.sea.int_in,
+        s.sea.inserted
+    );
+    // the bound: 3 mm (the base scheme keeps a draining surface 2-3 mm high)
+    assert!(worst < 3e-3, "table off the Darcy solution by {worst} m");
+    // the deleted volume follows the outflow integral within one particle
+    assert!(
+        (s.sea.int_out - s.sea.deleted).abs() <= vp,
+        "outflow {} deleted {}",
+        s.sea.int_out,
+        s.sea.deleted
+    );
+    assert_eq!(particles_outside(s), 0);
+}
