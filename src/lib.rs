@@ -17,6 +17,7 @@ pub mod kernel;
 pub mod material;
 pub mod output;
 pub mod params;
+pub mod plot;
 pub mod run;
 
 pub mod scene;

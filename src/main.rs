@@ -84,6 +84,20 @@ enum Cmd {
         #[arg(long, default_value = "bench.csv")]
         csv: PathBuf,
     },
+    /// Plot one diagnostics column of several runs against another, as curves of one PNG.
+    Plot {
+        /// Run directories (or diagnostics.csv files), one curve each.
+        inputs: Vec<PathBuf>,
+        /// Column on the x axis.
+        #[arg(long, default_value = "time_s")]
+        x: String,
+        /// Column on the y axis.
+        #[arg(long)]
+        y: String,
+        /// PNG file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Check a case file (schema, physical ranges, geometry, memory) without running it.
     Validate {
         case: PathBuf,
@@ -218,6 +232,11 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                 s.backend,
                 s.dir.display()
             );
+            Ok(())
+        }
+        Cmd::Plot { inputs, x, y, out } => {
+            eisph::plot::run(&inputs, &x, &y, &out)?;
+            println!("wrote {}", out.display());
             Ok(())
         }
         Cmd::Sweep {

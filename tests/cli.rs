@@ -409,3 +409,46 @@ fn run_outputs_and_directory_protection() {
         "mine"
     );
 }
+
+/// `eisph plot` draws a column of several runs; a missing column is an error naming it.
+#[test]
+fn plot_draws_columns_of_several_runs() {
+    let dir = scratch("plot");
+    for (name, slope) in [("a", 1.0), ("b", 2.0)] {
+        let d = dir.join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        let rows: String = (0..5)
+            .map(|k| format!("{},{}\n", k as f64, slope * k as f64))
+            .collect();
+        std::fs::write(
+            d.join("diagnostics.csv"),
+            format!("time_s,apex_height_m\n{rows}"),
+        )
+        .unwrap();
+    }
+    let png = dir.join("apex.png");
+    let out = bin()
+        .args(["plot", "--y", "apex_height_m", "--out"])
+        .arg(&png)
+        .arg(dir.join("a"))
+        .arg(dir.join("b"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // a PNG file: its signature
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let out = bin()
+        .args(["plot", "--y", "drawdown_m", "--out"])
+        .arg(&png)
+        .arg(dir.join("a"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no column drawdown_m"), "{err}");
+}
