@@ -17,16 +17,35 @@ fn ds_add(a: vec2<f32>, b: f32) -> vec2<f32> {
     return vec2<f32>(hi, e - (hi - s));
 }
 
-struct Block {
-    x0: u32,
-    x1: u32,
-    y0: u32,
-    y1: u32,
-}
+// The fluid particles of the 3 x 3 cell block around a point, in sort order (the CPU's
+// candidates). More than MAX_CAND means the particles have clumped: the run stops with
+// the neighbour-overflow error.
+const MAX_CAND: u32 = 256u;
+var<private> cand: array<u32, 256>;
+var<private> n_cand: u32;
 
-fn block_of(p: vec2<f32>) -> Block {
+fn gather(p: vec2<f32>) {
     let c = cell_coords(p);
-    return Block(select(c.x - 1u, 0u, c.x == 0u), min(c.x + 1u, P.nx - 1u), select(c.y - 1u, 0u, c.y == 0u), min(c.y + 1u, P.ny - 1u));
+    let x0 = select(c.x - 1u, 0u, c.x == 0u);
+    let x1 = min(c.x + 1u, P.nx - 1u);
+    let y0 = select(c.y - 1u, 0u, c.y == 0u);
+    let y1 = min(c.y + 1u, P.ny - 1u);
+    n_cand = 0u;
+    for (var row = y0; row <= y1; row = row + 1u) {
+        let lo = cell_start[row * P.nx + x0];
+        let hi = cell_start[row * P.nx + x1 + 1u];
+        for (var j = lo; j < hi; j = j + 1u) {
+            if (dst[j].kind != FLUID) {
+                continue;
+            }
+            if (n_cand < MAX_CAND) {
+                cand[n_cand] = j;
+                n_cand = n_cand + 1u;
+            } else {
+                atomicStore(&state[S_NB_OVERFLOW], 1u);
+            }
+        }
+    }
 }
 
 @compute @workgroup_size(1)
@@ -36,18 +55,12 @@ fn source() {
     }
     for (var k = 0u; k < P.n_sinks; k = k + 1u) {
         let pk = sinks[k].pos;
-        let b = block_of(pk);
+        gather(pk);
         var norm = 0.0;
-        for (var row = b.y0; row <= b.y1; row = row + 1u) {
-            let lo = cell_start[row * P.nx + b.x0];
-            let hi = cell_start[row * P.nx + b.x1 + 1u];
-            for (var j = lo; j < hi; j = j + 1u) {
-                if (dst[j].kind != FLUID) {
-                    continue;
-                }
-                let wj = work[j];
-                norm = norm + dst[j].m / (wj.eps_s * dst[j].rho) * kw(length(wj.xs - pk), wj.h_s);
-            }
+        for (var q = 0u; q < n_cand; q = q + 1u) {
+            let j = cand[q];
+            let wj = work[j];
+            norm = norm + dst[j].m / (wj.eps_s * dst[j].rho) * kw(length(wj.xs - pk), wj.h_s);
         }
         var zeta = 0.0;
         if (norm > 0.0) {
@@ -105,38 +118,29 @@ fn remove() {
         let method = sinks[k].method;
         let dv = sinks[k].rate * dt;
         sinks[k].int_q = ds_add(sinks[k].int_q, dv);
-        let b = block_of(pk);
+        gather(pk);
         // the smallest distance, and the kernel-weight sum of the support
         var best = 1e30;
         var wsum = 0.0;
         var count = 0u;
-        for (var row = b.y0; row <= b.y1; row = row + 1u) {
-            let lo = cell_start[row * P.nx + b.x0];
-            let hi = cell_start[row * P.nx + b.x1 + 1u];
-            for (var j = lo; j < hi; j = j + 1u) {
-                if (dst[j].kind != FLUID) {
-                    continue;
-                }
-                let d = r2_of(j, pk);
-                best = min(best, d);
-                if (in_support(j, pk)) {
-                    wsum = wsum + kw(sqrt(d), dst[j].h);
-                    count = count + 1u;
-                }
+        for (var q = 0u; q < n_cand; q = q + 1u) {
+            let j = cand[q];
+            let d = r2_of(j, pk);
+            best = min(best, d);
+            if (in_support(j, pk)) {
+                wsum = wsum + kw(sqrt(d), dst[j].h);
+                count = count + 1u;
             }
         }
         // nearest: the smallest id within TIE dx^2 of it (exact ties on symmetry lines)
         var n = 0xffffffffu;
         var nid = 0xffffffffu;
         let lim = best + TIE * P.dx * P.dx;
-        for (var row = b.y0; row <= b.y1; row = row + 1u) {
-            let lo = cell_start[row * P.nx + b.x0];
-            let hi = cell_start[row * P.nx + b.x1 + 1u];
-            for (var j = lo; j < hi; j = j + 1u) {
-                if (dst[j].kind == FLUID && r2_of(j, pk) <= lim && dst[j].id < nid) {
-                    nid = dst[j].id;
-                    n = j;
-                }
+        for (var q = 0u; q < n_cand; q = q + 1u) {
+            let j = cand[q];
+            if (r2_of(j, pk) <= lim && dst[j].id < nid) {
+                nid = dst[j].id;
+                n = j;
             }
         }
         if (n == 0xffffffffu) {
@@ -153,32 +157,26 @@ fn remove() {
                 sinks[k].cycle = cyc;
             }
         } else if (method == 1u || method == 2u) {
-            for (var row = b.y0; row <= b.y1; row = row + 1u) {
-                let lo = cell_start[row * P.nx + b.x0];
-                let hi = cell_start[row * P.nx + b.x1 + 1u];
-                for (var j = lo; j < hi; j = j + 1u) {
-                    if (!in_support(j, pk)) {
-                        continue;
-                    }
-                    var f = 1.0 / f32(count);
-                    if (method == 1u) {
-                        f = kw(sqrt(r2_of(j, pk)), dst[j].h) / wsum;
-                    }
-                    take_volume(k, j, min(dv * f, dst[j].vp * (1.0 - CMR_RESIDUAL)), vref);
+            for (var q = 0u; q < n_cand; q = q + 1u) {
+                let j = cand[q];
+                if (!in_support(j, pk)) {
+                    continue;
                 }
+                var f = 1.0 / f32(count);
+                if (method == 1u) {
+                    f = kw(sqrt(r2_of(j, pk)), dst[j].h) / wsum;
+                }
+                take_volume(k, j, min(dv * f, dst[j].vp * (1.0 - CMR_RESIDUAL)), vref);
             }
             let cyc = sinks[k].cycle + dv;
             let v0 = dst[n].vp0;
             if (cyc >= v0) {
                 sinks[k].cycle = cyc - v0;
                 delete_particle(k, n, vref);
-                for (var row = b.y0; row <= b.y1; row = row + 1u) {
-                    let lo = cell_start[row * P.nx + b.x0];
-                    let hi = cell_start[row * P.nx + b.x1 + 1u];
-                    for (var j = lo; j < hi; j = j + 1u) {
-                        if (j != n && dst[j].kind == FLUID && dst[j].vp < dst[j].vp0) {
-                            take_volume(k, j, dst[j].vp - dst[j].vp0, vref);
-                        }
+                for (var q = 0u; q < n_cand; q = q + 1u) {
+                    let j = cand[q];
+                    if (j != n && dst[j].vp < dst[j].vp0) {
+                        take_volume(k, j, dst[j].vp - dst[j].vp0, vref);
                     }
                 }
             } else {
@@ -190,27 +188,23 @@ fn remove() {
             let owed = (iq.x - ex.x) + (iq.y - ex.y);
             if (owed > 0.0 && count > 0u) {
                 let each = owed / f32(count);
-                for (var row = b.y0; row <= b.y1; row = row + 1u) {
-                    let lo = cell_start[row * P.nx + b.x0];
-                    let hi = cell_start[row * P.nx + b.x1 + 1u];
-                    for (var j = lo; j < hi; j = j + 1u) {
-                        if (in_support(j, pk)) {
-                            take_volume(k, j, min(each, dst[j].vp), vref);
-                        }
+                for (var q = 0u; q < n_cand; q = q + 1u) {
+                    let j = cand[q];
+                    if (in_support(j, pk)) {
+                        take_volume(k, j, min(each, dst[j].vp), vref);
                     }
                 }
             }
-            for (var row = b.y0; row <= b.y1; row = row + 1u) {
-                let lo = cell_start[row * P.nx + b.x0];
-                let hi = cell_start[row * P.nx + b.x1 + 1u];
-                for (var j = lo; j < hi; j = j + 1u) {
-                    if (in_support(j, pk) && dst[j].vp < CMR_RESIDUAL * dst[j].vp0) {
-                        let ex2 = sinks[k].extracted;
-                        let iq2 = sinks[k].int_q;
-                        let ahead = (ex2.x - iq2.x) + (ex2.y - iq2.y) + dst[j].vp;
-                        if (ahead <= CMR_OVERSHOOT * dst[j].vp0) {
-                            delete_particle(k, j, vref);
-                        }
+            // spent particles go, no more per step than keep the extraction within
+            // CMR_OVERSHOOT of a particle ahead of the integral (src/cpu/sink.rs)
+            for (var q = 0u; q < n_cand; q = q + 1u) {
+                let j = cand[q];
+                if (in_support(j, pk) && dst[j].vp < CMR_RESIDUAL * dst[j].vp0) {
+                    let ex2 = sinks[k].extracted;
+                    let iq2 = sinks[k].int_q;
+                    let ahead = (ex2.x - iq2.x) + (ex2.y - iq2.y) + dst[j].vp;
+                    if (ahead <= CMR_OVERSHOOT * dst[j].vp0) {
+                        delete_particle(k, j, vref);
                     }
                 }
             }
