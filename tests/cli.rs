@@ -452,3 +452,67 @@ fn plot_draws_columns_of_several_runs() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("no column drawdown_m"), "{err}");
 }
+
+/// A sink's rate schedule: the steps end on its times, so the integral of Q dt is exact,
+/// on both backends.
+#[test]
+fn sink_schedule_lands_on_its_times() {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/sink_box.json"),
+    )
+    .unwrap();
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    // 3.3e-5 m^2/s, off from 0.7 s, 6.6e-5 from 1.3 s (neither an output time)
+    v["sinks"][0]["schedule"] = json!([[0.7, 0.0], [1.3, 6.6e-5]]);
+    v["run"]["end_time_s"] = json!(2.0);
+    v["run"]["output_every_s"] = json!(0.5);
+    let exact = |t: f64| 3.3e-5 * t.min(0.7) + 6.6e-5 * (t - 1.3).max(0.0);
+    for backend in ["cpu", "gpu"] {
+        let dir = scratch(&format!("schedule-{backend}"));
+        let (out, outdir) = run_case(
+            &dir,
+            &serde_json::to_string(&v).unwrap(),
+            &["--backend", backend],
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        if backend == "gpu" && !out.status.success() && std::env::var("EISPH_REQUIRE_GPU").is_err()
+        {
+            eprintln!("sink_schedule_lands_on_its_times: gpu skipped ({err})");
+            continue;
+        }
+        assert!(out.status.success(), "{backend}: {err}");
+        let (header, rows) = eisph::output::csv::read(&outdir.join("diagnostics.csv")).unwrap();
+        let col = |n: &str| header.iter().position(|h| h == n).unwrap();
+        let (t, q, iq) = (
+            col("time_s"),
+            col("sink_well_rate_m2_s"),
+            col("sink_well_integral_q_m2"),
+        );
+        for r in &rows {
+            let want_q = if r[t] < 0.7 - 1e-9 || r[t] >= 1.3 - 1e-9 {
+                if r[t] < 0.7 {
+                    3.3e-5
+                } else {
+                    6.6e-5
+                }
+            } else {
+                0.0
+            };
+            assert!(
+                (r[q] - want_q).abs() < 1e-12,
+                "{backend}: rate {} at {} s",
+                r[q],
+                r[t]
+            );
+            // f64 sums on the CPU; two-f32 sums and an f32 clock on the GPU: 1e-5
+            let tol = if backend == "cpu" { 1e-9 } else { 1e-5 };
+            assert!(
+                (r[iq] - exact(r[t])).abs() <= tol * exact(2.0),
+                "{backend}: integral {} at {} s, exact {}",
+                r[iq],
+                r[t],
+                exact(r[t])
+            );
+        }
+    }
+}
