@@ -726,6 +726,23 @@ fn head_dependent_inflow_200_steps_agree() {
     );
 }
 
+#[test]
+fn upconing_scene_200_steps_agree() {
+    // the whole Werner scene: layered salt, head-dependent zones on both sides, an SPR well
+    // pumping 3x the experiment's rate, so that it deletes within the 200 steps
+    two_hundred_steps(
+        "upconing_werner2009.json",
+        &[
+            ("/numerics/dt", json!({ "fixed_s": 0.028 })),
+            ("/sinks/0/rate_m3_s", json!(2.1e-6)),
+            ("/outputs", json!({ "vtk": false, "png": false })),
+        ],
+        50,
+        1e-3,
+        2e-3,
+    );
+}
+
 /// The GPU backend through the run loop: outputs at the same times as the CPU.
 #[test]
 fn gpu_run_loop_lands_on_output_times() {
