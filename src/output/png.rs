@@ -260,7 +260,13 @@ pub fn write_plot(
             cv.set(left - d, py(yv), black);
         }
         cv.text(px(xv) - 28, bottom + 10, &format!("{xv:.2e}"), 2);
-        cv.text(4, py(yv) - 5, &format!("{yv:.3}"), 2);
+        // three decimals cannot tell small ticks apart: scientific below a range of 0.1
+        let ylabel = if y1 - y0 < 0.1 {
+            format!("{yv:.2e}")
+        } else {
+            format!("{yv:.3}")
+        };
+        cv.text(4, py(yv) - 5, &ylabel, 2);
     }
     cv.text(left + 150, h as i64 - 22, x_label, 2);
     cv.text(left, 8, &format!("{title}  ({y_label})"), 2);
