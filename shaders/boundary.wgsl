@@ -90,25 +90,14 @@ fn heads() {
         var sum = 0.0;
         for (var k = 0u; k < zn.probe_count; k = k + 1u) {
             let q = verts[zn.probe_start + k];
-            let c = cell_coords(q);
-            let x0 = select(c.x - 1u, 0u, c.x == 0u);
-            let x1 = min(c.x + 1u, P.nx - 1u);
-            let y0 = select(c.y - 1u, 0u, c.y == 0u);
-            let y1 = min(c.y + 1u, P.ny - 1u);
+            gather(q);
             var num = 0.0;
             var den = 0.0;
-            for (var row = y0; row <= y1; row = row + 1u) {
-                let lo = cell_start[row * P.nx + x0];
-                let hi = cell_start[row * P.nx + x1 + 1u];
-                for (var j = lo; j < hi; j = j + 1u) {
-                    let pj = dst[j];
-                    if (pj.kind != FLUID) {
-                        continue;
-                    }
-                    let w = kw(length(pj.pos - q), pj.h) * pj.m / (pj.eps * pj.rho);
-                    num = num + w * pj.p;
-                    den = den + w;
-                }
+            for (var c = 0u; c < n_cand; c = c + 1u) {
+                let pj = dst[cand[c]];
+                let w = kw(length(pj.pos - q), pj.h) * pj.m / (pj.eps * pj.rho);
+                num = num + w * pj.p;
+                den = den + w;
             }
             var p = 0.0;
             if (den > 0.0) {

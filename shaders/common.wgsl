@@ -256,6 +256,38 @@ fn nb_entry(i: u32, sl: u32) -> vec2<u32> {
     return vec2<u32>(e & NB_J_MASK, e >> 28u);
 }
 
+// The fluid particles of the 3 x 3 cell block around a point, in sort order (as
+// src/cpu/sink.rs, candidates), for the single-invocation passes at points: the sinks and
+// the head probes. More than MAX_CAND means the particles have clumped: the run stops with
+// the neighbour-overflow error.
+const MAX_CAND: u32 = 256u;
+var<private> cand: array<u32, 256>;
+var<private> n_cand: u32;
+
+fn gather(p: vec2<f32>) {
+    let c = cell_coords(p);
+    let x0 = select(c.x - 1u, 0u, c.x == 0u);
+    let x1 = min(c.x + 1u, P.nx - 1u);
+    let y0 = select(c.y - 1u, 0u, c.y == 0u);
+    let y1 = min(c.y + 1u, P.ny - 1u);
+    n_cand = 0u;
+    for (var row = y0; row <= y1; row = row + 1u) {
+        let lo = cell_start[row * P.nx + x0];
+        let hi = cell_start[row * P.nx + x1 + 1u];
+        for (var j = lo; j < hi; j = j + 1u) {
+            if (dst[j].kind != FLUID) {
+                continue;
+            }
+            if (n_cand < MAX_CAND) {
+                cand[n_cand] = j;
+                n_cand = n_cand + 1u;
+            } else {
+                atomicStore(&state[S_NB_OVERFLOW], 1u);
+            }
+        }
+    }
+}
+
 fn dt_now() -> f32 {
     return bitcast<f32>(atomicLoad(&state[S_DT]));
 }

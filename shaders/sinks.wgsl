@@ -17,37 +17,6 @@ fn ds_add(a: vec2<f32>, b: f32) -> vec2<f32> {
     return vec2<f32>(hi, e - (hi - s));
 }
 
-// The fluid particles of the 3 x 3 cell block around a point, in sort order (the CPU's
-// candidates). More than MAX_CAND means the particles have clumped: the run stops with
-// the neighbour-overflow error.
-const MAX_CAND: u32 = 256u;
-var<private> cand: array<u32, 256>;
-var<private> n_cand: u32;
-
-fn gather(p: vec2<f32>) {
-    let c = cell_coords(p);
-    let x0 = select(c.x - 1u, 0u, c.x == 0u);
-    let x1 = min(c.x + 1u, P.nx - 1u);
-    let y0 = select(c.y - 1u, 0u, c.y == 0u);
-    let y1 = min(c.y + 1u, P.ny - 1u);
-    n_cand = 0u;
-    for (var row = y0; row <= y1; row = row + 1u) {
-        let lo = cell_start[row * P.nx + x0];
-        let hi = cell_start[row * P.nx + x1 + 1u];
-        for (var j = lo; j < hi; j = j + 1u) {
-            if (dst[j].kind != FLUID) {
-                continue;
-            }
-            if (n_cand < MAX_CAND) {
-                cand[n_cand] = j;
-                n_cand = n_cand + 1u;
-            } else {
-                atomicStore(&state[S_NB_OVERFLOW], 1u);
-            }
-        }
-    }
-}
-
 @compute @workgroup_size(1)
 fn source() {
     if (done()) {

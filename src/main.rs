@@ -120,19 +120,21 @@ fn make_backend(
             let ctx = eisph::gpu::GpuContext::new()?;
             Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?)
         }
-        None if scene.case.sea.is_some() => {
-            eprintln!("the sea boundary runs on the CPU path only for now: running on the CPU");
-            Box::new(eisph::cpu::CpuSim::new(scene))
-        }
-        None => match eisph::gpu::GpuContext::new() {
-            Ok(ctx) => Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?),
+        None => match eisph::gpu::GpuSim::supports(&scene) {
             Err(e) => {
-                eprintln!(
-                    "{e}; running on the CPU path instead (install mesa-vulkan-drivers \
-                     for lavapipe, or pass --backend cpu to skip the search)"
-                );
+                eprintln!("{e}: running on the CPU path");
                 Box::new(eisph::cpu::CpuSim::new(scene))
             }
+            Ok(()) => match eisph::gpu::GpuContext::new() {
+                Ok(ctx) => Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?),
+                Err(e) => {
+                    eprintln!(
+                        "{e}; running on the CPU path instead (install mesa-vulkan-drivers \
+                     for lavapipe, or pass --backend cpu to skip the search)"
+                    );
+                    Box::new(eisph::cpu::CpuSim::new(scene))
+                }
+            },
         },
     })
 }

@@ -12,23 +12,38 @@ use crate::scene::{Scene, BOTTOM, DEAD, FLUID, INFLOW, LEFT, RIGHT, TOP};
 /// y + p / (rho_fresh |g|), the pressure interpolated with the kernel, plus the zone's
 /// calibration offset.
 pub fn internal_head(scene: &Scene, hd: &crate::case::HeadDependent, offset: f64) -> f64 {
+    offset + probe_head(scene, &hd.probes)
+}
+
+/// The mean over the probes of y + p / (rho_fresh |g|), uncalibrated.
+fn probe_head(scene: &Scene, probes: &[[f64; 2]]) -> f64 {
     let rg = scene.params.rho_fresh * scene.params.g_abs;
-    offset
-        + hd.probes
-            .iter()
-            .map(|&q| q[1] + crate::diagnostics::pressure_at(scene, q) / rg)
-            .sum::<f64>()
-            / hd.probes.len() as f64
+    probes
+        .iter()
+        .map(|&q| q[1] + crate::diagnostics::pressure_at(scene, q) / rg)
+        .sum::<f64>()
+        / probes.len() as f64
 }
 
 /// Sets the speed of each head-dependent zone from the current heads (before the step).
+/// Zones that share their probes (the Werner tank's four) read them once.
 pub fn heads(scene: &mut Scene) {
+    let mut read: Vec<(Vec<[f64; 2]>, f64)> = Vec::new();
     for k in 0..scene.zones.len() {
-        if let Some(hd) = scene.zones[k].head.clone() {
-            let q = hd.speed(internal_head(scene, &hd, scene.zones[k].head_offset));
-            let z = &mut scene.zones[k];
-            z.v = [z.n[0] * q, z.n[1] * q];
-        }
+        let Some(hd) = scene.zones[k].head.clone() else {
+            continue;
+        };
+        let raw = match read.iter().find(|(p, _)| *p == hd.probes) {
+            Some(&(_, h)) => h,
+            None => {
+                let h = probe_head(scene, &hd.probes);
+                read.push((hd.probes.clone(), h));
+                h
+            }
+        };
+        let q = hd.speed(scene.zones[k].head_offset + raw);
+        let z = &mut scene.zones[k];
+        z.v = [z.n[0] * q, z.n[1] * q];
     }
 }
 

@@ -359,7 +359,21 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
 impl GpuSim {
     /// Uploads a scene. `end_time` sizes the inflow pool (the particles inflow zones can
     /// add by then).
+    /// Whether the GPU path has every stage a scene needs: the error names the one it
+    /// lacks (`eisph run` then takes the CPU path).
+    pub fn supports(scene: &Scene) -> Result<()> {
+        if scene.case.sea.is_some() {
+            return Err(Error::Invalid {
+                field: "sea".into(),
+                reason: "the sea boundary runs on the CPU path only for now (pass --backend cpu)"
+                    .into(),
+            });
+        }
+        Ok(())
+    }
+
     pub fn new(ctx: GpuContext, scene: Scene, end_time: f64) -> Result<GpuSim> {
+        Self::supports(&scene)?;
         if scene.zones.len() > state::MAX_ZONES {
             return Err(Error::Invalid {
                 field: "inflows".into(),
@@ -369,19 +383,11 @@ impl GpuSim {
                 ),
             });
         }
-        if scene.case.sea.is_some() {
-            return Err(Error::Invalid {
-                field: "sea".into(),
-                reason: "the sea boundary runs on the CPU path only for now (pass --backend cpu)"
-                    .into(),
-            });
-        }
         let device = &ctx.device;
         let p = &scene.params;
         let grid = Grid::new(p.domain_min, p.domain_max, 2.0 * p.h_max * CELL_MARGIN);
         let n = scene.particles.len();
         let span = (end_time - scene.time).max(0.0);
-        let p = &scene.params;
         let extra: f64 = scene
             .zones
             .iter()
