@@ -253,6 +253,9 @@ fn d_one() -> f64 {
 fn d_two() -> f64 {
     2.0
 }
+fn d_exchange_length() -> f64 {
+    4.0
+}
 fn d_lattice_factor() -> f64 {
     1.008
 }
@@ -272,8 +275,8 @@ pub struct Sea {
     /// c, the factor by which the SPH gradient reads a hydrostatic pressure; default 1.008.
     #[serde(default = "d_lattice_factor")]
     pub lattice_factor: f64,
-    /// L_c of q = K (h - h_sea) / L_c, in lattice spacings; default 1.
-    #[serde(default = "d_one")]
+    /// L_c of q = K (h - h_sea) / L_c, in lattice spacings; default 4.
+    #[serde(default = "d_exchange_length")]
     pub exchange_length_spacings: f64,
     /// Width of the exchange band along the wall, in smoothing lengths; default 2.
     #[serde(default = "d_two")]
@@ -576,6 +579,10 @@ pub enum Diagnostic {
     /// the level y: the toe of a salt wedge advancing to the right. Column
     /// `salt_max_x_m_y<Y>`.
     SaltMaxX { y_m: f64 },
+    /// The smallest x (m) that salt water (C >= 0.5) reaches within one smoothing length of
+    /// the level y: the toe of a salt wedge advancing to the left, as from a sea on the
+    /// right. Column `salt_min_x_m_y<Y>`.
+    SaltMinX { y_m: f64 },
     /// The smallest x (m) of fresh water (C < 0.5) within one smoothing length of the level
     /// y: the toe of fresh water advancing to the left. Column `fresh_min_x_m_y<Y>`.
     FreshMinX { y_m: f64 },
@@ -934,7 +941,9 @@ impl Case {
         for (k, dg) in self.diagnostics.iter().enumerate() {
             let f = format!("diagnostics[{k}]");
             match *dg {
-                Diagnostic::SaltMaxX { y_m } | Diagnostic::FreshMinX { y_m } => {
+                Diagnostic::SaltMaxX { y_m }
+                | Diagnostic::SaltMinX { y_m }
+                | Diagnostic::FreshMinX { y_m } => {
                     if !(y_m >= d.min[1] && y_m <= d.max[1]) {
                         return bad(&format!("{f}.y_m"), "lies outside the domain".into());
                     }

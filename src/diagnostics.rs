@@ -46,7 +46,9 @@ pub fn header(scene: &Scene) -> Vec<String> {
             "sea_deleted_m2",
             "sea_in_integral_m2",
             "sea_inserted_m2",
+            "sea_held_m2",
             "sea_salt_in_m2",
+            "sea_salt_out_m2",
         ] {
             h.push(c.into());
         }
@@ -59,6 +61,7 @@ pub fn header(scene: &Scene) -> Vec<String> {
             }
             Diagnostic::Head { point } => h.push(format!("head_m_{}_{}", point[0], point[1])),
             Diagnostic::SaltMaxX { y_m } => h.push(format!("salt_max_x_m_y{y_m}")),
+            Diagnostic::SaltMinX { y_m } => h.push(format!("salt_min_x_m_y{y_m}")),
             Diagnostic::FreshMinX { y_m } => h.push(format!("fresh_min_x_m_y{y_m}")),
             Diagnostic::InterfaceDepth { x_m, .. } => h.push(format!("interface_depth_m_x{x_m}")),
             Diagnostic::LensDepth { .. } => {
@@ -259,7 +262,9 @@ pub fn row(scene: &Scene) -> Vec<f64> {
     }
     if scene.case.sea.is_some() {
         let s = &scene.sea;
-        r.extend([s.int_out, s.deleted, s.int_in, s.inserted, s.salt_in]);
+        r.extend([
+            s.int_out, s.deleted, s.int_in, s.inserted, s.held, s.salt_in, s.salt_out,
+        ]);
     }
     // H_b - H_t of the first head-dependent zone
     if let Some(z) = scene.zones.iter().find(|z| z.head.is_some()) {
@@ -276,6 +281,13 @@ pub fn row(scene: &Scene) -> Vec<f64> {
                 })
                 .map(|i| pt.x[i])
                 .fold(f64::NAN, f64::max),
+            ),
+            Diagnostic::SaltMinX { y_m } => r.push(
+                fluid_near(scene, |i| {
+                    (pt.y[i] - y_m).abs() <= pt.h[i] && pt.c[i] >= 0.5
+                })
+                .map(|i| pt.x[i])
+                .fold(f64::NAN, f64::min),
             ),
             Diagnostic::FreshMinX { y_m } => r.push(
                 fluid_near(scene, |i| (pt.y[i] - y_m).abs() <= pt.h[i] && pt.c[i] < 0.5)

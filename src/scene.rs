@@ -253,6 +253,10 @@ pub struct SeaBudget {
     pub salt_in: f64,
     pub deleted_count: u64,
     pub inserted_count: u64,
+    /// Water displaced in the band and not yet placed as a particle (m^2, negative when
+    /// owed to the sea), and its salt: int_in - int_out = inserted - deleted + held.
+    pub held: f64,
+    pub held_salt: f64,
 }
 
 /// A point sink's state: its current rate and its budgets, all fluid volumes per unit

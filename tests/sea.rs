@@ -79,12 +79,68 @@ fn box_drains_to_sea_level_as_darcy_says() {
     );
     // the bound: 3 mm (the base scheme keeps a draining surface 2-3 mm high)
     assert!(worst < 3e-3, "table off the Darcy solution by {worst} m");
-    // the deleted volume follows the outflow integral within one particle
+    // the particles deleted and inserted follow the exchange's integral: what is held
+    // back is under one particle's volume, and the balance closes to round-off
+    let sea_b = &s.sea;
+    let gap = (sea_b.int_in - sea_b.int_out) - (sea_b.inserted - sea_b.deleted + sea_b.held);
+    assert!(gap.abs() < 1e-12, "exchange balance off by {gap}");
     assert!(
-        (s.sea.int_out - s.sea.deleted).abs() <= vp,
-        "outflow {} deleted {}",
-        s.sea.int_out,
-        s.sea.deleted
+        sea_b.held.abs() <= vp,
+        "held {} of a particle volume {vp}",
+        sea_b.held
     );
+    assert_eq!(particles_outside(s), 0);
+}
+
+/// A fresh box at sea level beside a salt sea: salt enters at the bottom by the sea and a
+/// wedge forms, its toe running along the floor.
+#[test]
+fn salt_wedge_enters_a_fresh_box() {
+    let case = case_with("sea_intrusion.json", &[]);
+    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+    let col = |s: &Scene, name: &str| {
+        let h = eisph::diagnostics::header(s);
+        eisph::diagnostics::row(s)[h.iter().position(|c| c == name).unwrap()]
+    };
+    sim.advance(60.0, u64::MAX).unwrap();
+    let (floor60, mid60) = (
+        col(&sim.scene, "salt_min_x_m_y0.005"),
+        col(&sim.scene, "salt_min_x_m_y0.06"),
+    );
+    sim.advance(240.0, u64::MAX).unwrap();
+    let s = &sim.scene;
+    let (floor240, mid240) = (col(s, "salt_min_x_m_y0.005"), col(s, "salt_min_x_m_y0.06"));
+    // the porous gravity current's toe speed K (drho/rho) / (2 eps), as the lock exchange
+    let estimate = 4.5e-3 * (25.0 / 1012.5) / (2.0 * 0.39);
+    let speed = (floor60 - floor240) / 180.0;
+    eprintln!(
+        "intrusion: toe on the floor {floor60:.4} m at 60 s, {floor240:.4} m at 240 s ({:.2} of the Darcy estimate); at mid-depth {mid60:.4} m, {mid240:.4} m",
+        speed / estimate
+    );
+    // within a minute salt stands on the floor by the sea, farther out than at mid-depth
+    // (NaN there: no salt yet)
+    assert!(
+        floor60 < 0.2 - 0.01,
+        "no salt on the floor at 60 s: {floor60}"
+    );
+    assert!(mid60.is_nan() || mid60 > floor60, "no wedge at 60 s");
+    assert!(
+        mid240.is_nan() || mid240 > floor240 + 0.01,
+        "no wedge at 240 s"
+    );
+    // the toe runs at the estimate's order: the lock exchange's toes ran at 0.6 to 1.0 of
+    // it, slowing as the interface tilts; the bounds allow for the band, which the sea
+    // water enters as a whole
+    assert!(
+        speed > 0.4 * estimate && speed < 1.3 * estimate,
+        "toe speed {speed} m/s against {estimate} m/s"
+    );
+    // salt: what the aquifer holds plus what is held in transit is what came in less what
+    // went out (round-off: f64 sums of a few thousand steps' exchanges)
+    let b = &s.sea;
+    let salt_gap = s.salt_volume() + b.held_salt - (b.salt_in - b.salt_out);
+    assert!(salt_gap.abs() < 1e-12, "salt balance off by {salt_gap}");
+    let gap = (b.int_in - b.int_out) - (b.inserted - b.deleted + b.held);
+    assert!(gap.abs() < 1e-12, "exchange balance off by {gap}");
     assert_eq!(particles_outside(s), 0);
 }

@@ -78,7 +78,7 @@ pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
             a += 2.0 * sei / pt.rho[i] * (g_full - g).max(0.0);
         }
         let sea = match &scene.case.sea {
-            Some(sea) => crate::cpu::sea::coefficients(scene, sea, w, i, ksum),
+            Some(sea) => crate::cpu::sea::coefficients(scene, sea, w, i, ksum, dt),
             None => (0.0, 0.0),
         };
         (div, a, ksum, sea)

@@ -1,32 +1,44 @@
 //! A sea boundary (README: the sea boundary). The sea's side of the domain is an ordinary
 //! wall (virtual and ghost particles). The fluid particles of a band along it, at most
 //! `band_width_h` smoothing lengths from the wall and not at the surface (kernel sum at least
-//! 0.95), exchange water with the sea through a source term of the pressure equation:
+//! 0.98), exchange water with the sea through a source term of the pressure equation:
 //!
 //!   Gamma_i = q_i / band width,  q_i = K_i (h_i - sl) / L_c,
-//!   h_i = sl + (p_i - c rho_s g (sl - y_i)) / (c rho_i g),
+//!   h_i = sl + (p_i - c rho_s g (sl - y_i)) / (c rho_i g) + max(held, 0) / (eps_i band),
 //!
 //! linear in p_i, so the Jacobi sweeps take it implicitly, and the exchange is booked from
-//! the final pressure.
+//! the final pressure. h_i is the particle's head against the sea's hydrostatic pressure at
+//! its depth (c the factor by which the SPH gradient reads hydrostatic pressure; y_i in the
+//! frame that falls with the predictor's gravity step, as the sweeps see it), K_i the
+//! conductivity of its medium, L_c `exchange_length_spacings` lattice spacings; `held` is
+//! the exchanged water not yet placed as a particle (below). Gamma > 0 drains the aquifer.
 //!
-//! h_i the particle's head against the sea's hydrostatic pressure at its depth (c the factor
-//! by which the SPH gradient reads hydrostatic pressure), K_i the conductivity of its medium,
-//! L_c `exchange_length_spacings` lattice spacings. Gamma > 0 drains the aquifer.
+//! The particles cannot carry the exchange themselves: the wall's ghosts hold the band's
+//! first column against the wall (the symmetric gradient, eq 29, pulls a particle back to
+//! where its kernel sum is full), so a source in the band raises its pressure a few pascals
+//! and nothing moves. `exchange` realises it after the correction, in three parts:
+//! - the swap, what the step's inflow and outflow have in common: sea water mixes into the
+//!   inflow particles and the water it displaces leaves. The band's inflow part takes the
+//!   sea's salinity; the aquifer's own flow (salt water sinks and runs along the floor)
+//!   carries it on, at the speed the aquifer allows;
+//! - the net exchange moves the band's water up (net inflow) or down (net outflow) as a
+//!   column, particle by particle in height order with upwind salinity, and what passes
+//!   the band's top is held;
+//! - held water becomes a particle at the lowest free lattice site on top of the band's
+//!   columns when a particle's volume is held, and when one is owed, the band particle with
+//!   the largest accumulated outflow among the top three rows leaves (the globally largest
+//!   leaves holes that the free surface reads as air; the topmost draws the surface down at
+//!   the wall).
 //!
-//! `exchange` turns the exchanged volume into particles, after the correction: when the
-//! integral of the outflow is a particle's volume ahead of what has been deleted, the band
-//! particle with the largest accumulated outflow among the top three rows of the band
-//! leaves (the globally largest leaves holes that the free surface reads as air; the
-//! topmost draws the surface down at the wall); when the inflow is a particle ahead of what
-//! has been inserted, a sea-water particle enters at the free lattice site next to the wall
-//! nearest the band particle with the most accumulated inflow.
+//! Volume and salt are conserved to round-off: int_in - int_out = inserted - deleted + held,
+//! and the aquifer's salt plus held_salt = salt_in - salt_out.
 
 use super::Work;
 use crate::case::{Sea, Side};
 use crate::scene::{Scene, DEAD, FLUID};
 
 /// Band particles with a kernel sum below this are surface particles, left out.
-pub const SURFACE_KSUM: f64 = 0.95;
+pub const SURFACE_KSUM: f64 = 0.98;
 /// At most this many deletions and insertions per step.
 const MAX_PER_STEP: usize = 4;
 
@@ -53,7 +65,14 @@ fn conductivity(scene: &Scene, inv_kappa: f64) -> f64 {
 /// predicted position; (0, 0) outside the band. The Jacobi sweeps take it implicitly (with
 /// Gamma from the pressure at the start of the step, its gain K / (L_c band c rho g dt a_i)
 /// is far above 1 and the band's pressure rings from step to step).
-pub fn coefficients(scene: &Scene, sea: &Sea, w: &Work, i: usize, ksum: f64) -> (f64, f64) {
+pub fn coefficients(
+    scene: &Scene,
+    sea: &Sea,
+    w: &Work,
+    i: usize,
+    ksum: f64,
+    dt: f64,
+) -> (f64, f64) {
     let pt = &scene.particles;
     let band = sea.band_width_h * w.h_s[i];
     if pt.kind[i] != FLUID || ksum < SURFACE_KSUM || from_wall(scene, sea, w.xs[i]) >= band {
@@ -69,28 +88,33 @@ pub fn coefficients(scene: &Scene, sea: &Sea, w: &Work, i: usize, ksum: f64) -> 
     // h_i - sl = (p_i - c rho_s g (sl - y_i)) / (c rho_i g), q = K (h_i - sl) / L_c
     let spacing = p.dx / w.eps_s[i].sqrt();
     let alpha = k / (sea.exchange_length_spacings * spacing * band * c * pt.rho[i] * p.g_abs);
-    let p_sea = c * p.density(sea.salinity) * p.g_abs * (sl - w.ys[i]);
+    // the depth in the frame that falls with the predictor's gravity displacement
+    // dt^2 s_i g, in which the Jacobi sweeps take the pressure (see `At::fall`)
+    let y = w.ys[i] - dt * dt * w.s[i] * p.gravity[1];
+    // water held in transit counts as if it already stood in the band: held / (eps band)
+    // on the head, so placing it as a particle does not step the heads (without this, a
+    // box at rest cycled a particle in and out every 20 s)
+    let lift = scene.sea.held.max(0.0) / (w.eps_s[i] * band);
+    let p_sea = c * p.g_abs * (p.density(sea.salinity) * (sl - y) - pt.rho[i] * lift);
     (alpha, p_sea)
 }
 
-/// Deletes and inserts particles for the volume the band exchanged in this step.
+/// Exchanges the step's volumes with the sea (see the module's description).
+///
+/// The band's inflow and outflow in a step have a common part, a swap: sea water mixes
+/// into the inflow particles and the water it displaces leaves. The rest, the net
+/// exchange, moves the band's water up (net inflow) or down (net outflow) as a column,
+/// particle by particle in height order with upwind salinity, and what passes the band's
+/// top is held; held water becomes a particle at the top of the column next to the wall,
+/// and a particle of the top rows leaves when one is owed. Volume and salt are conserved:
+/// what the aquifer holds plus `held` equals what it started with plus the exchange.
 pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
     let Some(sea) = scene.case.sea else { return };
     let n = scene.particles.len();
-    // accumulate, and find the band
     let mut band = Vec::new();
     for i in 0..n {
-        if scene.particles.kind[i] != FLUID {
-            continue;
-        }
         let q = w.sea_q.get(i).copied().unwrap_or(0.0);
-        if q != 0.0 {
-            scene.particles.sea_acc[i] += q * dt;
-            if q > 0.0 {
-                scene.sea.int_out += q * dt;
-            } else {
-                scene.sea.int_in -= q * dt;
-            }
+        if scene.particles.kind[i] == FLUID && q != 0.0 {
             band.push(i);
         } else {
             scene.particles.sea_acc[i] = 0.0;
@@ -99,14 +123,92 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
     if band.is_empty() {
         return;
     }
-    // outflow: among the top three rows of the band, the largest accumulated outflow
+    {
+        let pt = &scene.particles;
+        band.sort_by(|&a, &b| pt.y[a].total_cmp(&pt.y[b]).then(pt.id[a].cmp(&pt.id[b])));
+    }
+    let top = scene.particles.y[*band.last().expect("not empty")];
+    let (mut q_in, mut q_out) = (0.0, 0.0);
+    for &j in &band {
+        let q = w.sea_q[j];
+        if q < 0.0 {
+            q_in -= q;
+        } else {
+            q_out += q;
+        }
+    }
+    let swap = q_in.min(q_out);
+    let net_in = if q_in > 0.0 { 1.0 - swap / q_in } else { 0.0 };
+    let net_out = if q_out > 0.0 { 1.0 - swap / q_out } else { 0.0 };
+    // the water above the band's top face: the held water when there is some, else the
+    // top rows' water that the deletions will take
+    let c_above = {
+        let s = &scene.sea;
+        let pt = &scene.particles;
+        let top_rows = band
+            .iter()
+            .filter(|&&i| pt.y[i] >= top - 2.5 * scene.params.dx / pt.eps[i].sqrt());
+        let (v, c) = top_rows.fold((0.0, 0.0), |(v, c), &i| {
+            (v + pt.vp[i], c + pt.vp[i] * pt.c[i])
+        });
+        if s.held > 1e-3 * v {
+            (s.held_salt / s.held).clamp(0.0, sea.salinity.max(1.0))
+        } else {
+            c / v
+        }
+    };
+    // the net exchange per particle (+ in), and the upward flux through each face
+    let net: Vec<f64> = band
+        .iter()
+        .map(|&j| {
+            let dv = -w.sea_q[j] * dt;
+            dv * if dv > 0.0 { net_in } else { net_out }
+        })
+        .collect();
+    let mut flux = vec![0.0; band.len() + 1];
+    for k in 0..band.len() {
+        flux[k + 1] = flux[k] + net[k];
+    }
+    let c_old: Vec<f64> = band.iter().map(|&j| scene.particles.c[j]).collect();
+    let face_c = |k: usize| -> f64 {
+        // face k lies below band[k]; face band.len() is the top
+        if flux[k] > 0.0 {
+            c_old[k - 1]
+        } else if k < band.len() {
+            c_old[k]
+        } else {
+            c_above
+        }
+    };
+    for (k, &j) in band.iter().enumerate() {
+        let dv = -w.sea_q[j] * dt;
+        let s = &mut scene.sea;
+        let mut salt = face_c(k) * flux[k] - face_c(k + 1) * flux[k + 1];
+        if dv > 0.0 {
+            // the swap: sea water in, the particle's water out; and the net inflow
+            let swapped = dv - net[k];
+            s.int_in += dv;
+            s.salt_in += sea.salinity * dv;
+            s.salt_out += c_old[k] * swapped;
+            salt += (sea.salinity - c_old[k]) * swapped + sea.salinity * net[k];
+        } else {
+            s.int_out -= dv;
+            s.salt_out -= c_old[k] * net[k];
+            salt += c_old[k] * net[k];
+        }
+        let pt = &mut scene.particles;
+        pt.sea_acc[j] -= dv;
+        pt.c[j] = (pt.c[j] + salt / pt.vp[j]).max(0.0);
+        pt.rho[j] = scene.params.density(pt.c[j]);
+        pt.m[j] = pt.rho[j] * pt.vp[j];
+    }
+    let top_flux = flux[band.len()];
+    scene.sea.held += top_flux;
+    scene.sea.held_salt += face_c(band.len()) * top_flux;
+    // a particle owed to the sea: among the top three rows of the band, the one with the
+    // largest accumulated outflow
     for _ in 0..MAX_PER_STEP {
         let pt = &scene.particles;
-        let top = band
-            .iter()
-            .filter(|&&i| pt.kind[i] == FLUID)
-            .map(|&i| pt.y[i])
-            .fold(f64::NEG_INFINITY, f64::max);
         let pick = band
             .iter()
             .copied()
@@ -120,75 +222,66 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
                     .then(pt.id[b].cmp(&pt.id[a]))
             });
         let Some(j) = pick else { break };
-        if scene.sea.int_out - scene.sea.deleted < pt.vp[j] {
+        if -scene.sea.held < pt.vp[j] {
             break;
         }
         let pt = &mut scene.particles;
+        scene.sea.held += pt.vp[j];
+        scene.sea.held_salt += pt.vp[j] * pt.c[j];
         scene.sea.deleted += pt.vp[j];
-        scene.sea.salt_out += pt.vp[j] * pt.c[j];
         scene.sea.deleted_count += 1;
         pt.kind[j] = DEAD;
     }
-    // inflow: a sea-water particle at the free site next to the wall nearest the band
-    // particle with the most accumulated inflow
+    // a particle's volume held: it enters on the surface over the band, at the lowest free
+    // lattice site on top of one of the band's columns
     for _ in 0..MAX_PER_STEP {
+        let p = &scene.params;
         let pt = &scene.particles;
-        let pick = band
-            .iter()
-            .copied()
-            .filter(|&i| pt.kind[i] == FLUID && pt.sea_acc[i] < 0.0)
-            .min_by(|&a, &b| {
-                pt.sea_acc[a]
-                    .total_cmp(&pt.sea_acc[b])
-                    .then(pt.id[a].cmp(&pt.id[b]))
-            });
-        let Some(j) = pick else { break };
-        let loc = scene.materials.at([pt.x[j], pt.y[j]]);
-        let [sx, sy] = scene.materials.lattice_at([pt.x[j], pt.y[j]]);
+        let at = [pt.x[band[0]], pt.y[band[0]]];
+        let loc = scene.materials.at(at);
+        let [sx, sy] = scene.materials.lattice_at(at);
         let vp = sx * sy * loc.eps;
-        if scene.sea.int_in - scene.sea.inserted < vp {
+        if scene.sea.held < vp {
             break;
         }
-        let p = &scene.params;
-        let x = match sea.side {
-            Side::Left => p.domain_min[0] + 0.5 * sx,
-            Side::Right => p.domain_max[0] - 0.5 * sx,
-        };
-        // lattice rows from the floor, nearest to the particle first, below sea level
-        let row0 = ((pt.y[j] - p.domain_min[1]) / sy - 0.5).round();
-        let free = |y: f64| {
-            (0..pt.len())
-                .all(|k| pt.kind[k] == DEAD || (pt.x[k] - x).hypot(pt.y[k] - y) >= 0.5 * sx.min(sy))
-        };
-        let mut site = None;
-        for d in 0..6i64 {
-            for r in [row0 + d as f64, row0 - d as f64] {
-                let y = p.domain_min[1] + (r + 0.5) * sy;
-                if r >= 0.0 && y < sea.level_m && free(y) {
-                    site = Some(y);
-                    break;
-                }
-            }
-            if site.is_some() {
-                break;
+        let columns = (sea.band_width_h * scene.materials.h(loc.eps) / sx)
+            .ceil()
+            .max(1.0) as usize;
+        let mut site: Option<(f64, f64)> = None;
+        for k in 0..columns {
+            let d = (k as f64 + 0.5) * sx;
+            let x = match sea.side {
+                Side::Left => p.domain_min[0] + d,
+                Side::Right => p.domain_max[0] - d,
+            };
+            let y = (0..pt.len())
+                .filter(|&k| pt.kind[k] != DEAD && (pt.x[k] - x).abs() < 0.5 * sx)
+                .map(|k| pt.y[k])
+                .fold(p.domain_min[1] - 0.5 * sy, f64::max)
+                + sy;
+            let free = (0..pt.len()).all(|k| {
+                pt.kind[k] == DEAD || (pt.x[k] - x).hypot(pt.y[k] - y) >= 0.75 * sx.min(sy)
+            });
+            if free && y < p.domain_max[1] - 0.5 * sy && site.is_none_or(|(_, ys)| y < ys) {
+                site = Some((x, y));
             }
         }
-        let Some(y) = site else { break };
-        let c = sea.salinity;
+        let Some((x, y)) = site else { break };
+        let c = scene.sea.held_salt / scene.sea.held;
         let rho = p.density(c);
-        let pressure = sea.lattice_factor * p.density(sea.salinity) * p.g_abs * (sea.level_m - y);
+        let pressure = 0.0;
         let id = scene.next_id;
         scene.next_id += 1;
         let pt = &mut scene.particles;
-        pt.sea_acc[j] += vp;
         pt.push(x, y, [0.0, 0.0], pressure, c, rho, vp, FLUID, 0, id);
         let k = pt.len() - 1;
         let at = scene.materials.at([x, y]);
         pt.eps[k] = at.eps;
         pt.inv_kappa[k] = at.inv_kappa;
         pt.h[k] = scene.materials.h(at.eps);
+        scene.sea.held -= vp;
+        scene.sea.held_salt -= c * vp;
         scene.sea.inserted += vp;
-        scene.sea.salt_in += vp * c;
         scene.sea.inserted_count += 1;
     }
 }
