@@ -239,7 +239,7 @@ pub struct Scene {
 }
 
 /// Volumes per unit thickness (m^2) a sea boundary has exchanged, in f64.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct SeaBudget {
     /// Integral over the band of the outflow q (V Gamma where Gamma > 0) dt.
     pub int_out: f64,
@@ -257,6 +257,30 @@ pub struct SeaBudget {
     /// owed to the sea), and its salt: int_in - int_out = inserted - deleted + held.
     pub held: f64,
     pub held_salt: f64,
+    /// The fractions of the last step's inflow and outflow that were net exchange, not a
+    /// swap: the pressure equation takes only these parts of the band's Gamma (1 before
+    /// the first step).
+    pub ppe_in: f64,
+    pub ppe_out: f64,
+}
+
+impl Default for SeaBudget {
+    fn default() -> Self {
+        SeaBudget {
+            int_out: 0.0,
+            int_in: 0.0,
+            deleted: 0.0,
+            inserted: 0.0,
+            salt_out: 0.0,
+            salt_in: 0.0,
+            deleted_count: 0,
+            inserted_count: 0,
+            held: 0.0,
+            held_salt: 0.0,
+            ppe_in: 1.0,
+            ppe_out: 1.0,
+        }
+    }
 }
 
 /// A point sink's state: its current rate and its budgets, all fluid volumes per unit

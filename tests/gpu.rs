@@ -396,10 +396,10 @@ fn stages_agree_with(name: &str, extra: &[(&str, serde_json::Value)]) {
             divergence::run(&cpu.scene, &cpu.grid, &mut cpu.work, dt);
         }
         if upto >= Stage::Pressure {
-            pressure::run(&mut cpu.scene, &cpu.grid, &mut cpu.work, dt);
+            pressure::run(&mut cpu.scene, &mut cpu.work, dt);
         }
         if upto >= Stage::Correct {
-            correct::run(&mut cpu.scene, &cpu.grid, &cpu.work, dt);
+            correct::run(&mut cpu.scene, &cpu.work, dt);
         }
         if upto >= Stage::Full {
             if cpu.scene.params.has_salt {

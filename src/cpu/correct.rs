@@ -11,12 +11,10 @@
 //! porous lock exchange stalled after 6 mm, with the cap at rho g dx its toes ran at 0.88
 //! and 1.05 of the Darcy estimate.
 
-use super::{for_neighbours, Work};
-use crate::cpu::grid::Grid;
-use crate::kernel::dw_dr;
+use super::Work;
 use crate::scene::{Scene, FLUID, INFLOW};
 
-pub fn run(scene: &mut Scene, grid: &Grid, w: &Work, dt: f64) {
+pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
     let n = scene.particles.len();
     let new_u = {
         let pt = &scene.particles;
@@ -30,20 +28,19 @@ pub fn run(scene: &mut Scene, grid: &Grid, w: &Work, dt: f64) {
                 prm.repulsion_cap.is_finite() && !(prm.cap_porous_only && w.eps_s[i] >= 1.0);
             let p_rep = pt.p[i].min(pt.rho[i] * prm.repulsion_cap);
             let (mut gx, mut gy) = (0.0, 0.0);
-            let at = w.at_predicted(dt);
-            for_neighbours(prm, grid, i, at, |nb| {
-                let (j, dx, dy, r, hij) = (nb.j, nb.dx, nb.dy, nb.r, nb.hij);
+            for nb in &w.pairs[w.starts[i]..w.starts[i + 1]] {
+                let (j, dx, dy, r) = (nb.j as usize, nb.dx, nb.dy, nb.r);
                 let pj = nb.pressure(pt.p[j], pt.rho[j]);
                 let c = if capped {
                     pt.m[j] / (w.eps_s[j] * pt.rho[j]) * (pj - pt.p[i] + 2.0 * p_rep) / pt.rho[i]
-                        * dw_dr(r, hij)
+                        * nb.dwdr
                         / r
                 } else {
-                    pt.m[j] / w.eps_s[j] * (pi + pj / (pt.rho[j] * pt.rho[j])) * dw_dr(r, hij) / r
+                    pt.m[j] / w.eps_s[j] * (pi + pj / (pt.rho[j] * pt.rho[j])) * nb.dwdr / r
                 };
                 gx += c * dx;
                 gy += c * dy;
-            });
+            }
             let f = dt * w.s[i] * w.eps_s[i];
             (w.usx[i] - f * gx, w.usy[i] - f * gy)
         })

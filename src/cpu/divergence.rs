@@ -12,7 +12,7 @@
 //! but it reads the top row as 22 % empty where the geometric sum reads 32 %, and with it
 //! the water expanded.)
 
-use super::{for_neighbours, Work};
+use super::{for_neighbours, Pair, Work};
 use crate::case::FreeSurface;
 use crate::cpu::grid::Grid;
 use crate::kernel::{dw_dr, w as kw};
@@ -40,53 +40,94 @@ pub fn ghost_velocity(
 }
 
 pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
+    let n = scene.particles.len();
+    let wr: &Work = w;
+    // per thread: (div, a, ksum, sea) and the neighbour count of each particle, and the
+    // neighbours themselves, in particle order
+    let parts = super::par_ranges(n, |range| {
+        let mut rows = Vec::with_capacity(range.len());
+        let mut pairs = Vec::with_capacity(range.len() * 32);
+        for i in range {
+            let before = pairs.len();
+            let row = particle(scene, grid, wr, i, dt, &mut pairs);
+            rows.push((row, pairs.len() - before));
+        }
+        (rows, pairs)
+    });
+    w.starts.clear();
+    w.pairs.clear();
+    w.starts.push(0);
+    let mut i = 0;
+    for (rows, pairs) in parts {
+        w.pairs.extend_from_slice(&pairs);
+        for ((div, a, ksum, sea), count) in rows {
+            let start = w.starts[i];
+            w.starts.push(start + count);
+            w.div[i] = div;
+            w.a_diag[i] = a;
+            w.ksum[i] = ksum;
+            (w.sea_alpha[i], w.sea_p[i]) = sea;
+            i += 1;
+        }
+    }
+}
+
+/// Particle i's divergence, diagonal, kernel sum and sea coefficients, its neighbours
+/// appended to `list`.
+fn particle(
+    scene: &Scene,
+    grid: &Grid,
+    w: &Work,
+    i: usize,
+    dt: f64,
+    list: &mut Vec<Pair>,
+) -> (f64, f64, f64, (f64, f64)) {
     let pt = &scene.particles;
     let prm = &scene.params;
-    let n = pt.len();
-    let wr: &Work = w;
-    let out = super::par_map(n, |i| {
-        let w = wr;
-        if pt.kind[i] != FLUID {
-            return (0.0, 0.0, 0.0, (0.0, 0.0));
-        }
-        let (mut div, mut a, mut g) = (0.0, 0.0, 0.0);
-        let vi = pt.m[i] / (w.eps_s[i] * pt.rho[i]);
-        let mut ksum = vi * kw(0.0, w.h_s[i]);
-        let sei = w.s[i] * w.eps_s[i];
-        let at = w.at_predicted(dt);
-        for_neighbours(prm, grid, i, at, |nb| {
-            let (j, img, dx, dy, r, hij) = (nb.j, nb.img, nb.dx, nb.dy, nb.r, nb.hij);
-            let vj = pt.m[j] / (w.eps_s[j] * pt.rho[j]);
-            let dwdr = dw_dr(r, hij);
-            let (ujx, ujy) = ghost_velocity(
-                img,
-                w.usx[j],
-                w.usy[j],
-                dt * w.s[j] * w.eps_s[j],
-                prm.gravity,
-            );
-            div += vj * ((ujx - w.usx[i]) * dx + (ujy - w.usy[i]) * dy) * dwdr / r;
-            let geo = -vj * r * dwdr / (r * r + 1e-6 * hij * hij);
-            g += geo;
-            a += (sei + w.s[j] * w.eps_s[j]) / pt.rho[i] * geo;
-            ksum += vj * kw(r, hij);
-        });
-        // inside a sink's support the plain diagonal: the fill would read the sink's
-        // compressed or emptied neighbourhood as air and push back against Gamma
-        if prm.free_surface == FreeSurface::ThresholdFree && w.gamma[i] <= 0.0 {
-            let g_full = w.gfull_s[i] / (w.h_s[i] * w.h_s[i]);
-            a += 2.0 * sei / pt.rho[i] * (g_full - g).max(0.0);
-        }
-        let sea = match &scene.case.sea {
-            Some(sea) => crate::cpu::sea::coefficients(scene, sea, w, i, ksum, dt),
-            None => (0.0, 0.0),
-        };
-        (div, a, ksum, sea)
-    });
-    for (i, (div, a, ksum, sea)) in out.into_iter().enumerate() {
-        w.div[i] = div;
-        w.a_diag[i] = a;
-        w.ksum[i] = ksum;
-        (w.sea_alpha[i], w.sea_p[i]) = sea;
+    if pt.kind[i] != FLUID {
+        return (0.0, 0.0, 0.0, (0.0, 0.0));
     }
+    let (mut div, mut a, mut g) = (0.0, 0.0, 0.0);
+    let vi = pt.m[i] / (w.eps_s[i] * pt.rho[i]);
+    let mut ksum = vi * kw(0.0, w.h_s[i]);
+    let sei = w.s[i] * w.eps_s[i];
+    let at = w.at_predicted(dt);
+    for_neighbours(prm, grid, i, at, |nb| {
+        let (j, img, dx, dy, r, hij) = (nb.j, nb.img, nb.dx, nb.dy, nb.r, nb.hij);
+        let vj = pt.m[j] / (w.eps_s[j] * pt.rho[j]);
+        let dwdr = dw_dr(r, hij);
+        let (ujx, ujy) = ghost_velocity(
+            img,
+            w.usx[j],
+            w.usy[j],
+            dt * w.s[j] * w.eps_s[j],
+            prm.gravity,
+        );
+        div += vj * ((ujx - w.usx[i]) * dx + (ujy - w.usy[i]) * dy) * dwdr / r;
+        let geo = -vj * r * dwdr / (r * r + 1e-6 * hij * hij);
+        g += geo;
+        let aij = (sei + w.s[j] * w.eps_s[j]) / pt.rho[i] * geo;
+        a += aij;
+        ksum += vj * kw(r, hij);
+        list.push(Pair {
+            j: j as u32,
+            g_offset: nb.g_offset,
+            a: aij,
+            dwdr,
+            r,
+            dx,
+            dy,
+        });
+    });
+    // inside a sink's support the plain diagonal: the fill would read the sink's
+    // compressed or emptied neighbourhood as air and push back against Gamma
+    if prm.free_surface == FreeSurface::ThresholdFree && w.gamma[i] <= 0.0 {
+        let g_full = w.gfull_s[i] / (w.h_s[i] * w.h_s[i]);
+        a += 2.0 * sei / pt.rho[i] * (g_full - g).max(0.0);
+    }
+    let sea = match &scene.case.sea {
+        Some(sea) => crate::cpu::sea::coefficients(scene, sea, w, i, ksum, dt),
+        None => (0.0, 0.0),
+    };
+    (div, a, ksum, sea)
 }

@@ -74,6 +74,38 @@ pub fn par_map<T: Send + Default + Clone>(n: usize, f: impl Fn(usize) -> T + Syn
     out
 }
 
+/// f(range) for contiguous ranges covering 0..n, one per thread (one range below 2 048), in
+/// order: for stages that build variable-length output per particle.
+pub fn par_ranges<T: Send>(n: usize, f: impl Fn(std::ops::Range<usize>) -> T + Sync) -> Vec<T> {
+    let t = threads();
+    if t <= 1 || n < 2048 {
+        return vec![f(0..n)];
+    }
+    let chunk = n.div_ceil(t);
+    std::thread::scope(|sc| {
+        let handles: Vec<_> = (0..t)
+            .map(|k| {
+                let f = &f;
+                sc.spawn(move || f(k * chunk..((k + 1) * chunk).min(n)))
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("a CPU worker thread panicked"))
+            .collect()
+    })
+}
+
+/// par_map for light per-particle work (a Jacobi sweep: a sum over a stored neighbour
+/// list), where starting threads costs more than it saves below 16 384 particles.
+pub fn par_map_light<T: Send + Default + Clone>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    if n < 16384 {
+        (0..n).map(f).collect()
+    } else {
+        par_map(n, f)
+    }
+}
+
 /// Per-step work arrays (the predicted state and the pressure system).
 #[derive(Debug, Clone, Default)]
 pub struct Work {
@@ -103,6 +135,32 @@ pub struct Work {
     /// Kernel sum sum_j V_j W_ij (self included).
     pub ksum: Vec<f64>,
     pub p_next: Vec<f64>,
+    /// The neighbours at x* (real and ghost), which the divergence pass finds and the
+    /// Jacobi sweeps and the correction reuse: particle i's are pairs[starts[i]..starts[i + 1]].
+    pub starts: Vec<usize>,
+    pub pairs: Vec<Pair>,
+}
+
+/// One neighbour j of particle i at x*, with what the sweeps and the correction need.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Pair {
+    pub j: u32,
+    /// g . (x_j' - x_j) of a ghost (0 for a real neighbour): its pressure is p_j + rho_j this.
+    pub g_offset: f64,
+    /// The Jacobi coefficient a_ij of eq 28.
+    pub a: f64,
+    /// dW/dr, r, and x_i - x_j' (the ghost's position for a ghost).
+    pub dwdr: f64,
+    pub r: f64,
+    pub dx: f64,
+    pub dy: f64,
+}
+
+impl Pair {
+    #[inline]
+    pub fn pressure(&self, p: f64, rho: f64) -> f64 {
+        p + rho * self.g_offset
+    }
 }
 
 impl Work {
@@ -203,8 +261,8 @@ impl CpuSim {
             sink::source(&mut self.scene, &self.grid, &mut self.work);
         }
         divergence::run(&self.scene, &self.grid, &mut self.work, dt);
-        pressure::run(&mut self.scene, &self.grid, &mut self.work, dt);
-        correct::run(&mut self.scene, &self.grid, &self.work, dt);
+        pressure::run(&mut self.scene, &mut self.work, dt);
+        correct::run(&mut self.scene, &self.work, dt);
         if self.scene.params.has_salt {
             dispersion::run(&mut self.scene, &self.grid, dt);
         }

@@ -3,16 +3,14 @@
 //! With a threshold, particles whose kernel sum is below it are free-surface particles at
 //! p = 0 (the paper). Inflow particles keep the pressure their zone prescribes.
 
-use super::{for_neighbours, Work};
+use super::Work;
 use crate::case::FreeSurface;
-use crate::cpu::grid::Grid;
-use crate::kernel::dw_dr;
 use crate::scene::{Scene, FLUID};
 
-pub fn run(scene: &mut Scene, grid: &Grid, w: &mut Work, dt: f64) {
+pub fn run(scene: &mut Scene, w: &mut Work, dt: f64) {
     let n = scene.particles.len();
     for _ in 0..scene.params.sweeps {
-        sweep(scene, grid, w, dt);
+        sweep(scene, w, dt);
         let pt = &mut scene.particles;
         for i in 0..n {
             if pt.kind[i] == FLUID {
@@ -31,11 +29,11 @@ pub fn run(scene: &mut Scene, grid: &Grid, w: &mut Work, dt: f64) {
 }
 
 /// One Jacobi sweep into w.p_next from scene.particles.p.
-pub fn sweep(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
+pub fn sweep(scene: &Scene, w: &mut Work, dt: f64) {
     let pt = &scene.particles;
     let prm = &scene.params;
     let wr: &Work = w;
-    let p_next = super::par_map(pt.len(), |i| {
+    let p_next = super::par_map_light(pt.len(), |i| {
         let w = wr;
         if pt.kind[i] != FLUID {
             return pt.p[i];
@@ -45,19 +43,22 @@ pub fn sweep(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
                 return 0.0;
             }
         }
-        let sei = w.s[i] * w.eps_s[i];
         let mut sum = 0.0;
-        let at = w.at_predicted(dt);
-        for_neighbours(prm, grid, i, at, |nb| {
-            let (j, r, hij) = (nb.j, nb.r, nb.hij);
-            let pj = nb.pressure(pt.p[j], pt.rho[j]);
-            let vj = pt.m[j] / (w.eps_s[j] * pt.rho[j]);
-            let geo = -vj * r * dw_dr(r, hij) / (r * r + 1e-6 * hij * hij);
-            sum += (sei + w.s[j] * w.eps_s[j]) / pt.rho[i] * geo * pj;
-        });
+        for nb in &w.pairs[w.starts[i]..w.starts[i + 1]] {
+            let j = nb.j as usize;
+            sum += nb.a * nb.pressure(pt.p[j], pt.rho[j]);
+        }
         let b = (w.div[i] + w.gamma[i]) / dt;
-        // a sea band's Gamma = alpha (p_i - p_sea), taken implicitly
-        let (al, ps) = (w.sea_alpha[i] / dt, w.sea_p[i]);
+        // a sea band's Gamma = alpha (p_i - p_sea), taken implicitly: only its net part
+        // (the last step's fraction of the inflow or the outflow that was not a swap), the
+        // part the exchange realises as volume
+        let ps = w.sea_p[i];
+        let part = if pt.p[i] < ps {
+            scene.sea.ppe_in
+        } else {
+            scene.sea.ppe_out
+        };
+        let al = part * w.sea_alpha[i] / dt;
         if w.a_diag[i] + al > 0.0 {
             (sum - b + al * ps) / (w.a_diag[i] + al)
         } else {

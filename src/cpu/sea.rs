@@ -140,6 +140,8 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
     let swap = q_in.min(q_out);
     let net_in = if q_in > 0.0 { 1.0 - swap / q_in } else { 0.0 };
     let net_out = if q_out > 0.0 { 1.0 - swap / q_out } else { 0.0 };
+    scene.sea.ppe_in = net_in;
+    scene.sea.ppe_out = net_out;
     // the water above the band's top face: the held water when there is some, else the
     // top rows' water that the deletions will take
     let c_above = {
