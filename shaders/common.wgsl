@@ -66,6 +66,20 @@ struct Params {
     // the cap applies to porous particles only (eps* < 1)
     cap_porous_only: u32,
     n_sinks: u32,
+    // sea boundary (sea.wgsl, src/cpu/sea.rs): side 0 none, 1 left wall, 2 right wall
+    sea_side: u32,
+    sea_level: f32,
+    sea_salinity: f32,
+    sea_rho: f32,
+    sea_c: f32,
+    sea_lc: f32,
+    sea_band_h: f32,
+    sea_surface_ksum: f32,
+    // the lattice held water enters on, and the band's columns
+    sea_sx: f32,
+    sea_sy: f32,
+    sea_vp: f32,
+    sea_columns: u32,
 }
 
 struct Particle {
@@ -84,6 +98,9 @@ struct Particle {
     id: u32,
     // the fluid volume the particle was made with (sinks reduce vp and restore it)
     vp0: f32,
+    // volume exchanged with a sea boundary since the particle entered its band
+    sea_acc: f32,
+    pad: f32,
 }
 
 struct Work {
@@ -102,6 +119,11 @@ struct Work {
     rhs: f32,
     // sink term Gamma_i (eq 9)
     gamma: f32,
+    // a sea band's Gamma = sea_alpha (p - sea_p), and its volume rate V Gamma
+    sea_alpha: f32,
+    sea_p: f32,
+    sea_q: f32,
+    pad: f32,
 }
 
 // The predicted fields of a neighbour, read field by field: while a stage writes its own
@@ -168,6 +190,28 @@ struct Sink {
     pad: vec2<f32>,
 }
 
+// the sea boundary's budgets, sums hi + lo of two f32 (src/cpu/sea.rs, SeaBudget)
+struct SeaHead {
+    int_out: vec2<f32>,
+    int_in: vec2<f32>,
+    deleted: vec2<f32>,
+    inserted: vec2<f32>,
+    held: vec2<f32>,
+    held_salt: vec2<f32>,
+    salt_in: vec2<f32>,
+    salt_out: vec2<f32>,
+    // the net fractions of the last step's inflow and outflow
+    ppe: vec2<f32>,
+    deleted_count: u32,
+    inserted_count: u32,
+}
+
+struct SeaBuf {
+    head: SeaHead,
+    // the band's particle indices (scratch of the exchange pass)
+    band: array<u32>,
+}
+
 struct Deletion {
     x0: f32,
     x1: f32,
@@ -228,6 +272,7 @@ const S_ZONE0: u32 = 32u;
 // per particle (D_11, D_22, a, b) of the salinity transport
 @group(0) @binding(19) var<storage, read_write> disp: array<vec4<f32>>;
 @group(0) @binding(20) var<storage, read_write> sinks: array<Sink>;
+@group(0) @binding(21) var<storage, read_write> sea: SeaBuf;
 
 const NB: u32 = 64u;
 
@@ -286,6 +331,15 @@ fn gather(p: vec2<f32>) {
             }
         }
     }
+}
+
+// hi + lo sums (the budgets of sinks.wgsl and sea.wgsl) of two f32 (Knuth's two-sum; Vulkan rounds add and subtract correctly)
+fn ds_add(a: vec2<f32>, b: f32) -> vec2<f32> {
+    let s = a.x + b;
+    let bb = s - a.x;
+    let e = (a.x - (s - bb)) + (b - bb) + a.y;
+    let hi = s + e;
+    return vec2<f32>(hi, e - (hi - s));
 }
 
 fn dt_now() -> f32 {

@@ -65,6 +65,28 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let g_full = wi.gfull_s / (wi.h_s * wi.h_s);
         a = a + 2.0 * sei / pi.rho * max(g_full - g, 0.0);
     }
+    // a sea band (src/cpu/sea.rs, coefficients): Gamma = alpha (p - p_sea)
+    var sea_alpha = 0.0;
+    var sea_p = 0.0;
+    if (P.sea_side != 0u) {
+        let band = P.sea_band_h * wi.h_s;
+        var wall = P.domain_max.x - wi.xs.x;
+        if (P.sea_side == 1u) {
+            wall = wi.xs.x - P.domain_min.x;
+        }
+        if (ksum >= P.sea_surface_ksum && wall < band && wi.invk_s > 0.0) {
+            let k = P.rho_f * P.g_abs / (P.mu_f * wi.invk_s);
+            let spacing = P.dx / sqrt(wi.eps_s);
+            sea_alpha = k / (P.sea_lc * spacing * band * P.sea_c * pi.rho * P.g_abs);
+            // the depth in the sweeps' falling frame; held water counts as standing in the band
+            let y = wi.xs.y - dt * dt * wi.s * P.gravity.y;
+            let held = sea.head.held.x + sea.head.held.y;
+            let lift = max(held, 0.0) / (wi.eps_s * band);
+            sea_p = P.sea_c * P.g_abs * (P.sea_rho * (P.sea_level - y) - pi.rho * lift);
+        }
+    }
+    work[i].sea_alpha = sea_alpha;
+    work[i].sea_p = sea_p;
     // field stores only: the neighbours read this particle's predicted fields meanwhile
     work[i].div = div;
     work[i].a_diag = a;

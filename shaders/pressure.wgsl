@@ -26,10 +26,18 @@ fn sweep(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
         let j = nbr[base + sl] & NB_J_MASK;
         sum = sum + coef[base + sl] * p_cur[j];
     }
-    let a = work[i].a_diag;
+    // a sea band's Gamma, implicitly: its net part (src/cpu/pressure.rs)
+    var al = 0.0;
+    var ps = 0.0;
+    if (P.sea_side != 0u) {
+        ps = work[i].sea_p;
+        let part = select(sea.head.ppe.y, sea.head.ppe.x, p_cur[i] < ps);
+        al = part * work[i].sea_alpha / dt_now();
+    }
+    let a = work[i].a_diag + al;
     var p = 0.0;
     if (a > 0.0) {
-        p = sum / a;
+        p = (sum + al * ps) / a;
     }
     p_next[i] = p;
 }

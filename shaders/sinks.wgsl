@@ -8,15 +8,6 @@ const CMR_OVERSHOOT: f32 = 0.05;
 const SALINITY_WINDOW: f32 = 5.0;
 const TIE: f32 = 1e-3;
 
-// hi + lo sums of two f32 (Knuth's two-sum; Vulkan rounds add and subtract correctly)
-fn ds_add(a: vec2<f32>, b: f32) -> vec2<f32> {
-    let s = a.x + b;
-    let bb = s - a.x;
-    let e = (a.x - (s - bb)) + (b - bb) + a.y;
-    let hi = s + e;
-    return vec2<f32>(hi, e - (hi - s));
-}
-
 @compute @workgroup_size(1)
 fn source() {
     if (done()) {

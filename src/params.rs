@@ -55,6 +55,20 @@ pub struct Params {
     pub repulsion_cap: f32,
     pub cap_porous_only: u32,
     pub n_sinks: u32,
+    /// Sea boundary (shaders/sea.wgsl): 0 none, 1 on the left wall, 2 on the right.
+    pub sea_side: u32,
+    pub sea_level: f32,
+    pub sea_salinity: f32,
+    pub sea_rho: f32,
+    pub sea_c: f32,
+    pub sea_lc: f32,
+    pub sea_band_h: f32,
+    pub sea_surface_ksum: f32,
+    /// The lattice held water enters on (src/cpu/sea.rs, insertion_lattice).
+    pub sea_sx: f32,
+    pub sea_sy: f32,
+    pub sea_vp: f32,
+    pub sea_columns: u32,
 }
 
 #[repr(C)]
@@ -74,6 +88,9 @@ pub struct Particle {
     pub zone: u32,
     pub id: u32,
     pub vp0: f32,
+    /// Volume exchanged with a sea boundary since the particle entered its band.
+    pub sea_acc: f32,
+    pub pad: f32,
 }
 
 #[repr(C)]
@@ -91,6 +108,29 @@ pub struct Work {
     pub ksum: f32,
     pub rhs: f32,
     pub gamma: f32,
+    /// A sea band's Gamma = sea_alpha (p - sea_p), and its volume rate V Gamma.
+    pub sea_alpha: f32,
+    pub sea_p: f32,
+    pub sea_q: f32,
+    pub pad: f32,
+}
+
+/// The sea boundary's state (shaders/sea.wgsl, SeaHead), followed in its buffer by the
+/// band's particle indices: budgets as sums hi + lo of two f32.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, Default)]
+pub struct SeaHead {
+    pub int_out: [f32; 2],
+    pub int_in: [f32; 2],
+    pub deleted: [f32; 2],
+    pub inserted: [f32; 2],
+    pub held: [f32; 2],
+    pub held_salt: [f32; 2],
+    pub salt_in: [f32; 2],
+    pub salt_out: [f32; 2],
+    pub ppe: [f32; 2],
+    pub deleted_count: u32,
+    pub inserted_count: u32,
 }
 
 #[repr(C)]

@@ -115,20 +115,35 @@ fn wgsl_structs_match_their_rust_twins() {
             grad_capped,
             repulsion_cap,
             cap_porous_only,
-            n_sinks
+            n_sinks,
+            sea_side,
+            sea_level,
+            sea_salinity,
+            sea_rho,
+            sea_c,
+            sea_lc,
+            sea_band_h,
+            sea_surface_ksum,
+            sea_sx,
+            sea_sy,
+            sea_vp,
+            sea_columns
         ]
     );
     check_twin!(
         &m,
         "Particle",
         params::Particle,
-        [pos, vel, p, c, rho, m, vp, eps, invk, h, kind, zone, id, vp0]
+        [pos, vel, p, c, rho, m, vp, eps, invk, h, kind, zone, id, vp0, sea_acc, pad]
     );
     check_twin!(
         &m,
         "Work",
         params::Work,
-        [xs, us, eps_s, invk_s, h_s, gfull_s, s, div, a_diag, ksum, rhs, gamma]
+        [
+            xs, us, eps_s, invk_s, h_s, gfull_s, s, div, a_diag, ksum, rhs, gamma, sea_alpha,
+            sea_p, sea_q, pad
+        ]
     );
     check_twin!(
         &m,
@@ -167,6 +182,24 @@ fn wgsl_structs_match_their_rust_twins() {
         "Sink",
         params::Sink,
         [pos, rate, method, zeta, cycle, salinity, deleted, int_q, extracted, salt, pad]
+    );
+    check_twin!(
+        &m,
+        "SeaHead",
+        params::SeaHead,
+        [
+            int_out,
+            int_in,
+            deleted,
+            inserted,
+            held,
+            held_salt,
+            salt_in,
+            salt_out,
+            ppe,
+            deleted_count,
+            inserted_count
+        ]
     );
     let s = naga_module(eisph::gpu::PREFIX_SUM, "prefix_sum");
     check_twin!(
@@ -741,6 +774,22 @@ fn upconing_scene_200_steps_agree() {
         1e-3,
         2e-3,
     );
+}
+
+#[test]
+fn sea_boundary_200_steps_agree() {
+    // the sea boundary's exchange, compared after every step: a draining box (deletions
+    // among the band's top rows) and a fresh box beside a salt sea (the swap and the
+    // column shift change the band's salinity)
+    for name in ["sea_drainage.json", "sea_intrusion.json"] {
+        two_hundred_steps(
+            name,
+            &[("/numerics/dt", json!({ "fixed_s": 0.02 }))],
+            1,
+            1e-3,
+            2e-3,
+        );
+    }
 }
 
 /// The GPU backend through the run loop: outputs at the same times as the CPU.

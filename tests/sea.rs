@@ -1,37 +1,64 @@
-//! The sea boundary (CPU path) at dt = 2e-2 s: a porous box at sea level stays at rest, and
-//! a box whose water table starts above sea level drains towards it as the linearised 2D
-//! Darcy solution says. Run with `cargo test --release`.
+//! The sea boundary at dt = 2e-2 s, on the CPU path and on the GPU path (on whatever
+//! adapter wgpu finds; skipped without one, unless EISPH_REQUIRE_GPU=1): a porous box at
+//! sea level stays at rest, a box whose water table starts above sea level drains towards
+//! it as the linearised 2D Darcy solution says, and salt water enters a fresh box as a
+//! wedge. Run with `cargo test --release`.
 
 mod common;
 
 use common::{case_with, hydrostatic_error};
+use eisph::case::Case;
 use eisph::cpu::CpuSim;
 use eisph::diagnostics::{particles_outside, water_table};
+use eisph::gpu::{context::for_test, GpuSim};
 use eisph::run::Backend;
 use eisph::Scene;
+
+/// The exchange's balances close to f64 round-off on the CPU. On the GPU each step's
+/// fluxes are f32 (only the budgets are two-f32 sums): measured 1.3e-6 of the volume
+/// exchanged in the 2 000-step drainage and 3e-5 in the 12 000-step intrusion, more than
+/// the f32 round-off of the step's sums accounts for (a drift to find); the bound is 1e-4.
+fn balance_tolerance(name: &str, b: &eisph::scene::SeaBudget) -> f64 {
+    if name == "cpu" {
+        1e-12
+    } else {
+        1e-4 * (b.int_in + b.int_out)
+    }
+}
+
+/// The scene on the CPU path, and on the GPU path when there is an adapter.
+fn backends(test: &str, case: &Case, end: f64) -> Vec<Box<dyn Backend>> {
+    let scene = Scene::from_case(case).unwrap();
+    let mut out: Vec<Box<dyn Backend>> = vec![Box::new(CpuSim::new(scene.clone()))];
+    if let Some(ctx) = for_test(test) {
+        out.push(Box::new(GpuSim::new(ctx, scene, end).unwrap()));
+    }
+    out
+}
 
 #[test]
 fn porous_box_at_sea_level_stays_at_rest() {
     let case = case_with("sea_rest.json", &[]);
-    let scene = Scene::from_case(&case).unwrap();
-    let n0 = scene.fluid_count() as f64;
-    let mut sim = CpuSim::new(scene);
-    sim.advance(20.0, u64::MAX).unwrap();
-    let s = &sim.scene;
-    let speed = eisph::cpu::timestep::max_speed(s);
-    let err = hydrostatic_error(s);
-    let n = s.fluid_count() as f64;
-    eprintln!(
-        "sea boundary at rest, 20 s: max speed {speed:.2e} m/s, pressure L2 error {:.3} %, particles {n0} -> {n}, exchanged out {:.2e} in {:.2e} m^2",
-        100.0 * err,
-        s.sea.int_out,
-        s.sea.int_in
-    );
-    // the bounds: speeds about 1e-5 m/s, pressure within 1 %, count within 1 %
-    assert!(speed < 2e-5, "max speed {speed}");
-    assert!(err < 0.01, "pressure L2 error {err}");
-    assert!((n - n0).abs() <= 0.01 * n0, "particles {n0} -> {n}");
-    assert_eq!(particles_outside(s), 0);
+    for mut sim in backends("porous_box_at_sea_level_stays_at_rest", &case, 20.0) {
+        let n0 = sim.scene().unwrap().fluid_count() as f64;
+        sim.advance(20.0, u64::MAX).unwrap();
+        let name = sim.name();
+        let s = sim.scene().unwrap();
+        let speed = eisph::cpu::timestep::max_speed(s);
+        let err = hydrostatic_error(s);
+        let n = s.fluid_count() as f64;
+        eprintln!(
+            "sea boundary at rest, 20 s, {name}: max speed {speed:.2e} m/s, pressure L2 error {:.3} %, particles {n0} -> {n}, exchanged out {:.2e} in {:.2e} m^2",
+            100.0 * err,
+            s.sea.int_out,
+            s.sea.int_in
+        );
+        // the bounds: speeds about 1e-5 m/s, pressure within 1 %, count within 1 %
+        assert!(speed < 2e-5, "{name}: max speed {speed}");
+        assert!(err < 0.01, "{name}: pressure L2 error {err}");
+        assert!((n - n0).abs() <= 0.01 * n0, "{name}: particles {n0} -> {n}");
+        assert_eq!(particles_outside(s), 0);
+    }
 }
 
 /// Water table at the far wall x = 0 of a box 0 < x < w, depth d, sea at x = w, starting
@@ -54,42 +81,48 @@ fn darcy_far_wall(eta0: f64, t: f64, w: f64, d: f64, k_cond: f64, eps: f64) -> f
 fn box_drains_to_sea_level_as_darcy_says() {
     let case = case_with("sea_drainage.json", &[]);
     let sea = case.sea.unwrap();
-    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
-    let x_far = 0.02;
-    // the lattice's own starting table (rows 8 mm apart: 0.144 m for the 0.1476 m asked)
-    let eta0 = water_table(&sim.scene, x_far) - sea.level_m;
-    let mut worst: f64 = 0.0;
-    for t in [10.0, 20.0, 40.0] {
-        sim.advance(t, u64::MAX).unwrap();
-        let got = water_table(&sim.scene, x_far);
-        let want = sea.level_m + darcy_far_wall(eta0, t, 0.2, sea.level_m, 4.5e-3, 0.39);
-        eprintln!("t = {t} s: table {got:.5} m, Darcy {want:.5} m");
-        worst = worst.max((got - want).abs());
+    for mut sim in backends("box_drains_to_sea_level_as_darcy_says", &case, 40.0) {
+        let name = sim.name();
+        let x_far = 0.02;
+        // the lattice's own starting table (rows 8 mm apart: 0.144 m for the 0.1476 m asked)
+        let eta0 = water_table(sim.scene().unwrap(), x_far) - sea.level_m;
+        let mut worst: f64 = 0.0;
+        for t in [10.0, 20.0, 40.0] {
+            sim.advance(t, u64::MAX).unwrap();
+            let got = water_table(sim.scene().unwrap(), x_far);
+            let want = sea.level_m + darcy_far_wall(eta0, t, 0.2, sea.level_m, 4.5e-3, 0.39);
+            eprintln!("{name}: t = {t} s: table {got:.5} m, Darcy {want:.5} m");
+            worst = worst.max((got - want).abs());
+        }
+        let s = sim.scene().unwrap();
+        let vp = s.particles.vp[0];
+        eprintln!(
+            "drainage, {name}: worst {:.2} mm; outflow integral {:.3e}, deleted {:.3e} ({} particles); inflow integral {:.3e}, inserted {:.3e}",
+            worst * 1e3,
+            s.sea.int_out,
+            s.sea.deleted,
+            s.sea.deleted_count,
+            s.sea.int_in,
+            s.sea.inserted
+        );
+        // the bound: 3 mm (the base scheme keeps a draining surface 2-3 mm high)
+        assert!(
+            worst < 3e-3,
+            "{name}: table off the Darcy solution by {worst} m"
+        );
+        // the particles deleted and inserted follow the exchange's integral: what is held
+        // back is under one particle's volume, and the balance closes to round-off
+        let b = &s.sea;
+        let gap = (b.int_in - b.int_out) - (b.inserted - b.deleted + b.held);
+        let tol = balance_tolerance(&name, b);
+        assert!(gap.abs() < tol, "{name}: exchange balance off by {gap}");
+        assert!(
+            b.held.abs() <= vp,
+            "{name}: held {} of a particle volume {vp}",
+            b.held
+        );
+        assert_eq!(particles_outside(s), 0);
     }
-    let s = &sim.scene;
-    let vp = s.particles.vp[0];
-    eprintln!(
-        "drainage: worst {:.2} mm; outflow integral {:.3e}, deleted {:.3e} ({} particles); inflow integral {:.3e}, inserted {:.3e}",
-        worst * 1e3,
-        s.sea.int_out,
-        s.sea.deleted,
-        s.sea.deleted_count,
-        s.sea.int_in,
-        s.sea.inserted
-    );
-    // the bound: 3 mm (the base scheme keeps a draining surface 2-3 mm high)
-    assert!(worst < 3e-3, "table off the Darcy solution by {worst} m");
-    // the particles deleted and inserted follow the exchange's integral: what is held
-    // back is under one particle's volume, and the balance closes to round-off
-    let sea_b = &s.sea;
-    let gap = (sea_b.int_in - sea_b.int_out) - (sea_b.inserted - sea_b.deleted + sea_b.held);
-    assert!(gap.abs() < 1e-12, "exchange balance off by {gap}");
-    assert!(
-        sea_b.held.abs() <= vp,
-        "held {} of a particle volume {vp}",
-        sea_b.held
-    );
-    assert_eq!(particles_outside(s), 0);
 }
 
 /// A fresh box at sea level beside a salt sea: salt enters at the bottom by the sea and a
@@ -97,50 +130,61 @@ fn box_drains_to_sea_level_as_darcy_says() {
 #[test]
 fn salt_wedge_enters_a_fresh_box() {
     let case = case_with("sea_intrusion.json", &[]);
-    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
-    let col = |s: &Scene, name: &str| {
-        let h = eisph::diagnostics::header(s);
-        eisph::diagnostics::row(s)[h.iter().position(|c| c == name).unwrap()]
-    };
-    sim.advance(60.0, u64::MAX).unwrap();
-    let (floor60, mid60) = (
-        col(&sim.scene, "salt_min_x_m_y0.005"),
-        col(&sim.scene, "salt_min_x_m_y0.06"),
-    );
-    sim.advance(240.0, u64::MAX).unwrap();
-    let s = &sim.scene;
-    let (floor240, mid240) = (col(s, "salt_min_x_m_y0.005"), col(s, "salt_min_x_m_y0.06"));
-    // the porous gravity current's toe speed K (drho/rho) / (2 eps), as the lock exchange
-    let estimate = 4.5e-3 * (25.0 / 1012.5) / (2.0 * 0.39);
-    let speed = (floor60 - floor240) / 180.0;
-    eprintln!(
-        "intrusion: toe on the floor {floor60:.4} m at 60 s, {floor240:.4} m at 240 s ({:.2} of the Darcy estimate); at mid-depth {mid60:.4} m, {mid240:.4} m",
-        speed / estimate
-    );
-    // within a minute salt stands on the floor by the sea, farther out than at mid-depth
-    // (NaN there: no salt yet)
-    assert!(
-        floor60 < 0.2 - 0.01,
-        "no salt on the floor at 60 s: {floor60}"
-    );
-    assert!(mid60.is_nan() || mid60 > floor60, "no wedge at 60 s");
-    assert!(
-        mid240.is_nan() || mid240 > floor240 + 0.01,
-        "no wedge at 240 s"
-    );
-    // the toe runs at the estimate's order: the lock exchange's toes ran at 0.6 to 1.0 of
-    // it, slowing as the interface tilts; the bounds allow for the band, which the sea
-    // water enters as a whole
-    assert!(
-        speed > 0.4 * estimate && speed < 1.3 * estimate,
-        "toe speed {speed} m/s against {estimate} m/s"
-    );
-    // salt: what the aquifer holds plus what is held in transit is what came in less what
-    // went out (round-off: f64 sums of a few thousand steps' exchanges)
-    let b = &s.sea;
-    let salt_gap = s.salt_volume() + b.held_salt - (b.salt_in - b.salt_out);
-    assert!(salt_gap.abs() < 1e-12, "salt balance off by {salt_gap}");
-    let gap = (b.int_in - b.int_out) - (b.inserted - b.deleted + b.held);
-    assert!(gap.abs() < 1e-12, "exchange balance off by {gap}");
-    assert_eq!(particles_outside(s), 0);
+    for mut sim in backends("salt_wedge_enters_a_fresh_box", &case, 240.0) {
+        let name = sim.name();
+        let col = |s: &Scene, c: &str| {
+            let h = eisph::diagnostics::header(s);
+            eisph::diagnostics::row(s)[h.iter().position(|x| x == c).unwrap()]
+        };
+        sim.advance(60.0, u64::MAX).unwrap();
+        let s = sim.scene().unwrap();
+        let (floor60, mid60) = (col(s, "salt_min_x_m_y0.005"), col(s, "salt_min_x_m_y0.06"));
+        sim.advance(240.0, u64::MAX).unwrap();
+        let s = sim.scene().unwrap();
+        let (floor240, mid240) = (col(s, "salt_min_x_m_y0.005"), col(s, "salt_min_x_m_y0.06"));
+        // the porous gravity current's toe speed K (drho/rho) / (2 eps), as the lock exchange
+        let estimate = 4.5e-3 * (25.0 / 1012.5) / (2.0 * 0.39);
+        let speed = (floor60 - floor240) / 180.0;
+        eprintln!(
+            "intrusion, {name}: toe on the floor {floor60:.4} m at 60 s, {floor240:.4} m at 240 s ({:.2} of the Darcy estimate); at mid-depth {mid60:.4} m, {mid240:.4} m",
+            speed / estimate
+        );
+        // within a minute salt stands on the floor by the sea, farther out than at
+        // mid-depth (NaN there: no salt yet)
+        assert!(
+            floor60 < 0.2 - 0.01,
+            "{name}: no salt on the floor at 60 s: {floor60}"
+        );
+        assert!(
+            mid60.is_nan() || mid60 > floor60,
+            "{name}: no wedge at 60 s"
+        );
+        assert!(
+            mid240.is_nan() || mid240 > floor240 + 0.01,
+            "{name}: no wedge at 240 s"
+        );
+        // the toe runs at the estimate's order: the lock exchange's toes ran at 0.6 to 1.0
+        // of it, slowing as the interface tilts; the bounds allow for the band, which the
+        // sea water enters as a whole
+        assert!(
+            speed > 0.4 * estimate && speed < 1.3 * estimate,
+            "{name}: toe speed {speed} m/s against {estimate} m/s"
+        );
+        // salt: what the aquifer holds plus what is held in transit is what came in less
+        // what went out
+        let b = &s.sea;
+        let tol = balance_tolerance(&name, b);
+        // on the GPU each particle's salinity is an f32 that dispersion and the exchange
+        // update every step: 1e-4 of the salt that came in (measured 2.5e-5)
+        let salt_tol = if name == "cpu" { tol } else { 1e-4 * b.salt_in };
+        let salt_gap = s.salt_volume() + b.held_salt - (b.salt_in - b.salt_out);
+        assert!(
+            salt_gap.abs() < salt_tol,
+            "{name}: salt balance off by {salt_gap}"
+        );
+        let gap = (b.int_in - b.int_out) - (b.inserted - b.deleted + b.held);
+        eprintln!("{name}: salt balance {salt_gap:.2e}, exchange balance {gap:.2e} m^2");
+        assert!(gap.abs() < tol, "{name}: exchange balance off by {gap}");
+        assert_eq!(particles_outside(s), 0);
+    }
 }

@@ -37,6 +37,23 @@ use super::Work;
 use crate::case::{Sea, Side};
 use crate::scene::{Scene, DEAD, FLUID};
 
+/// The lattice that held water enters on: the seeding lattice (sx, sy) of the medium at the
+/// foot of the sea's wall, a particle's fluid volume there, and the band's columns.
+pub fn insertion_lattice(scene: &Scene, sea: &Sea) -> (f64, f64, f64, usize) {
+    let p = &scene.params;
+    let x = match sea.side {
+        Side::Left => p.domain_min[0] + 0.5 * p.dx,
+        Side::Right => p.domain_max[0] - 0.5 * p.dx,
+    };
+    let at = [x, p.domain_min[1] + 0.5 * p.dx];
+    let eps = scene.materials.at(at).eps;
+    let [sx, sy] = scene.materials.lattice_at(at);
+    let columns = (sea.band_width_h * scene.materials.h(eps) / sx)
+        .ceil()
+        .max(1.0);
+    (sx, sy, sx * sy * eps, columns as usize)
+}
+
 /// Band particles with a kernel sum below this are surface particles, left out.
 pub const SURFACE_KSUM: f64 = 0.98;
 /// At most this many deletions and insertions per step.
@@ -239,16 +256,10 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
     for _ in 0..MAX_PER_STEP {
         let p = &scene.params;
         let pt = &scene.particles;
-        let at = [pt.x[band[0]], pt.y[band[0]]];
-        let loc = scene.materials.at(at);
-        let [sx, sy] = scene.materials.lattice_at(at);
-        let vp = sx * sy * loc.eps;
+        let (sx, sy, vp, columns) = insertion_lattice(scene, &sea);
         if scene.sea.held < vp {
             break;
         }
-        let columns = (sea.band_width_h * scene.materials.h(loc.eps) / sx)
-            .ceil()
-            .max(1.0) as usize;
         let mut site: Option<(f64, f64)> = None;
         for k in 0..columns {
             let d = (k as f64 + 0.5) * sx;

@@ -20,18 +20,18 @@ impl GpuContext {
         .map_err(|e| Error::Gpu(format!("no GPU adapter found ({e})")))?;
         let info = adapter.get_info();
         let have = adapter.limits();
-        // 20 storage buffers per stage (the default request is 8), and the adapter's
+        // 21 storage buffers per stage (the default request is 8), and the adapter's
         // largest buffers
         let need = wgpu::Limits {
-            max_storage_buffers_per_shader_stage: 20,
+            max_storage_buffers_per_shader_stage: 21,
             max_storage_buffer_binding_size: have.max_storage_buffer_binding_size,
             max_buffer_size: have.max_buffer_size,
             max_compute_workgroups_per_dimension: have.max_compute_workgroups_per_dimension,
             ..wgpu::Limits::downlevel_defaults()
         };
-        if have.max_storage_buffers_per_shader_stage < 20 {
+        if have.max_storage_buffers_per_shader_stage < 21 {
             return Err(Error::Gpu(format!(
-                "adapter {} offers {} storage buffers per stage; the step needs 20",
+                "adapter {} offers {} storage buffers per stage; the step needs 21",
                 info.name, have.max_storage_buffers_per_shader_stage
             )));
         }

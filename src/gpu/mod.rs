@@ -40,6 +40,7 @@ pub const STAGES: &[(&str, &str)] = &[
     ("dispersion", include_str!("../../shaders/dispersion.wgsl")),
     ("boundary", include_str!("../../shaders/boundary.wgsl")),
     ("sinks", include_str!("../../shaders/sinks.wgsl")),
+    ("sea", include_str!("../../shaders/sea.wgsl")),
 ];
 pub const PREFIX_SUM: &str = include_str!("../../shaders/prefix_sum.wgsl");
 
@@ -85,10 +86,12 @@ struct Pipelines {
     boundary: wgpu::ComputePipeline,
     sink_source: wgpu::ComputePipeline,
     sink_remove: wgpu::ComputePipeline,
+    sea_flux: wgpu::ComputePipeline,
+    sea_exchange: wgpu::ComputePipeline,
     heads: wgpu::ComputePipeline,
 }
 
-const BINDINGS: u32 = 21;
+const BINDINGS: u32 = 22;
 
 /// Neighbour-list slots per particle (shaders/common.wgsl, NB).
 pub const NB: usize = 64;
@@ -145,6 +148,7 @@ impl Pipelines {
         let dispersion = module("dispersion");
         let sinks = module("sinks");
         let boundary = module("boundary");
+        let sea = module("sea");
         Pipelines {
             args_total: mk(&step, "args_total"),
             args_live: mk(&step, "args_live"),
@@ -169,6 +173,8 @@ impl Pipelines {
             heads: mk(&boundary, "heads"),
             sink_source: mk(&sinks, "source"),
             sink_remove: mk(&sinks, "remove"),
+            sea_flux: mk(&sea, "flux"),
+            sea_exchange: mk(&sea, "exchange"),
         }
     }
 }
@@ -190,6 +196,7 @@ pub struct GpuSim {
     work: wgpu::Buffer,
     state: wgpu::Buffer,
     sinks: wgpu::Buffer,
+    sea: wgpu::Buffer,
     cell_count: wgpu::Buffer,
     cell_start: wgpu::Buffer,
     args: wgpu::Buffer,
@@ -258,6 +265,8 @@ fn to_gpu(scene: &Scene, i: usize) -> Particle {
         zone: pt.zone[i],
         id: pt.id[i],
         vp0: pt.vp0[i] as f32,
+        sea_acc: pt.sea_acc[i] as f32,
+        pad: 0.0,
     }
 }
 
@@ -353,6 +362,55 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
         },
         cap_porous_only: p.cap_porous_only as u32,
         n_sinks: scene.sinks.len() as u32,
+        ..sea_params(scene)
+    }
+}
+
+/// The sea boundary's part of the parameters (zero without one).
+fn sea_params(scene: &Scene) -> params::Params {
+    let Some(sea) = scene.case.sea else {
+        return params::Params::default();
+    };
+    let (sx, sy, vp, columns) = crate::cpu::sea::insertion_lattice(scene, &sea);
+    params::Params {
+        sea_side: match sea.side {
+            crate::case::Side::Left => 1,
+            crate::case::Side::Right => 2,
+        },
+        sea_level: sea.level_m as f32,
+        sea_salinity: sea.salinity as f32,
+        sea_rho: scene.params.density(sea.salinity) as f32,
+        sea_c: sea.lattice_factor as f32,
+        sea_lc: sea.exchange_length_spacings as f32,
+        sea_band_h: sea.band_width_h as f32,
+        sea_surface_ksum: crate::cpu::sea::SURFACE_KSUM as f32,
+        sea_sx: sx as f32,
+        sea_sy: sy as f32,
+        sea_vp: vp as f32,
+        sea_columns: columns as u32,
+        ..Default::default()
+    }
+}
+
+/// A sum hi + lo of two f32 for an f64.
+fn split(v: f64) -> [f32; 2] {
+    let hi = v as f32;
+    [hi, (v - hi as f64) as f32]
+}
+
+fn to_gpu_sea(s: &crate::scene::SeaBudget) -> params::SeaHead {
+    params::SeaHead {
+        int_out: split(s.int_out),
+        int_in: split(s.int_in),
+        deleted: split(s.deleted),
+        inserted: split(s.inserted),
+        held: split(s.held),
+        held_salt: split(s.held_salt),
+        salt_in: split(s.salt_in),
+        salt_out: split(s.salt_out),
+        ppe: [s.ppe_in as f32, s.ppe_out as f32],
+        deleted_count: s.deleted_count as u32,
+        inserted_count: s.inserted_count as u32,
     }
 }
 
@@ -361,14 +419,7 @@ impl GpuSim {
     /// add by then).
     /// Whether the GPU path has every stage a scene needs: the error names the one it
     /// lacks (`eisph run` then takes the CPU path).
-    pub fn supports(scene: &Scene) -> Result<()> {
-        if scene.case.sea.is_some() {
-            return Err(Error::Invalid {
-                field: "sea".into(),
-                reason: "the sea boundary runs on the CPU path only for now (pass --backend cpu)"
-                    .into(),
-            });
-        }
+    pub fn supports(_scene: &Scene) -> Result<()> {
         Ok(())
     }
 
@@ -403,7 +454,13 @@ impl GpuSim {
                 rate * span / z.vp * 1.05 + (z.cols * z.rows) as f64 + 16.0
             })
             .sum();
-        let capacity = n + extra.ceil() as usize + 64;
+        // room for what a sea boundary's held water adds
+        let sea_room = if scene.case.sea.is_some() {
+            n / 8 + 64
+        } else {
+            0
+        };
+        let capacity = n + extra.ceil() as usize + 64 + sea_room;
         let limits = device.limits();
         let bytes = (capacity * std::mem::size_of::<Particle>()).max(capacity * NB * 4) as u64;
         if bytes > limits.max_storage_buffer_binding_size || bytes > limits.max_buffer_size {
@@ -567,6 +624,14 @@ impl GpuSim {
         let dels_buf = init("deletions", bytemuck::cast_slice(&dels));
         let sinks: Vec<params::Sink> = scene.sinks.iter().map(to_gpu_sink).collect();
         let sinks_buf = init("sinks", bytemuck::cast_slice(&sinks));
+        let mut sea_words: Vec<u8> = bytemuck::bytes_of(&to_gpu_sea(&scene.sea)).to_vec();
+        let sea_len = if scene.case.sea.is_some() {
+            capacity
+        } else {
+            1
+        };
+        sea_words.resize(sea_words.len() + 4 * sea_len, 0);
+        let sea_buf = init("sea", &sea_words);
         let args = mk("args", 16);
         let indirect = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("indirect"),
@@ -604,6 +669,7 @@ impl GpuSim {
                 &p_cur,
                 &disp,
                 &sinks_buf,
+                &sea_buf,
             ];
             let entries: Vec<wgpu::BindGroupEntry> = bufs
                 .iter()
@@ -637,6 +703,7 @@ impl GpuSim {
             work,
             state: state_buf,
             sinks: sinks_buf,
+            sea: sea_buf,
             cell_count,
             cell_start,
             args,
@@ -694,6 +761,7 @@ impl GpuSim {
         let p = &self.pipes;
         let n_sinks = self.scene.sinks.len();
         let has_heads = self.scene.zones.iter().any(|z| z.head.is_some());
+        let has_sea = self.scene.case.sea.is_some();
         fn begin<'e>(
             enc: &'e mut wgpu::CommandEncoder,
             bg: &wgpu::BindGroup,
@@ -749,6 +817,9 @@ impl GpuSim {
                     self.indirect(&mut pass, &p.sweep);
                     self.indirect(&mut pass, &p.commit);
                 }
+                if has_sea {
+                    self.indirect(&mut pass, &p.sea_flux);
+                }
             }
             if upto >= Stage::Correct {
                 self.indirect(&mut pass, &p.gradient);
@@ -762,6 +833,9 @@ impl GpuSim {
                 }
                 if n_sinks > 0 {
                     Self::single(&mut pass, &p.sink_remove);
+                }
+                if has_sea {
+                    Self::single(&mut pass, &p.sea_exchange);
                 }
                 self.indirect(&mut pass, &p.boundary);
                 Self::single(&mut pass, &p.step_end);
@@ -929,6 +1003,12 @@ impl GpuSim {
             )
             .to_vec(),
         };
+        let sea: Option<params::SeaHead> = match self.scene.case.sea {
+            Some(_) => Some(*bytemuck::from_bytes(
+                &self.read(&self.sea, std::mem::size_of::<params::SeaHead>())?,
+            )),
+            None => None,
+        };
         let s = &mut self.scene;
         let mut np = crate::scene::Particles::default();
         for q in parts.iter().filter(|q| q.kind != DEAD) {
@@ -947,6 +1027,7 @@ impl GpuSim {
             let k = np.len() - 1;
             np.m[k] = q.m as f64;
             np.vp0[k] = q.vp0 as f64;
+            np.sea_acc[k] = q.sea_acc as f64;
             np.eps[k] = q.eps as f64;
             np.inv_kappa[k] = q.invk as f64;
             np.h[k] = q.h as f64;
@@ -974,6 +1055,22 @@ impl GpuSim {
             st_k.cycle = g.cycle as f64;
             st_k.salinity = g.salinity as f64;
             st_k.deleted = g.deleted as u64;
+        }
+        if let Some(h) = sea {
+            let ds = |v: [f32; 2]| v[0] as f64 + v[1] as f64;
+            let b = &mut s.sea;
+            b.int_out = ds(h.int_out);
+            b.int_in = ds(h.int_in);
+            b.deleted = ds(h.deleted);
+            b.inserted = ds(h.inserted);
+            b.held = ds(h.held);
+            b.held_salt = ds(h.held_salt);
+            b.salt_in = ds(h.salt_in);
+            b.salt_out = ds(h.salt_out);
+            b.ppe_in = h.ppe[0] as f64;
+            b.ppe_out = h.ppe[1] as f64;
+            b.deleted_count = h.deleted_count as u64;
+            b.inserted_count = h.inserted_count as u64;
         }
         s.deleted_count = st[state::DEL_COUNT] as u64;
         s.deleted_volume =

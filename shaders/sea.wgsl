@@ -1,0 +1,264 @@
+// The sea boundary's exchange (src/cpu/sea.rs). `flux` (after the Jacobi sweeps) books
+// each band particle's volume rate V Gamma from the final pressure; `exchange` (after the
+// correction, dispersion and the sinks; one invocation, as the CPU does it) realises the
+// step's exchange: the swap, the band's column shift with upwind salinity, held water, and
+// the particles that leave and enter.
+
+@compute @workgroup_size(64)
+fn flux(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = index(wid, nwg, lid);
+    if (!stepping(i)) {
+        return;
+    }
+    let q = dst[i];
+    let w = work[i];
+    var rate = 0.0;
+    if (q.kind == FLUID && w.sea_alpha > 0.0) {
+        rate = w.sea_alpha * (q.p - w.sea_p) * q.m / (w.eps_s * q.rho);
+    }
+    work[i].sea_q = rate;
+}
+
+const SEA_MAX_PER_STEP: u32 = 4u;
+const NONE: u32 = 0xffffffffu;
+
+fn held_now() -> f32 {
+    return sea.head.held.x + sea.head.held.y;
+}
+
+fn spacing_of(j: u32) -> f32 {
+    return P.dx / sqrt(dst[j].eps);
+}
+
+@compute @workgroup_size(1)
+fn exchange() {
+    if (done()) {
+        return;
+    }
+    let n = atomicLoad(&state[S_N_LIVE]);
+    // the band: fluid particles with an exchange, sorted by height (then id)
+    var m = 0u;
+    for (var i = 0u; i < n; i = i + 1u) {
+        if (dst[i].kind == FLUID && work[i].sea_q != 0.0) {
+            sea.band[m] = i;
+            m = m + 1u;
+        } else {
+            dst[i].sea_acc = 0.0;
+        }
+    }
+    if (m == 0u) {
+        return;
+    }
+    for (var a = 1u; a < m; a = a + 1u) {
+        let key = sea.band[a];
+        let ky = dst[key].pos.y;
+        let kid = dst[key].id;
+        var b = a;
+        loop {
+            if (b == 0u) {
+                break;
+            }
+            let o = sea.band[b - 1u];
+            let oy = dst[o].pos.y;
+            if (oy < ky || (oy == ky && dst[o].id < kid)) {
+                break;
+            }
+            sea.band[b] = o;
+            b = b - 1u;
+        }
+        sea.band[b] = key;
+    }
+    let top = dst[sea.band[m - 1u]].pos.y;
+    var q_in = 0.0;
+    var q_out = 0.0;
+    for (var k = 0u; k < m; k = k + 1u) {
+        let q = work[sea.band[k]].sea_q;
+        if (q < 0.0) {
+            q_in = q_in - q;
+        } else {
+            q_out = q_out + q;
+        }
+    }
+    let swap = min(q_in, q_out);
+    var net_in = 0.0;
+    if (q_in > 0.0) {
+        net_in = 1.0 - swap / q_in;
+    }
+    var net_out = 0.0;
+    if (q_out > 0.0) {
+        net_out = 1.0 - swap / q_out;
+    }
+    sea.head.ppe = vec2<f32>(net_in, net_out);
+    // the water above the band's top face
+    var v_top = 0.0;
+    var c_top = 0.0;
+    for (var k = 0u; k < m; k = k + 1u) {
+        let j = sea.band[k];
+        if (dst[j].pos.y >= top - 2.5 * spacing_of(j)) {
+            v_top = v_top + dst[j].vp;
+            c_top = c_top + dst[j].vp * dst[j].c;
+        }
+    }
+    let held0 = held_now();
+    var c_above = 0.0;
+    if (held0 > 1e-3 * v_top) {
+        let hs = sea.head.held_salt.x + sea.head.held_salt.y;
+        c_above = clamp(hs / held0, 0.0, max(P.sea_salinity, 1.0));
+    } else if (v_top > 0.0) {
+        c_above = c_top / v_top;
+    }
+    // the swap and the column shift, in height order
+    let dt = dt_now();
+    let sal = P.sea_salinity;
+    var flux_below = 0.0;
+    var c_prev = 0.0;
+    var c_face_top = c_above;
+    for (var k = 0u; k < m; k = k + 1u) {
+        let j = sea.band[k];
+        let dv = -work[j].sea_q * dt;
+        var part = net_out;
+        if (dv > 0.0) {
+            part = net_in;
+        }
+        let net = dv * part;
+        let flux_above = flux_below + net;
+        let c_old = dst[j].c;
+        var cb = c_old;
+        if (flux_below > 0.0) {
+            cb = c_prev;
+        }
+        var ca = c_above;
+        if (flux_above > 0.0) {
+            ca = c_old;
+        } else if (k + 1u < m) {
+            ca = dst[sea.band[k + 1u]].c;
+        }
+        var salt = cb * flux_below - ca * flux_above;
+        if (dv > 0.0) {
+            let swapped = dv - net;
+            sea.head.int_in = ds_add(sea.head.int_in, dv);
+            sea.head.salt_in = ds_add(sea.head.salt_in, sal * dv);
+            sea.head.salt_out = ds_add(sea.head.salt_out, c_old * swapped);
+            salt = salt + (sal - c_old) * swapped + sal * net;
+        } else {
+            sea.head.int_out = ds_add(sea.head.int_out, -dv);
+            sea.head.salt_out = ds_add(sea.head.salt_out, -c_old * net);
+            salt = salt + c_old * net;
+        }
+        dst[j].sea_acc = dst[j].sea_acc - dv;
+        let c_new = max(c_old + salt / dst[j].vp, 0.0);
+        let rho = density(c_new);
+        dst[j].c = c_new;
+        dst[j].rho = rho;
+        dst[j].m = rho * dst[j].vp;
+        c_prev = c_old;
+        flux_below = flux_above;
+        if (k + 1u == m) {
+            c_face_top = ca;
+        }
+    }
+    sea.head.held = ds_add(sea.head.held, flux_below);
+    sea.head.held_salt = ds_add(sea.head.held_salt, c_face_top * flux_below);
+    // a particle owed to the sea: among the top three rows, the largest accumulated outflow
+    for (var t = 0u; t < SEA_MAX_PER_STEP; t = t + 1u) {
+        var pick = NONE;
+        var best = 0.0;
+        for (var k = 0u; k < m; k = k + 1u) {
+            let j = sea.band[k];
+            let q = dst[j];
+            if (q.kind != FLUID || q.pos.y < top - 2.5 * spacing_of(j) || q.sea_acc <= 0.0) {
+                continue;
+            }
+            if (pick == NONE || q.sea_acc > best || (q.sea_acc == best && q.id < dst[pick].id)) {
+                pick = j;
+                best = q.sea_acc;
+            }
+        }
+        if (pick == NONE) {
+            break;
+        }
+        let vp = dst[pick].vp;
+        if (-held_now() < vp) {
+            break;
+        }
+        sea.head.held = ds_add(sea.head.held, vp);
+        sea.head.held_salt = ds_add(sea.head.held_salt, vp * dst[pick].c);
+        sea.head.deleted = ds_add(sea.head.deleted, vp);
+        sea.head.deleted_count = sea.head.deleted_count + 1u;
+        dst[pick].kind = DEAD;
+    }
+    // a particle's volume held: it enters at the lowest free lattice site on top of the
+    // band's columns
+    for (var t = 0u; t < SEA_MAX_PER_STEP; t = t + 1u) {
+        let held = held_now();
+        if (held < P.sea_vp) {
+            break;
+        }
+        let sx = P.sea_sx;
+        let sy = P.sea_sy;
+        let ntot = atomicLoad(&state[S_N_TOTAL]) + atomicLoad(&state[S_N_NEW]);
+        var found = false;
+        var site = vec2<f32>(0.0, 0.0);
+        for (var col = 0u; col < P.sea_columns; col = col + 1u) {
+            let d = (f32(col) + 0.5) * sx;
+            var x = P.domain_max.x - d;
+            if (P.sea_side == 1u) {
+                x = P.domain_min.x + d;
+            }
+            var ytop = P.domain_min.y - 0.5 * sy;
+            for (var i = 0u; i < ntot; i = i + 1u) {
+                if (dst[i].kind != DEAD && abs(dst[i].pos.x - x) < 0.5 * sx) {
+                    ytop = max(ytop, dst[i].pos.y);
+                }
+            }
+            let y = ytop + sy;
+            var free = true;
+            for (var i = 0u; i < ntot; i = i + 1u) {
+                if (dst[i].kind != DEAD && length(dst[i].pos - vec2<f32>(x, y)) < 0.75 * min(sx, sy)) {
+                    free = false;
+                    break;
+                }
+            }
+            if (free && y < P.domain_max.y - 0.5 * sy && (!found || y < site.y)) {
+                found = true;
+                site = vec2<f32>(x, y);
+            }
+        }
+        if (!found) {
+            break;
+        }
+        let slot = ntot;
+        if (slot >= P.capacity) {
+            atomicStore(&state[S_OVERFLOW], 1u);
+            break;
+        }
+        atomicAdd(&state[S_N_NEW], 1u);
+        let hs = sea.head.held_salt.x + sea.head.held_salt.y;
+        let c = hs / held;
+        let rho = density(c);
+        let vp = P.sea_vp;
+        let loc = material_at(site);
+        var nq: Particle;
+        nq.pos = site;
+        nq.vel = vec2<f32>(0.0, 0.0);
+        nq.p = 0.0;
+        nq.c = c;
+        nq.rho = rho;
+        nq.m = rho * vp;
+        nq.vp = vp;
+        nq.eps = loc.eps;
+        nq.invk = loc.invk;
+        nq.h = h_of(loc.eps);
+        nq.kind = FLUID;
+        nq.zone = 0u;
+        nq.id = atomicAdd(&state[S_NEXT_ID], 1u);
+        nq.vp0 = vp;
+        nq.sea_acc = 0.0;
+        nq.pad = 0.0;
+        dst[slot] = nq;
+        sea.head.held = ds_add(sea.head.held, -vp);
+        sea.head.held_salt = ds_add(sea.head.held_salt, -c * vp);
+        sea.head.inserted = ds_add(sea.head.inserted, vp);
+        sea.head.inserted_count = sea.head.inserted_count + 1u;
+    }
+}
