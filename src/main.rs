@@ -120,21 +120,15 @@ fn make_backend(
             let ctx = eisph::gpu::GpuContext::new()?;
             Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?)
         }
-        None => match eisph::gpu::GpuSim::supports(&scene) {
+        None => match eisph::gpu::GpuContext::new() {
+            Ok(ctx) => Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?),
             Err(e) => {
-                eprintln!("{e}: running on the CPU path");
+                eprintln!(
+                    "{e}; running on the CPU path instead (install mesa-vulkan-drivers \
+                     for lavapipe, or pass --backend cpu to skip the search)"
+                );
                 Box::new(eisph::cpu::CpuSim::new(scene))
             }
-            Ok(()) => match eisph::gpu::GpuContext::new() {
-                Ok(ctx) => Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?),
-                Err(e) => {
-                    eprintln!(
-                        "{e}; running on the CPU path instead (install mesa-vulkan-drivers \
-                     for lavapipe, or pass --backend cpu to skip the search)"
-                    );
-                    Box::new(eisph::cpu::CpuSim::new(scene))
-                }
-            },
         },
     })
 }

@@ -417,14 +417,7 @@ fn to_gpu_sea(s: &crate::scene::SeaBudget) -> params::SeaHead {
 impl GpuSim {
     /// Uploads a scene. `end_time` sizes the inflow pool (the particles inflow zones can
     /// add by then).
-    /// Whether the GPU path has every stage a scene needs: the error names the one it
-    /// lacks (`eisph run` then takes the CPU path).
-    pub fn supports(_scene: &Scene) -> Result<()> {
-        Ok(())
-    }
-
     pub fn new(ctx: GpuContext, scene: Scene, end_time: f64) -> Result<GpuSim> {
-        Self::supports(&scene)?;
         if scene.zones.len() > state::MAX_ZONES {
             return Err(Error::Invalid {
                 field: "inflows".into(),
