@@ -59,6 +59,13 @@ pub const SURFACE_KSUM: f64 = 0.98;
 /// At most this many deletions and insertions per step.
 const MAX_PER_STEP: usize = 4;
 
+/// Whether band particle i is in the band's top three rows (`top` the band's highest y),
+/// where deletions take particles and whose water the held water stands for.
+fn in_top_rows(scene: &Scene, i: usize, top: f64) -> bool {
+    let pt = &scene.particles;
+    pt.y[i] >= top - 2.5 * scene.params.dx / pt.eps[i].sqrt()
+}
+
 /// Distance of x from the sea's wall.
 fn from_wall(scene: &Scene, sea: &Sea, x: f64) -> f64 {
     match sea.side {
@@ -122,8 +129,8 @@ pub fn coefficients(
 /// into the inflow particles and the water it displaces leaves. The rest, the net
 /// exchange, moves the band's water up (net inflow) or down (net outflow) as a column,
 /// particle by particle in height order with upwind salinity, and what passes the band's
-/// top is held; held water becomes a particle at the top of the column next to the wall,
-/// and a particle of the top rows leaves when one is owed. Volume and salt are conserved:
+/// top is held; held water becomes a particle at the lowest free lattice site on top of the
+/// band's columns, and a particle of the top rows leaves when one is owed. Volume and salt are conserved:
 /// what the aquifer holds plus `held` equals what it started with plus the exchange.
 pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
     let Some(sea) = scene.case.sea else { return };
@@ -164,9 +171,7 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
     let c_above = {
         let s = &scene.sea;
         let pt = &scene.particles;
-        let top_rows = band
-            .iter()
-            .filter(|&&i| pt.y[i] >= top - 2.5 * scene.params.dx / pt.eps[i].sqrt());
+        let top_rows = band.iter().filter(|&&i| in_top_rows(scene, i, top));
         let (v, c) = top_rows.fold((0.0, 0.0), |(v, c), &i| {
             (v + pt.vp[i], c + pt.vp[i] * pt.c[i])
         });
@@ -231,10 +236,7 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
         let pick = band
             .iter()
             .copied()
-            .filter(|&i| {
-                let s = scene.params.dx / pt.eps[i].sqrt();
-                pt.kind[i] == FLUID && pt.y[i] >= top - 2.5 * s && pt.sea_acc[i] > 0.0
-            })
+            .filter(|&i| pt.kind[i] == FLUID && in_top_rows(scene, i, top) && pt.sea_acc[i] > 0.0)
             .max_by(|&a, &b| {
                 pt.sea_acc[a]
                     .total_cmp(&pt.sea_acc[b])
