@@ -80,6 +80,11 @@ struct Params {
     sea_sy: f32,
     sea_vp: f32,
     sea_columns: u32,
+    // salinity transport every this many steps, with their summed dt (S_DISP_*)
+    disp_every: u32,
+    pad1: u32,
+    pad2: u32,
+    pad3: u32,
 }
 
 struct Particle {
@@ -245,6 +250,9 @@ const S_TARGET: u32 = 16u;
 const S_DT_NATURAL: u32 = 17u;
 const S_NEXT_ID: u32 = 18u;
 const S_NB_OVERFLOW: u32 = 19u;
+// steps since the salinity transport last ran, and their summed dt (f32 bits)
+const S_DISP_STEPS: u32 = 20u;
+const S_DISP_DT: u32 = 21u;
 const S_ZONE0: u32 = 32u;
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -344,6 +352,11 @@ fn ds_add(a: vec2<f32>, b: f32) -> vec2<f32> {
 
 fn dt_now() -> f32 {
     return bitcast<f32>(atomicLoad(&state[S_DT]));
+}
+
+// this step runs the salinity transport (step_begin has counted it)
+fn disp_due() -> bool {
+    return atomicLoad(&state[S_DISP_STEPS]) >= P.disp_every;
 }
 
 // ---- kernel (eq 12), support 2h ----

@@ -1,12 +1,13 @@
 // Salinity transport (eq 31-36; src/cpu/dispersion.rs), at x^{n+1} with u^{n+1}:
 // `coefficients` gives each particle its diagonal dispersion (D_11, D_22) and the tensor
 // form's calibration, `rates` the pair sums into p_next (free after the pressure sweeps),
-// `apply` C, rho and m. Ghosts carry their particle's salinity; inflow particles are sources.
+// `apply` C, rho and m, with the dt summed since the last transport (every
+// P.disp_every steps). Ghosts carry their particle's salinity; inflow particles are sources.
 
 @compute @workgroup_size(64)
 fn coefficients(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
-    if (!stepping(i)) {
+    if (!stepping(i) || !disp_due()) {
         return;
     }
     let q = dst[i];
@@ -25,7 +26,7 @@ fn coefficients(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) 
 @compute @workgroup_size(64)
 fn rates(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
-    if (!stepping(i)) {
+    if (!stepping(i) || !disp_due()) {
         return;
     }
     let pi = dst[i];
@@ -82,13 +83,13 @@ fn rates(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
 @compute @workgroup_size(64)
 fn apply(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
-    if (!stepping(i)) {
+    if (!stepping(i) || !disp_due()) {
         return;
     }
     if (dst[i].kind != FLUID) {
         return;
     }
-    let c = dst[i].c + dt_now() * p_next[i];
+    let c = dst[i].c + bitcast<f32>(atomicLoad(&state[S_DISP_DT])) * p_next[i];
     let rho = density(c);
     dst[i].c = c;
     dst[i].rho = rho;

@@ -110,6 +110,11 @@ fn step_begin() {
         atomicStore(&state[S_DT_NATURAL], bitcast<u32>(dt));
     }
     atomicStore(&state[S_DT], bitcast<u32>(dt));
+    if (P.has_salt != 0u) {
+        atomicAdd(&state[S_DISP_STEPS], 1u);
+        let acc = bitcast<f32>(atomicLoad(&state[S_DISP_DT]));
+        atomicStore(&state[S_DISP_DT], bitcast<u32>(acc + dt));
+    }
 }
 
 @compute @workgroup_size(1)
@@ -120,6 +125,10 @@ fn step_end() {
     let time = bitcast<f32>(atomicLoad(&state[S_TIME]));
     atomicStore(&state[S_TIME], bitcast<u32>(time + dt_now()));
     atomicAdd(&state[S_STEPS], 1u);
+    if (disp_due()) {
+        atomicStore(&state[S_DISP_STEPS], 0u);
+        atomicStore(&state[S_DISP_DT], 0u);
+    }
     let added = atomicExchange(&state[S_N_NEW], 0u);
     atomicAdd(&state[S_N_TOTAL], added);
 }

@@ -509,12 +509,20 @@ pub struct Numerics {
     /// (NUMERICS.md: 0.01 to 0.1 keeps particles off the walls).
     #[serde(default = "d_lj")]
     pub wall_force_floor_gh: f64,
+    /// Salinity transport every k steps with the step k dt (default 1: every step). The
+    /// dispersion limit then applies to k dt; where it is far above the flow's step (a
+    /// porous lens: about 200 s against 1e-2 s) k = 10 costs a tenth of the transport.
+    #[serde(default = "d_every")]
+    pub dispersion_every_steps: u32,
 }
 
 fn d_hf() -> f64 {
     1.2
 }
 fn d_sweeps() -> u32 {
+    1
+}
+fn d_every() -> u32 {
     1
 }
 fn d_lj() -> f64 {
@@ -751,6 +759,12 @@ impl Case {
             return bad(
                 "numerics.pressure_sweeps",
                 format!("{} is outside 1..=1000", n.pressure_sweeps),
+            );
+        }
+        if n.dispersion_every_steps == 0 || n.dispersion_every_steps > 10000 {
+            return bad(
+                "numerics.dispersion_every_steps",
+                format!("{} is outside 1..=10000", n.dispersion_every_steps),
             );
         }
         if let PressureGradient::CappedRepulsion(k) = n.pressure_gradient {

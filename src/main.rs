@@ -228,6 +228,9 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                 s.backend,
                 s.dir.display()
             );
+            if let Some(p) = backend.profile() {
+                eprintln!("wall time per stage (EISPH_PROFILE):\n{p}");
+            }
             Ok(())
         }
         Cmd::Plot { inputs, x, y, out } => {

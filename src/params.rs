@@ -69,6 +69,11 @@ pub struct Params {
     pub sea_sy: f32,
     pub sea_vp: f32,
     pub sea_columns: u32,
+    /// Salinity transport every this many steps (numerics.dispersion_every_steps).
+    pub disp_every: u32,
+    pub pad1: u32,
+    pub pad2: u32,
+    pub pad3: u32,
 }
 
 #[repr(C)]
@@ -232,6 +237,8 @@ pub mod state {
     pub const DT_NATURAL: usize = 17;
     pub const NEXT_ID: usize = 18;
     pub const NB_OVERFLOW: usize = 19;
+    pub const DISP_STEPS: usize = 20;
+    pub const DISP_DT: usize = 21;
     pub const ZONE0: usize = 32;
     pub const WORDS: usize = 64;
     pub const MAX_ZONES: usize = WORDS - ZONE0;

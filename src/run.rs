@@ -34,6 +34,10 @@ pub trait Backend {
         Ok(n)
     }
     fn time(&self) -> f64;
+    /// Wall time per stage, when EISPH_PROFILE is set and the backend keeps one.
+    fn profile(&self) -> Option<String> {
+        None
+    }
     /// The scene's state, brought up to date (a GPU backend reads back here).
     fn scene(&mut self) -> Result<&Scene>;
 }
@@ -43,7 +47,11 @@ impl Backend for CpuSim {
         "cpu".into()
     }
     fn step(&mut self, max_dt: f64) -> Result<f64> {
+        let t0 = std::time::Instant::now();
         let natural = crate::cpu::timestep::dt(&self.scene);
+        if let Some(c) = self.clock.as_mut() {
+            c.add_since("time step", t0);
+        }
         let dt = if matches!(self.scene.params.dt, TimeStep::Adaptive(_)) {
             crate::cpu::timestep::landing(natural, max_dt.max(1e-12))
         } else {
@@ -52,11 +60,18 @@ impl Backend for CpuSim {
         self.step_with(dt);
         // report the step the limits allow, not one shortened to land on an output time
         self.scene.last_dt = natural;
+        let t0 = std::time::Instant::now();
         self.check()?;
+        if let Some(c) = self.clock.as_mut() {
+            c.add_since("check", t0);
+        }
         Ok(dt)
     }
     fn time(&self) -> f64 {
         self.scene.time
+    }
+    fn profile(&self) -> Option<String> {
+        self.clock.as_ref().map(|c| c.report())
     }
     fn scene(&mut self) -> Result<&Scene> {
         Ok(&self.scene)

@@ -173,6 +173,8 @@ pub struct Params {
     pub walls: [WallKind; 4],
     pub dt: TimeStep,
     pub sweeps: u32,
+    /// Salinity transport every this many steps (numerics.dispersion_every_steps).
+    pub disp_every: u32,
     pub drag: Drag,
     pub free_surface: FreeSurface,
     /// Largest smoothing length anywhere.
@@ -236,6 +238,9 @@ pub struct Scene {
     pub sinks: Vec<SinkState>,
     /// The sea boundary's budgets (all zero without one).
     pub sea: SeaBudget,
+    /// Steps, and their summed dt, since the salinity transport last ran.
+    pub disp_steps: u32,
+    pub disp_dt: f64,
 }
 
 /// Volumes per unit thickness (m^2) a sea boundary has exchanged, in f64.
@@ -627,6 +632,7 @@ impl Scene {
             ],
             dt: n.dt,
             sweeps: n.pressure_sweeps,
+            disp_every: n.dispersion_every_steps,
             drag: n.drag,
             free_surface: n.free_surface,
             h_max,
@@ -670,6 +676,8 @@ impl Scene {
                 .map(|s| SinkState::new(s, case.run.start_time_s))
                 .collect(),
             sea: SeaBudget::default(),
+            disp_steps: 0,
+            disp_dt: 0.0,
         };
         for k in 0..scene.zones.len() {
             if let Some(hd) = scene.zones[k].head.clone() {

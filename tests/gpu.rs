@@ -127,7 +127,11 @@ fn wgsl_structs_match_their_rust_twins() {
             sea_sx,
             sea_sy,
             sea_vp,
-            sea_columns
+            sea_columns,
+            disp_every,
+            pad1,
+            pad2,
+            pad3,
         ]
     );
     check_twin!(
@@ -423,10 +427,10 @@ fn stages_agree_with(name: &str, extra: &[(&str, serde_json::Value)]) {
         cpu.sort();
         use eisph::cpu::*;
         if upto >= Stage::Predictor {
-            predictor::run(&cpu.scene, &cpu.grid, &mut cpu.work, dt);
+            predictor::run(&cpu.scene, &cpu.cand, &mut cpu.work, dt);
         }
         if upto >= Stage::Divergence {
-            divergence::run(&cpu.scene, &cpu.grid, &mut cpu.work, dt);
+            divergence::run(&cpu.scene, &cpu.cand, &mut cpu.work, dt);
         }
         if upto >= Stage::Pressure {
             pressure::run(&mut cpu.scene, &mut cpu.work, dt);
@@ -436,7 +440,7 @@ fn stages_agree_with(name: &str, extra: &[(&str, serde_json::Value)]) {
         }
         if upto >= Stage::Full {
             if cpu.scene.params.has_salt {
-                dispersion::run(&mut cpu.scene, &cpu.grid, dt);
+                dispersion::run(&mut cpu.scene, &cpu.cand, dt);
             }
             boundary::run(&mut cpu.scene, dt);
         }

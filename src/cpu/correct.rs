@@ -28,7 +28,7 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
                 prm.repulsion_cap.is_finite() && !(prm.cap_porous_only && w.eps_s[i] >= 1.0);
             let p_rep = pt.p[i].min(pt.rho[i] * prm.repulsion_cap);
             let (mut gx, mut gy) = (0.0, 0.0);
-            for nb in &w.pairs[w.starts[i]..w.starts[i + 1]] {
+            for nb in w.pairs_of(i) {
                 let (j, dx, dy, r) = (nb.j as usize, nb.dx, nb.dy, nb.r);
                 let pj = nb.pressure(pt.p[j], pt.rho[j]);
                 let c = if capped {

@@ -11,9 +11,9 @@
 //! Pair weight: the paper's m_j/(eps_j rho_j) conserves sum V C; the conservative
 //! m_j/(rho_j (eps_i + eps_j)/2) conserves the salt content sum Vp C exactly.
 
-use super::{for_neighbours, At};
+use super::At;
 use crate::case::{DispersionForm, SaltWeight};
-use crate::cpu::grid::Grid;
+use crate::cpu::neighbours::{for_candidates, Candidates};
 use crate::kernel::dw_dr;
 use crate::scene::{Scene, FLUID};
 
@@ -60,7 +60,7 @@ pub fn pair_coefficient(
     }
 }
 
-pub fn run(scene: &mut Scene, grid: &Grid, dt: f64) {
+pub fn run(scene: &mut Scene, cand: &Candidates, dt: f64) {
     let n = scene.particles.len();
     let dcdt = {
         let pt = &scene.particles;
@@ -89,7 +89,7 @@ pub fn run(scene: &mut Scene, grid: &Grid, dt: f64) {
                 return 0.0;
             }
             let mut sum = 0.0;
-            for_neighbours(prm, grid, i, at, |nb| {
+            for_candidates(prm, cand, i, at, |nb| {
                 let j = nb.j;
                 let d11 = 0.5 * (d[i][0] + d[j][0]);
                 let d22 = 0.5 * (d[i][1] + d[j][1]);

@@ -12,9 +12,9 @@
 //! but it reads the top row as 22 % empty where the geometric sum reads 32 %, and with it
 //! the water expanded.)
 
-use super::{for_neighbours, Pair, Work};
+use super::{Pair, Work};
 use crate::case::FreeSurface;
-use crate::cpu::grid::Grid;
+use crate::cpu::neighbours::{for_candidates, Candidates};
 use crate::kernel::{dw_dr, w as kw};
 use crate::scene::{Scene, FLUID};
 
@@ -39,30 +39,30 @@ pub fn ghost_velocity(
     (mx + wx, my + wy)
 }
 
-pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
+pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
     let n = scene.particles.len();
+    let chunk = super::range_len(n);
+    let mut bufs = std::mem::take(&mut w.pair_chunks);
     let wr: &Work = w;
-    // per thread: (div, a, ksum, sea) and the neighbour count of each particle, and the
-    // neighbours themselves, in particle order
-    let parts = super::par_ranges(n, |range| {
+    // per range: (div, a, ksum, sea) and the neighbour span of each particle; the
+    // neighbours themselves go to the range's buffer, in particle order
+    let parts = super::par_ranges_with(n, chunk, &mut bufs, |range, pairs: &mut Vec<Pair>| {
+        pairs.clear();
         let mut rows = Vec::with_capacity(range.len());
-        let mut pairs = Vec::with_capacity(range.len() * 32);
         for i in range {
-            let before = pairs.len();
-            let row = particle(scene, grid, wr, i, dt, &mut pairs);
-            rows.push((row, pairs.len() - before));
+            let before = pairs.len() as u32;
+            let row = particle(scene, cand, wr, i, dt, pairs);
+            rows.push((row, (before, pairs.len() as u32)));
         }
-        (rows, pairs)
+        rows
     });
-    w.starts.clear();
-    w.pairs.clear();
-    w.starts.push(0);
+    w.pair_chunks = bufs;
+    w.chunk_len = chunk;
+    w.span.clear();
     let mut i = 0;
-    for (rows, pairs) in parts {
-        w.pairs.extend_from_slice(&pairs);
-        for ((div, a, ksum, sea), count) in rows {
-            let start = w.starts[i];
-            w.starts.push(start + count);
+    for rows in parts {
+        for ((div, a, ksum, sea), span) in rows {
+            w.span.push(span);
             w.div[i] = div;
             w.a_diag[i] = a;
             w.ksum[i] = ksum;
@@ -76,7 +76,7 @@ pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
 /// appended to `list`.
 fn particle(
     scene: &Scene,
-    grid: &Grid,
+    cand: &Candidates,
     w: &Work,
     i: usize,
     dt: f64,
@@ -92,7 +92,7 @@ fn particle(
     let mut ksum = vi * kw(0.0, w.h_s[i]);
     let sei = w.s[i] * w.eps_s[i];
     let at = w.at_predicted(dt);
-    for_neighbours(prm, grid, i, at, |nb| {
+    for_candidates(prm, cand, i, at, |nb| {
         let (j, img, dx, dy, r, hij) = (nb.j, nb.img, nb.dx, nb.dy, nb.r, nb.hij);
         let vj = pt.m[j] / (w.eps_s[j] * pt.rho[j]);
         let dwdr = dw_dr(r, hij);

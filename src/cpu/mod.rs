@@ -7,7 +7,8 @@
 //! 3. `divergence`: div u*, the Laplacian diagonal and the kernel sums at x*.
 //! 4. `pressure`: Jacobi sweeps of eq 28 with the free-surface rule.
 //! 5. `correct`: u^{n+1} from the pressure gradient (eq 29), x^{n+1} (eq 30).
-//! 6. `dispersion`: salinity transport, then density and mass (only where salinity varies).
+//! 6. `dispersion`: salinity transport, then density and mass (only where salinity varies;
+//!    every numerics.dispersion_every_steps steps, with their summed dt).
 //! 7. `sink` (when the scene has sinks): Gamma after the predictor; removal here.
 //! 8. `boundary`: inflow particles that left their zone become fluid and are refilled;
 //!    deletion zones remove particles.
@@ -17,6 +18,7 @@ pub mod correct;
 pub mod dispersion;
 pub mod divergence;
 pub mod grid;
+pub mod neighbours;
 pub mod predictor;
 pub mod pressure;
 pub mod sea;
@@ -53,58 +55,100 @@ pub fn set_threads(n: usize) {
     THREADS.store(n, std::sync::atomic::Ordering::Relaxed);
 }
 
-/// f(i) for i in 0..n, over the threads in contiguous chunks (sequential below 2 048).
-pub fn par_map<T: Send + Default + Clone>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+/// The worker pool for `t` threads: rayon's global pool when t is every core, else one
+/// built once per count (the bench times one thread against all). Workers persist across
+/// steps, so a stage costs a wake-up, not a thread start.
+fn pool(t: usize) -> Option<std::sync::Arc<rayon::ThreadPool>> {
+    static POOLS: std::sync::Mutex<Vec<(usize, std::sync::Arc<rayon::ThreadPool>)>> =
+        std::sync::Mutex::new(Vec::new());
+    if t == rayon::current_num_threads() {
+        return None;
+    }
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, p)) = pools.iter().find(|(n, _)| *n == t) {
+        return Some(p.clone());
+    }
+    let p = std::sync::Arc::new(
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .expect("the CPU path could not start its worker threads"),
+    );
+    pools.push((t, p.clone()));
+    Some(p)
+}
+
+/// Runs op on the pool of `t` threads.
+fn on_pool<R: Send>(t: usize, op: impl FnOnce() -> R + Send) -> R {
+    match pool(t) {
+        Some(p) => p.install(op),
+        None => op(),
+    }
+}
+
+/// f(i) for i in 0..n, over the threads (sequential below 2 048).
+pub fn par_map<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
+    use rayon::prelude::*;
     let t = threads();
     if t <= 1 || n < 2048 {
         return (0..n).map(f).collect();
     }
-    let mut out = vec![T::default(); n];
-    let chunk = n.div_ceil(t);
-    std::thread::scope(|sc| {
-        for (k, part) in out.chunks_mut(chunk).enumerate() {
-            let f = &f;
-            sc.spawn(move || {
-                for (o, i) in part.iter_mut().zip(k * chunk..) {
-                    *o = f(i);
-                }
-            });
-        }
-    });
-    out
-}
-
-/// f(range) for contiguous ranges covering 0..n, one per thread (one range below 2 048), in
-/// order: for stages that build variable-length output per particle.
-pub fn par_ranges<T: Send>(n: usize, f: impl Fn(std::ops::Range<usize>) -> T + Sync) -> Vec<T> {
-    let t = threads();
-    if t <= 1 || n < 2048 {
-        return vec![f(0..n)];
-    }
-    let chunk = n.div_ceil(t);
-    std::thread::scope(|sc| {
-        let handles: Vec<_> = (0..t)
-            .map(|k| {
-                let f = &f;
-                sc.spawn(move || f(k * chunk..((k + 1) * chunk).min(n)))
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().expect("a CPU worker thread panicked"))
+    on_pool(t, || {
+        (0..n)
+            .into_par_iter()
+            .with_min_len(n.div_ceil(4 * t))
+            .map(f)
             .collect()
     })
 }
 
+/// f(range, buffer) for contiguous ranges of `chunk` particles covering 0..n, each with
+/// its own persistent buffer from `bufs` (resized to the range count), in order.
+pub fn par_ranges_with<B: Send + Default, T: Send>(
+    n: usize,
+    chunk: usize,
+    bufs: &mut Vec<B>,
+    f: impl Fn(std::ops::Range<usize>, &mut B) -> T + Sync + Send,
+) -> Vec<T> {
+    use rayon::prelude::*;
+    let chunk = chunk.max(1);
+    let k = n.div_ceil(chunk).max(1);
+    bufs.resize_with(k, B::default);
+    if k == 1 {
+        return vec![f(0..n, &mut bufs[0])];
+    }
+    let range = |c: usize| c * chunk..((c + 1) * chunk).min(n);
+    on_pool(threads(), || {
+        bufs.par_iter_mut()
+            .enumerate()
+            .map(|(c, b)| f(range(c), b))
+            .collect()
+    })
+}
+
+/// The range length par_ranges_with should use for n particles: eight ranges per thread
+/// for balance (one range below 2 048 or on one thread).
+pub fn range_len(n: usize) -> usize {
+    let t = threads();
+    if t <= 1 || n < 2048 {
+        n.max(1)
+    } else {
+        n.div_ceil(8 * t)
+    }
+}
+
 /// par_map for light per-particle work (a Jacobi sweep: a sum over a stored neighbour
-/// list), where starting threads costs more than it saves below 16 384 particles.
-pub fn par_map_light<T: Send + Default + Clone>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
-    if n < 16384 {
+/// list), where waking the workers costs more than it saves below LIGHT particles.
+pub fn par_map_light<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
+    if n < LIGHT {
         (0..n).map(f).collect()
     } else {
         par_map(n, f)
     }
 }
+
+/// Below this many particles the light stages run on one thread.
+pub const LIGHT: usize = 16384;
 
 /// Per-step work arrays (the predicted state and the pressure system).
 #[derive(Debug, Clone, Default)]
@@ -136,9 +180,21 @@ pub struct Work {
     pub ksum: Vec<f64>,
     pub p_next: Vec<f64>,
     /// The neighbours at x* (real and ghost), which the divergence pass finds and the
-    /// Jacobi sweeps and the correction reuse: particle i's are pairs[starts[i]..starts[i + 1]].
-    pub starts: Vec<usize>,
-    pub pairs: Vec<Pair>,
+    /// Jacobi sweeps and the correction reuse (`pairs_of`): one buffer per worker's range
+    /// of particles, kept from step to step; particle i's are
+    /// pair_chunks[i / chunk_len][span[i].0..span[i].1].
+    pub span: Vec<(u32, u32)>,
+    pub chunk_len: usize,
+    pub pair_chunks: Vec<Vec<Pair>>,
+}
+
+impl Work {
+    /// Particle i's neighbours at x*, as the divergence pass stored them.
+    #[inline]
+    pub fn pairs_of(&self, i: usize) -> &[Pair] {
+        let (a, b) = self.span[i];
+        &self.pair_chunks[i / self.chunk_len][a as usize..b as usize]
+    }
 }
 
 /// One neighbour j of particle i at x*, with what the sweeps and the correction need.
@@ -203,7 +259,76 @@ impl Work {
 pub struct CpuSim {
     pub scene: Scene,
     pub grid: Grid,
+    /// Neighbour candidates (rebuilt by `sort`).
+    pub cand: neighbours::Candidates,
+    /// Positions and kinds at the last sort, against which `step_with` decides whether
+    /// the grid and the candidates still hold.
+    sorted: Option<Sorted>,
     pub work: Work,
+    /// Wall time per stage, kept when EISPH_PROFILE is set (`eisph run` prints it).
+    pub clock: Option<StageClock>,
+}
+
+/// The particles as the last sort left them.
+#[derive(Debug, Clone)]
+struct Sorted {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    kind: Vec<u32>,
+}
+
+/// The grid and the candidates take pairs within 2 h_ij times CELL_MARGIN at the sort's
+/// positions, so they hold every pair within 2 h_ij as long as no particle has moved more
+/// than (CELL_MARGIN - 1) h_ij (two particles closing in, each by that much) at the
+/// positions a stage uses. `step_with` sorts again once the largest displacement since the
+/// sort, plus this step's two displacements (to x* and x^{n+1}) bounded by 2 dt u_max
+/// with u_max the largest intrinsic speed now doubled for the step's acceleration, would
+/// pass RESORT_SHARE of that budget on the smallest h.
+pub const RESORT_SHARE: f64 = 0.5;
+
+/// Accumulated wall time of each stage of the step, in the order first seen.
+#[derive(Debug, Clone, Default)]
+pub struct StageClock {
+    pub stages: Vec<(&'static str, f64)>,
+}
+
+impl StageClock {
+    pub fn add_since(&mut self, name: &'static str, since: std::time::Instant) {
+        self.add(name, since)
+    }
+
+    fn add(&mut self, name: &'static str, since: std::time::Instant) {
+        let s = since.elapsed().as_secs_f64();
+        match self.stages.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, t)) => *t += s,
+            None => self.stages.push((name, s)),
+        }
+    }
+
+    /// One line per stage: seconds and share of the total.
+    pub fn report(&self) -> String {
+        let total: f64 = self.stages.iter().map(|(_, t)| t).sum();
+        let mut out = String::new();
+        for (n, t) in &self.stages {
+            out += &format!(
+                "  {n:<12} {t:9.3} s {:5.1} %\n",
+                100.0 * t / total.max(1e-12)
+            );
+        }
+        out
+    }
+}
+
+/// Times `$e` as stage `$name` when the clock is on.
+macro_rules! timed {
+    ($sim:expr, $name:expr, $e:expr) => {{
+        let t0 = std::time::Instant::now();
+        let r = $e;
+        if let Some(c) = $sim.clock.as_mut() {
+            c.add($name, t0);
+        }
+        r
+    }};
 }
 
 /// Cell size margin over 2 h_max: the grid is built at x^n and searched at x*, which has
@@ -217,11 +342,15 @@ impl CpuSim {
         CpuSim {
             scene,
             grid,
+            cand: neighbours::Candidates::default(),
+            sorted: None,
             work: Work::default(),
+            clock: std::env::var_os("EISPH_PROFILE").map(|_| StageClock::default()),
         }
     }
 
-    /// Stage 1: sort particles by cell (dead ones drop off the end).
+    /// Stage 1: sort particles by cell (dead ones drop off the end), and find the
+    /// neighbour candidates.
     pub fn sort(&mut self) {
         let pt = &mut self.scene.particles;
         let order = self.grid.sort(&pt.x, &pt.y, &pt.kind);
@@ -248,31 +377,107 @@ impl CpuSim {
             pt.id.truncate(live);
         }
         self.work.resize(live);
+        let pt = &self.scene.particles;
+        self.cand.build(
+            &self.scene.params,
+            &self.grid,
+            &pt.x,
+            &pt.y,
+            &pt.h,
+            &pt.kind,
+        );
+        self.sorted = Some(Sorted {
+            x: pt.x.clone(),
+            y: pt.y.clone(),
+            kind: pt.kind.clone(),
+        });
+    }
+
+    /// Whether the last sort's grid and candidates no longer hold for a step of dt: a
+    /// particle was added, removed or changed kind, or the displacement bound of
+    /// RESORT_SHARE is reached. In slow porous flow a sort then lasts hundreds of steps.
+    pub fn needs_sort(&self, dt: f64) -> bool {
+        let Some(s) = &self.sorted else {
+            return true;
+        };
+        let pt = &self.scene.particles;
+        if s.kind != pt.kind {
+            return true;
+        }
+        let mut d2: f64 = 0.0;
+        let mut u2: f64 = 0.0;
+        let mut h_min = f64::INFINITY;
+        for i in 0..pt.len() {
+            let (dx, dy) = (pt.x[i] - s.x[i], pt.y[i] - s.y[i]);
+            d2 = d2.max(dx * dx + dy * dy);
+            let e2 = pt.eps[i] * pt.eps[i];
+            u2 = u2.max((pt.ux[i] * pt.ux[i] + pt.uy[i] * pt.uy[i]) / e2);
+            h_min = h_min.min(pt.h[i]);
+        }
+        let budget = RESORT_SHARE * (CELL_MARGIN - 1.0) * h_min;
+        d2.sqrt() + 2.0 * dt * 2.0 * u2.sqrt() > budget
     }
 
     /// One full step with the time step dt.
     pub fn step_with(&mut self, dt: f64) {
         if self.scene.zones.iter().any(|z| z.head.is_some()) {
-            boundary::heads(&mut self.scene);
+            timed!(self, "heads", boundary::heads(&mut self.scene));
         }
-        self.sort();
-        predictor::run(&self.scene, &self.grid, &mut self.work, dt);
+        if timed!(self, "sort", self.needs_sort(dt)) {
+            timed!(self, "sort", self.sort());
+        }
+        timed!(
+            self,
+            "predictor",
+            predictor::run(&self.scene, &self.cand, &mut self.work, dt)
+        );
         if !self.scene.sinks.is_empty() {
-            sink::source(&mut self.scene, &self.grid, &mut self.work);
+            timed!(
+                self,
+                "sink source",
+                sink::source(&mut self.scene, &self.grid, &mut self.work)
+            );
         }
-        divergence::run(&self.scene, &self.grid, &mut self.work, dt);
-        pressure::run(&mut self.scene, &mut self.work, dt);
-        correct::run(&mut self.scene, &self.work, dt);
+        timed!(
+            self,
+            "divergence",
+            divergence::run(&self.scene, &self.cand, &mut self.work, dt)
+        );
+        timed!(
+            self,
+            "pressure",
+            pressure::run(&mut self.scene, &mut self.work, dt)
+        );
+        timed!(
+            self,
+            "correct",
+            correct::run(&mut self.scene, &self.work, dt)
+        );
         if self.scene.params.has_salt {
-            dispersion::run(&mut self.scene, &self.grid, dt);
+            self.scene.disp_steps += 1;
+            self.scene.disp_dt += dt;
+            if self.scene.disp_steps >= self.scene.params.disp_every {
+                let span = self.scene.disp_dt;
+                timed!(
+                    self,
+                    "dispersion",
+                    dispersion::run(&mut self.scene, &self.cand, span)
+                );
+                self.scene.disp_steps = 0;
+                self.scene.disp_dt = 0.0;
+            }
         }
         if !self.scene.sinks.is_empty() {
-            sink::remove(&mut self.scene, &self.grid, dt);
+            timed!(
+                self,
+                "sink remove",
+                sink::remove(&mut self.scene, &self.grid, dt)
+            );
         }
         if self.scene.case.sea.is_some() {
-            sea::exchange(&mut self.scene, &self.work, dt);
+            timed!(self, "sea", sea::exchange(&mut self.scene, &self.work, dt));
         }
-        boundary::run(&mut self.scene, dt);
+        timed!(self, "boundary", boundary::run(&mut self.scene, dt));
         self.scene.time += dt;
         self.scene.step += 1;
         self.scene.last_dt = dt;

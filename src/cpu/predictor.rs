@@ -5,9 +5,9 @@
 //! their zone's velocity.
 
 use super::walls::lennard_jones;
-use super::{for_neighbours, At, Work};
+use super::{At, Work};
 use crate::case::Drag;
-use crate::cpu::grid::Grid;
+use crate::cpu::neighbours::{for_candidates, Candidates};
 use crate::kernel::dw_dr;
 use crate::scene::{Scene, FLUID, INFLOW};
 
@@ -24,7 +24,7 @@ pub fn wall_strength(scene: &Scene) -> f64 {
     umax2.max(scene.params.lj_floor)
 }
 
-pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
+pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
     let pt = &scene.particles;
     let prm = &scene.params;
     let v_l = wall_strength(scene);
@@ -41,7 +41,7 @@ pub fn run(scene: &Scene, grid: &Grid, w: &mut Work, dt: f64) {
                     h: &pt.h,
                     fall: None,
                 };
-                for_neighbours(prm, grid, i, at, |nb| {
+                for_candidates(prm, cand, i, at, |nb| {
                     let (j, r, hij) = (nb.j, nb.r, nb.hij);
                     let mu_j = prm.viscosity(pt.c[j]);
                     let eta2 = 1e-6 * hij * hij;

@@ -44,7 +44,7 @@ pub fn sweep(scene: &Scene, w: &mut Work, dt: f64) {
             }
         }
         let mut sum = 0.0;
-        for nb in &w.pairs[w.starts[i]..w.starts[i + 1]] {
+        for nb in w.pairs_of(i) {
             let j = nb.j as usize;
             sum += nb.a * nb.pressure(pt.p[j], pt.rho[j]);
         }

@@ -97,7 +97,8 @@ pub fn max_dispersivity(media: &crate::material::MaterialMap) -> f64 {
 }
 
 /// The explicit limit of salinity transport, dispersion h^2 / (D_m + d_max u), u the
-/// largest intrinsic speed (at least the Darcy speed); None without salt or dispersion.
+/// largest intrinsic speed (at least the Darcy speed), divided by the steps the transport
+/// spans (numerics.dispersion_every_steps); None without salt or dispersion.
 pub fn dispersion_limit(
     p: &Params,
     media: &crate::material::MaterialMap,
@@ -109,7 +110,7 @@ pub fn dispersion_limit(
     }
     let d = p.molecular_diffusion + max_dispersivity(media) * u;
     let h = p.h_factor * p.dx;
-    (d > 0.0).then(|| f.dispersion * h * h / d)
+    (d > 0.0).then(|| f.dispersion * h * h / d / p.disp_every as f64)
 }
 
 /// Largest intrinsic speed |u|/eps of the fluid particles.

@@ -352,7 +352,8 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
         molecular_diffusion: p.molecular_diffusion as f32,
         open_disp_a: scene.materials.open_disp_ab[0] as f32,
         open_disp_b: scene.materials.open_disp_ab[1] as f32,
-        disp_coef: (factors.dispersion * (p.h_factor * p.dx).powi(2)) as f32,
+        disp_coef: (factors.dispersion * (p.h_factor * p.dx).powi(2) / p.disp_every as f64) as f32,
+        disp_every: p.disp_every,
         disp_max: crate::cpu::timestep::max_dispersivity(&scene.materials) as f32,
         grad_capped: p.repulsion_cap.is_finite() as u32,
         repulsion_cap: if p.repulsion_cap.is_finite() {
@@ -515,6 +516,8 @@ impl GpuSim {
         let mut words = vec![0u32; state::WORDS];
         words[state::N_TOTAL] = n as u32;
         words[state::NEXT_ID] = scene.next_id;
+        words[state::DISP_STEPS] = scene.disp_steps;
+        words[state::DISP_DT] = (scene.disp_dt as f32).to_bits();
         let state_buf = init("state", bytemuck::cast_slice(&words));
         // media, polygon vertices and ramp edges
         let mut media = Vec::new();
@@ -1030,6 +1033,8 @@ impl GpuSim {
         s.step = self.steps0;
         s.last_dt = self.last_dt;
         s.next_id = st[state::NEXT_ID];
+        s.disp_steps = st[state::DISP_STEPS];
+        s.disp_dt = f32::from_bits(st[state::DISP_DT]) as f64;
         s.converted_count = 0;
         s.inflow_volume = 0.0;
         for (z, zone) in s.zones.iter().enumerate() {

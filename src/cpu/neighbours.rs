@@ -1,0 +1,152 @@
+//! Neighbour candidates, once per step after the sort (the CPU twin of
+//! shaders/neighbours.wgsl): every real particle and wall ghost within 2 h_ij times the cell
+//! margin of a fluid particle at x^n. The predictor (at x^n), the divergence (at x*) and
+//! the salinity transport (at x^{n+1}) loop over this list and keep the pairs within 2 h_ij
+//! at their own positions, instead of searching the grid three times. The margin covers
+//! the step's displacement, dt |u| / eps, far less than 5 % of 2 h in any stable step (the
+//! same bound the grid's cell margin rests on).
+
+use super::grid::Grid;
+use super::walls::{images, Image};
+use super::{At, Nb, CELL_MARGIN};
+use crate::scene::{Params, FLUID};
+
+/// Bits of an entry that hold j; the image code is above them.
+const J_MASK: u32 = 0x0fff_ffff;
+
+#[derive(Debug, Clone, Default)]
+pub struct Candidates {
+    /// Every image a particle of this scene can see (the identity first), so that an
+    /// entry's image is a 4-bit code into it.
+    table: Vec<Image>,
+    chunk_len: usize,
+    span: Vec<(u32, u32)>,
+    chunks: Vec<Vec<u32>>,
+}
+
+impl Candidates {
+    /// Particle i's candidates: j | image code << 28.
+    #[inline]
+    fn of(&self, i: usize) -> &[u32] {
+        let (a, b) = self.span[i];
+        &self.chunks[i / self.chunk_len][a as usize..b as usize]
+    }
+
+    /// Rebuilds the list for the particles at x, y with smoothing lengths h (sorted by
+    /// `grid`); only fluid particles get candidates.
+    pub fn build(
+        &mut self,
+        params: &Params,
+        grid: &Grid,
+        x: &[f64],
+        y: &[f64],
+        h: &[f64],
+        kind: &[u32],
+    ) {
+        let n = x.len();
+        assert!(
+            n <= J_MASK as usize,
+            "neighbour entries hold at most 2^28 particles"
+        );
+        if self.table.is_empty() {
+            // a point inside, with unlimited reach: every closed wall and corner
+            let c = [
+                0.5 * (params.domain_min[0] + params.domain_max[0]),
+                0.5 * (params.domain_min[1] + params.domain_max[1]),
+            ];
+            let mut all = [Image::IDENTITY; 9];
+            let k = images(params, c[0], c[1], f64::INFINITY, &mut all);
+            self.table = all[..k].to_vec();
+        }
+        let table = &self.table;
+        let code = |img: &Image| {
+            table
+                .iter()
+                .position(|t| t == img)
+                .expect("every image is in the scene's table") as u32
+        };
+        let chunk = super::range_len(n);
+        let mut bufs = std::mem::take(&mut self.chunks);
+        let spans = super::par_ranges_with(n, chunk, &mut bufs, |range, list: &mut Vec<u32>| {
+            list.clear();
+            let mut spans = Vec::with_capacity(range.len());
+            for i in range {
+                let before = list.len() as u32;
+                if kind[i] == FLUID {
+                    let (xi, yi, hi) = (x[i], y[i], h[i]);
+                    let mut imgs = [Image::IDENTITY; 9];
+                    let k = images(params, xi, yi, (hi + params.h_max) * CELL_MARGIN, &mut imgs);
+                    for img in &imgs[..k] {
+                        let (qx, qy) = img.point(xi, yi);
+                        let ident = img.is_identity();
+                        let c = code(img) << 28;
+                        grid.for_block(qx, qy, |r| {
+                            for j in r {
+                                if ident && j == i {
+                                    continue;
+                                }
+                                let (dx, dy) = (qx - x[j], qy - y[j]);
+                                let reach = (hi + h[j]) * CELL_MARGIN;
+                                if dx * dx + dy * dy < reach * reach {
+                                    list.push(j as u32 | c);
+                                }
+                            }
+                        });
+                    }
+                }
+                spans.push((before, list.len() as u32));
+            }
+            spans
+        });
+        self.chunks = bufs;
+        self.chunk_len = chunk;
+        self.span.clear();
+        for s in spans {
+            self.span.extend_from_slice(&s);
+        }
+    }
+}
+
+/// Visits every neighbour j of particle i (real particles and wall ghosts) within 2 h_ij
+/// (r > 0) at the positions `at`, from the candidates: the same pairs as
+/// `super::for_neighbours`, in the order of the search at x^n.
+#[inline]
+pub fn for_candidates(params: &Params, cand: &Candidates, i: usize, at: At, mut f: impl FnMut(Nb)) {
+    let (xs, ys, hs) = (at.x, at.y, at.h);
+    let (xi, yi, hi) = (xs[i], ys[i], hs[i]);
+    let g = params.gravity;
+    for &e in cand.of(i) {
+        let j = (e & J_MASK) as usize;
+        let img = &cand.table[(e >> 28) as usize];
+        let (xj, yj, g_offset) = if img.is_identity() {
+            (xs[j], ys[j], 0.0)
+        } else {
+            let (fx, fy) = match at.fall {
+                Some((s, dt2)) => (dt2 * s[j] * g[0], dt2 * s[j] * g[1]),
+                None => (0.0, 0.0),
+            };
+            let (bx, by) = (xs[j] - fx, ys[j] - fy);
+            let (mx, my) = img.point(bx, by);
+            (mx + fx, my + fy, g[0] * (mx - bx) + g[1] * (my - by))
+        };
+        let (dx, dy) = (xi - xj, yi - yj);
+        let hij = 0.5 * (hi + hs[j]);
+        let r2 = dx * dx + dy * dy;
+        if r2 >= 4.0 * hij * hij {
+            continue;
+        }
+        let r = r2.sqrt();
+        if r < 1e-9 * hij {
+            continue;
+        }
+        f(Nb {
+            j,
+            img,
+            dx,
+            dy,
+            r,
+            hij,
+            g_offset,
+        });
+    }
+}
