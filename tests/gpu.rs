@@ -712,6 +712,23 @@ fn lock_exchange_200_steps_agree() {
 }
 
 #[test]
+fn diffusion_every_7_steps_200_steps_agree() {
+    // the transport every 7 steps with their summed dt: 7 does not divide the 50-step
+    // batches, so the GPU's step counter and summed dt must carry across submissions (a
+    // diffusing front, where a transport step more or less shows in the salinity)
+    two_hundred_steps(
+        "salt_diffusion.json",
+        &[
+            ("/numerics/dt", json!({ "fixed_s": 0.01 })),
+            ("/numerics/dispersion_every_steps", json!(7)),
+        ],
+        50,
+        1e-3,
+        2e-3,
+    );
+}
+
+#[test]
 fn porosity_jump_200_steps_agree() {
     // the ramp outside the medium, on both paths
     two_hundred_steps(

@@ -346,3 +346,102 @@ fn threads_do_not_change_the_result() {
     assert_eq!(a.particles.p, b.particles.p);
     assert_eq!(a.particles.uy, b.particles.uy);
 }
+
+/// Every pair within 2 h_ij of fluid particle `i` (ghosts included) as (id of j, image
+/// flips and walls), from a search of a grid built at the present positions.
+fn fresh_pairs(sim: &CpuSim) -> std::collections::HashMap<u32, Vec<(u32, bool, bool, u64, u64)>> {
+    let mut fresh = CpuSim::new(sim.scene.clone());
+    fresh.sort();
+    let pt = &fresh.scene.particles;
+    let at = eisph::cpu::At {
+        x: &pt.x,
+        y: &pt.y,
+        h: &pt.h,
+        fall: None,
+    };
+    let mut out = std::collections::HashMap::new();
+    for i in 0..pt.len() {
+        if pt.kind[i] != eisph::scene::FLUID {
+            continue;
+        }
+        let mut v = Vec::new();
+        eisph::cpu::for_neighbours(&fresh.scene.params, &fresh.grid, i, at, |nb| {
+            let m = nb.img;
+            v.push((
+                pt.id[nb.j],
+                m.flip_x,
+                m.flip_y,
+                m.xw.to_bits(),
+                m.yw.to_bits(),
+            ))
+        });
+        v.sort();
+        out.insert(pt.id[i], v);
+    }
+    out
+}
+
+/// Steps `case` 400 times and, every 50 steps, holds each fluid particle's pairs from
+/// the candidates against a fresh search; returns the neighbourhoods checked and the sorts.
+fn candidates_match_a_fresh_search(case: &eisph::Case) -> (usize, u64) {
+    let mut sim = CpuSim::new(Scene::from_case(case).unwrap());
+    let mut checked = 0;
+    for step in 0..400 {
+        sim.step(f64::INFINITY).unwrap();
+        if step % 50 != 49 {
+            continue;
+        }
+        let want = fresh_pairs(&sim);
+        let pt = &sim.scene.particles;
+        let at = eisph::cpu::At {
+            x: &pt.x,
+            y: &pt.y,
+            h: &pt.h,
+            fall: None,
+        };
+        for i in 0..pt.len() {
+            if pt.kind[i] != eisph::scene::FLUID {
+                continue;
+            }
+            let mut got = Vec::new();
+            eisph::cpu::neighbours::for_candidates(&sim.scene.params, &sim.cand, i, at, |nb| {
+                let m = nb.img;
+                got.push((
+                    pt.id[nb.j],
+                    m.flip_x,
+                    m.flip_y,
+                    m.xw.to_bits(),
+                    m.yw.to_bits(),
+                ))
+            });
+            got.sort();
+            assert_eq!(
+                Some(&got),
+                want.get(&pt.id[i]),
+                "{}: particle {} at step {}: the candidates since the last sort miss or add pairs",
+                case.name,
+                pt.id[i],
+                sim.scene.step
+            );
+            checked += 1;
+        }
+    }
+    (checked, sim.sorts)
+}
+
+#[test]
+fn neighbour_candidates_hold_every_pair_between_sorts() {
+    // a porous lock exchange: every particle moves, so the displacement bound forces the
+    // sorts; a draining column, whose particles leave through the floor, sorts on every
+    // change of the particle set
+    let (checked, sorts) = candidates_match_a_fresh_search(&case_with("lock_exchange.json", &[]));
+    eprintln!(
+        "lock exchange: {checked} neighbourhoods equal a fresh search; {sorts} sorts in 400 steps"
+    );
+    // the test means something only if steps ran on candidates from an earlier sort
+    assert!(sorts < 400, "every step sorted");
+    assert!(checked > 0);
+    let (checked, sorts) = candidates_match_a_fresh_search(&case_with("darcy_column.json", &[]));
+    eprintln!("draining column: {checked} neighbourhoods equal a fresh search; {sorts} sorts in 400 steps");
+    assert!(checked > 0);
+}

@@ -125,10 +125,19 @@ fn moments(s: &Scene) -> (f64, f64, f64) {
 
 #[test]
 fn patch_variances_grow_as_two_d_t() {
-    for (form, tol) in [("tensor", 0.10), ("harmonic", f64::INFINITY)] {
+    // the transport every step, and every 5 steps with their summed dt (5 dt stays far
+    // under the dispersion limit, so the variances must grow as fast)
+    for (form, every, tol) in [
+        ("tensor", 1, 0.10),
+        ("tensor", 5, 0.10),
+        ("harmonic", 1, f64::INFINITY),
+    ] {
         let case = case_with(
             "salt_patch.json",
-            &[("/numerics/dispersion_form", json!(form))],
+            &[
+                ("/numerics/dispersion_form", json!(form)),
+                ("/numerics/dispersion_every_steps", json!(every)),
+            ],
         );
         let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
         // after 1 s the column drains at its steady Darcy velocity K
@@ -142,7 +151,7 @@ fn patch_variances_grow_as_two_d_t() {
         let t = 9.0;
         let (rl, rt) = ((vy - vy0) / (2.0 * d_l * t), (vx - vx0) / (2.0 * d_t * t));
         eprintln!(
-            "{form} form: longitudinal {rl:.3}, transverse {rt:.3} of 2 D t; patch moved {:.4} m",
+            "{form} form, transport every {every} steps: longitudinal {rl:.3}, transverse {rt:.3} of 2 D t; patch moved {:.4} m",
             y0 - y1
         );
         // the patch moves with the Darcy flow: K t / eps

@@ -264,6 +264,8 @@ pub struct CpuSim {
     /// Positions and kinds at the last sort, against which `step_with` decides whether
     /// the grid and the candidates still hold.
     sorted: Option<Sorted>,
+    /// Sorts so far.
+    pub sorts: u64,
     pub work: Work,
     /// Wall time per stage, kept when EISPH_PROFILE is set (`eisph run` prints it).
     pub clock: Option<StageClock>,
@@ -344,6 +346,7 @@ impl CpuSim {
             grid,
             cand: neighbours::Candidates::default(),
             sorted: None,
+            sorts: 0,
             work: Work::default(),
             clock: std::env::var_os("EISPH_PROFILE").map(|_| StageClock::default()),
         }
@@ -386,6 +389,7 @@ impl CpuSim {
             &pt.h,
             &pt.kind,
         );
+        self.sorts += 1;
         self.sorted = Some(Sorted {
             x: pt.x.clone(),
             y: pt.y.clone(),
