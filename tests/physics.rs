@@ -347,9 +347,12 @@ fn threads_do_not_change_the_result() {
     assert_eq!(a.particles.uy, b.particles.uy);
 }
 
-/// Every pair within 2 h_ij of fluid particle `i` (ghosts included) as (id of j, image
-/// flips and walls), from a search of a grid built at the present positions.
-fn fresh_pairs(sim: &CpuSim) -> std::collections::HashMap<u32, Vec<(u32, bool, bool, u64, u64)>> {
+/// A pair as (id of j, the image's flips and the bits of its wall coordinates).
+type PairKey = (u32, bool, bool, u64, u64);
+
+/// Every pair within 2 h_ij of each fluid particle (ghosts included), by the particle's
+/// id, from a search of a grid built at the present positions.
+fn fresh_pairs(sim: &CpuSim) -> std::collections::HashMap<u32, Vec<PairKey>> {
     let mut fresh = CpuSim::new(sim.scene.clone());
     fresh.sort();
     let pt = &fresh.scene.particles;
