@@ -291,7 +291,8 @@ pub const RESORT_SHARE: f64 = 0.5;
 /// Accumulated wall time of each stage of the step, in the order first seen.
 #[derive(Debug, Clone, Default)]
 pub struct StageClock {
-    pub stages: Vec<(&'static str, f64)>,
+    /// (stage, seconds, calls)
+    pub stages: Vec<(&'static str, f64, u64)>,
 }
 
 impl StageClock {
@@ -301,19 +302,22 @@ impl StageClock {
 
     fn add(&mut self, name: &'static str, since: std::time::Instant) {
         let s = since.elapsed().as_secs_f64();
-        match self.stages.iter_mut().find(|(n, _)| *n == name) {
-            Some((_, t)) => *t += s,
-            None => self.stages.push((name, s)),
+        match self.stages.iter_mut().find(|(n, _, _)| *n == name) {
+            Some((_, t, k)) => {
+                *t += s;
+                *k += 1;
+            }
+            None => self.stages.push((name, s, 1)),
         }
     }
 
-    /// One line per stage: seconds and share of the total.
+    /// One line per stage: seconds, share of the total and calls.
     pub fn report(&self) -> String {
-        let total: f64 = self.stages.iter().map(|(_, t)| t).sum();
+        let total: f64 = self.stages.iter().map(|(_, t, _)| t).sum();
         let mut out = String::new();
-        for (n, t) in &self.stages {
+        for (n, t, k) in &self.stages {
             out += &format!(
-                "  {n:<12} {t:9.3} s {:5.1} %\n",
+                "  {n:<12} {t:9.3} s {:5.1} % {k:>9} calls\n",
                 100.0 * t / total.max(1e-12)
             );
         }
@@ -427,7 +431,7 @@ impl CpuSim {
         if self.scene.zones.iter().any(|z| z.head.is_some()) {
             timed!(self, "heads", boundary::heads(&mut self.scene));
         }
-        if timed!(self, "sort", self.needs_sort(dt)) {
+        if timed!(self, "sort check", self.needs_sort(dt)) {
             timed!(self, "sort", self.sort());
         }
         timed!(
