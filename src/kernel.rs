@@ -5,8 +5,9 @@ use std::f64::consts::PI;
 /// W(r, h).
 #[inline]
 pub fn w(r: f64, h: f64) -> f64 {
-    let q = r / h;
-    let a = 15.0 / (7.0 * PI * h * h);
+    let inv_h = 1.0 / h;
+    let q = r * inv_h;
+    let a = 15.0 / (7.0 * PI) * inv_h * inv_h;
     if q < 1.0 {
         a * (2.0 / 3.0 - q * q + 0.5 * q * q * q)
     } else if q < 2.0 {
@@ -17,11 +18,31 @@ pub fn w(r: f64, h: f64) -> f64 {
     }
 }
 
+/// (W, dW/dr) at (r, h), with one division: the pair loops need both.
+#[inline]
+pub fn w_and_dw_dr(r: f64, h: f64) -> (f64, f64) {
+    let inv_h = 1.0 / h;
+    let q = r * inv_h;
+    let a = 15.0 / (7.0 * PI) * inv_h * inv_h;
+    if q < 1.0 {
+        (
+            a * (2.0 / 3.0 - q * q + 0.5 * q * q * q),
+            a * inv_h * (-2.0 * q + 1.5 * q * q),
+        )
+    } else if q < 2.0 {
+        let t = 2.0 - q;
+        (a * t * t * t / 6.0, -a * inv_h * 0.5 * t * t)
+    } else {
+        (0.0, 0.0)
+    }
+}
+
 /// dW/dr (r, h); grad_i W_ij = (x_ij / r) dW/dr.
 #[inline]
 pub fn dw_dr(r: f64, h: f64) -> f64 {
-    let q = r / h;
-    let a = 15.0 / (7.0 * PI * h * h * h);
+    let inv_h = 1.0 / h;
+    let q = r * inv_h;
+    let a = 15.0 / (7.0 * PI) * inv_h * inv_h * inv_h;
     if q < 1.0 {
         a * (-2.0 * q + 1.5 * q * q)
     } else if q < 2.0 {

@@ -19,24 +19,28 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
     let new_u = {
         let pt = &scene.particles;
         let prm = &scene.params;
+        // per particle: m / eps*, 1 / rho, p / rho^2 (a ghost's p / rho^2 adds g_offset / rho)
+        let me: Vec<f64> = (0..n).map(|j| pt.m[j] / w.eps_s[j]).collect();
+        let inv_rho: Vec<f64> = (0..n).map(|j| 1.0 / pt.rho[j]).collect();
+        let pr2: Vec<f64> = (0..n).map(|j| pt.p[j] * inv_rho[j] * inv_rho[j]).collect();
         super::par_map(n, |i| {
             if pt.kind[i] != FLUID {
                 return (0.0, 0.0);
             }
-            let pi = pt.p[i] / (pt.rho[i] * pt.rho[i]);
+            let pi = pr2[i];
             let capped =
                 prm.repulsion_cap.is_finite() && !(prm.cap_porous_only && w.eps_s[i] >= 1.0);
             let p_rep = pt.p[i].min(pt.rho[i] * prm.repulsion_cap);
             let (mut gx, mut gy) = (0.0, 0.0);
+            let q = pt.p[i] - 2.0 * p_rep;
             for nb in w.pairs_of(i) {
                 let (j, dx, dy, r) = (nb.j as usize, nb.dx, nb.dy, nb.r);
-                let pj = nb.pressure(pt.p[j], pt.rho[j]);
+                let f = nb.dwdr / r;
                 let c = if capped {
-                    pt.m[j] / (w.eps_s[j] * pt.rho[j]) * (pj - pt.p[i] + 2.0 * p_rep) / pt.rho[i]
-                        * nb.dwdr
-                        / r
+                    let pj = nb.pressure(pt.p[j], pt.rho[j]);
+                    me[j] * inv_rho[j] * (pj - q) * inv_rho[i] * f
                 } else {
-                    pt.m[j] / w.eps_s[j] * (pi + pj / (pt.rho[j] * pt.rho[j])) * nb.dwdr / r
+                    me[j] * (pi + pr2[j] + nb.g_offset * inv_rho[j]) * f
                 };
                 gx += c * dx;
                 gy += c * dy;

@@ -15,7 +15,7 @@
 use super::{Pair, Work};
 use crate::case::FreeSurface;
 use crate::cpu::neighbours::{for_candidates, Candidates};
-use crate::kernel::{dw_dr, w as kw};
+use crate::kernel::{w as kw, w_and_dw_dr};
 use crate::scene::{Scene, FLUID};
 
 /// Velocity of neighbour j (a ghost when `img` is not the identity) in the divergence. A
@@ -43,6 +43,11 @@ pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
     let n = scene.particles.len();
     let chunk = super::range_len(n);
     let mut bufs = std::mem::take(&mut w.pair_chunks);
+    // per particle at x*: V = m / (eps* rho) and s eps*, which every pair reads
+    let pt = &scene.particles;
+    let vs: Vec<f64> = (0..n).map(|j| pt.m[j] / (w.eps_s[j] * pt.rho[j])).collect();
+    let se: Vec<f64> = (0..n).map(|j| w.s[j] * w.eps_s[j]).collect();
+    let (vs, se) = (&vs[..], &se[..]);
     let wr: &Work = w;
     // per range: (div, a, ksum, sea) and the neighbour span of each particle; the
     // neighbours themselves go to the range's buffer, in particle order
@@ -51,7 +56,7 @@ pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
         let mut rows = Vec::with_capacity(range.len());
         for i in range {
             let before = pairs.len() as u32;
-            let row = particle(scene, cand, wr, i, dt, pairs);
+            let row = particle(scene, cand, wr, (vs, se), i, dt, pairs);
             rows.push((row, (before, pairs.len() as u32)));
         }
         rows
@@ -78,6 +83,7 @@ fn particle(
     scene: &Scene,
     cand: &Candidates,
     w: &Work,
+    (vs, se): (&[f64], &[f64]),
     i: usize,
     dt: f64,
     list: &mut Vec<Pair>,
@@ -88,27 +94,23 @@ fn particle(
         return (0.0, 0.0, 0.0, (0.0, 0.0));
     }
     let (mut div, mut a, mut g) = (0.0, 0.0, 0.0);
-    let vi = pt.m[i] / (w.eps_s[i] * pt.rho[i]);
+    let vi = vs[i];
     let mut ksum = vi * kw(0.0, w.h_s[i]);
-    let sei = w.s[i] * w.eps_s[i];
+    let sei = se[i];
+    let inv_rho = 1.0 / pt.rho[i];
+    let (uix, uiy) = (w.usx[i], w.usy[i]);
     let at = w.at_predicted(dt);
     for_candidates(prm, cand, i, at, |nb| {
         let (j, img, dx, dy, r, hij) = (nb.j, nb.img, nb.dx, nb.dy, nb.r, nb.hij);
-        let vj = pt.m[j] / (w.eps_s[j] * pt.rho[j]);
-        let dwdr = dw_dr(r, hij);
-        let (ujx, ujy) = ghost_velocity(
-            img,
-            w.usx[j],
-            w.usy[j],
-            dt * w.s[j] * w.eps_s[j],
-            prm.gravity,
-        );
-        div += vj * ((ujx - w.usx[i]) * dx + (ujy - w.usy[i]) * dy) * dwdr / r;
+        let vj = vs[j];
+        let (wij, dwdr) = w_and_dw_dr(r, hij);
+        let (ujx, ujy) = ghost_velocity(img, w.usx[j], w.usy[j], dt * se[j], prm.gravity);
+        div += vj * ((ujx - uix) * dx + (ujy - uiy) * dy) * dwdr / r;
         let geo = -vj * r * dwdr / (r * r + 1e-6 * hij * hij);
         g += geo;
-        let aij = (sei + w.s[j] * w.eps_s[j]) / pt.rho[i] * geo;
+        let aij = (sei + se[j]) * inv_rho * geo;
         a += aij;
-        ksum += vj * kw(r, hij);
+        ksum += vj * wij;
         list.push(Pair {
             j: j as u32,
             g_offset: nb.g_offset,

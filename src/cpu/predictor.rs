@@ -29,11 +29,14 @@ pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
     let prm = &scene.params;
     let v_l = wall_strength(scene);
     let n = pt.len();
+    // per particle: viscosity and 4 m / eps, which every pair reads
+    let mu: Vec<f64> = (0..n).map(|j| prm.viscosity(pt.c[j])).collect();
+    let me4: Vec<f64> = (0..n).map(|j| 4.0 * pt.m[j] / pt.eps[j]).collect();
     let out = super::par_map(n, |i| {
         let mut r = Predicted::default();
         match pt.kind[i] {
             FLUID => {
-                let mu_i = prm.viscosity(pt.c[i]);
+                let mu_i = mu[i];
                 let (mut vx, mut vy) = (0.0, 0.0);
                 let at = At {
                     x: &pt.x,
@@ -43,12 +46,11 @@ pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
                 };
                 for_candidates(prm, cand, i, at, |nb| {
                     let (j, r, hij) = (nb.j, nb.r, nb.hij);
-                    let mu_j = prm.viscosity(pt.c[j]);
                     let eta2 = 1e-6 * hij * hij;
                     let rs = pt.rho[i] + pt.rho[j];
                     // x_ij . grad W = r dW/dr
-                    let coef = 4.0 * pt.m[j] * (mu_i + mu_j) * r * dw_dr(r, hij)
-                        / (pt.eps[j] * rs * rs * (r * r + eta2));
+                    let coef =
+                        me4[j] * (mu_i + mu[j]) * r * dw_dr(r, hij) / (rs * rs * (r * r + eta2));
                     let (ujx, ujy) = nb.img.vel_visc(pt.ux[j], pt.uy[j]);
                     vx += coef * (pt.ux[i] - ujx);
                     vy += coef * (pt.uy[i] - ujy);
