@@ -385,48 +385,74 @@ fn fresh_pairs(sim: &CpuSim) -> std::collections::HashMap<u32, Vec<PairKey>> {
 }
 
 /// Steps `case` 400 times and, every 50 steps, holds each fluid particle's pairs from
-/// the candidates against a fresh search; returns the neighbourhoods checked and the sorts.
+/// the candidates at x^n against a fresh search, and the divergence pass's pairs at x*
+/// against a search of the grid at x* (the search the stages made before the candidates);
+/// returns the neighbourhoods checked and the sorts.
 fn candidates_match_a_fresh_search(case: &eisph::Case) -> (usize, u64) {
     let mut sim = CpuSim::new(Scene::from_case(case).unwrap());
     let mut checked = 0;
     for step in 0..400 {
-        sim.step(f64::INFINITY).unwrap();
-        if step % 50 != 49 {
-            continue;
-        }
-        let want = fresh_pairs(&sim);
-        let pt = &sim.scene.particles;
-        let at = eisph::cpu::At {
-            x: &pt.x,
-            y: &pt.y,
-            h: &pt.h,
-            fall: None,
-        };
-        for i in 0..pt.len() {
-            if pt.kind[i] != eisph::scene::FLUID {
-                continue;
+        if step % 50 == 49 {
+            let want = fresh_pairs(&sim);
+            let pt = &sim.scene.particles;
+            let at = eisph::cpu::At {
+                x: &pt.x,
+                y: &pt.y,
+                h: &pt.h,
+                fall: None,
+            };
+            for i in 0..pt.len() {
+                if pt.kind[i] != eisph::scene::FLUID {
+                    continue;
+                }
+                let mut got = Vec::new();
+                eisph::cpu::neighbours::for_candidates(&sim.scene.params, &sim.cand, i, at, |nb| {
+                    let m = nb.img;
+                    got.push((
+                        pt.id[nb.j],
+                        m.flip_x,
+                        m.flip_y,
+                        m.xw.to_bits(),
+                        m.yw.to_bits(),
+                    ))
+                });
+                got.sort();
+                assert_eq!(
+                    Some(&got),
+                    want.get(&pt.id[i]),
+                    "{}: particle {} at step {}: the candidates miss or add pairs at x^n",
+                    case.name,
+                    pt.id[i],
+                    sim.scene.step
+                );
+                checked += 1;
             }
-            let mut got = Vec::new();
-            eisph::cpu::neighbours::for_candidates(&sim.scene.params, &sim.cand, i, at, |nb| {
-                let m = nb.img;
-                got.push((
-                    pt.id[nb.j],
-                    m.flip_x,
-                    m.flip_y,
-                    m.xw.to_bits(),
-                    m.yw.to_bits(),
-                ))
-            });
-            got.sort();
-            assert_eq!(
-                Some(&got),
-                want.get(&pt.id[i]),
-                "{}: particle {} at step {}: the candidates since the last sort miss or add pairs",
-                case.name,
-                pt.id[i],
-                sim.scene.step
-            );
-            checked += 1;
+        }
+        let dt = eisph::cpu::timestep::dt(&sim.scene);
+        sim.step_with(dt);
+        if step % 50 == 49 {
+            // the pairs the divergence pass stored, at x*, against the grid's search there
+            let w = &sim.work;
+            let at = w.at_predicted(dt);
+            let n = w.xs.len().min(sim.work.span.len());
+            for i in 0..n {
+                if sim.work.span[i].0 == sim.work.span[i].1 {
+                    continue;
+                }
+                let mut want = Vec::new();
+                eisph::cpu::for_neighbours(&sim.scene.params, &sim.grid, i, at, |nb| {
+                    want.push((nb.j, nb.dx.to_bits(), nb.dy.to_bits()))
+                });
+                let mut got: Vec<_> = w
+                    .pairs_of(i)
+                    .iter()
+                    .map(|p| (p.j as usize, p.dx.to_bits(), p.dy.to_bits()))
+                    .collect();
+                want.sort();
+                got.sort();
+                assert_eq!(got, want, "{}: particle {i} at x*: pairs differ", case.name);
+                checked += 1;
+            }
         }
     }
     (checked, sim.sorts)
@@ -436,7 +462,8 @@ fn candidates_match_a_fresh_search(case: &eisph::Case) -> (usize, u64) {
 fn neighbour_candidates_hold_every_pair_between_sorts() {
     // a porous lock exchange: every particle moves, so the displacement bound forces the
     // sorts; a draining column, whose particles leave through the floor, sorts on every
-    // change of the particle set
+    // change of the particle set; water ponded on a porous column and a vertical
+    // porosity jump: particles cross porosity ramps, where h changes
     let (checked, sorts) = candidates_match_a_fresh_search(&case_with("lock_exchange.json", &[]));
     eprintln!(
         "lock exchange: {checked} neighbourhoods equal a fresh search; {sorts} sorts in 400 steps"
@@ -444,7 +471,15 @@ fn neighbour_candidates_hold_every_pair_between_sorts() {
     // the test means something only if steps ran on candidates from an earlier sort
     assert!(sorts < 400, "every step sorted");
     assert!(checked > 0);
-    let (checked, sorts) = candidates_match_a_fresh_search(&case_with("darcy_column.json", &[]));
-    eprintln!("draining column: {checked} neighbourhoods equal a fresh search; {sorts} sorts in 400 steps");
-    assert!(checked > 0);
+    for name in [
+        "darcy_column.json",
+        "darcy_ponded.json",
+        "jump_vertical.json",
+    ] {
+        let (checked, sorts) = candidates_match_a_fresh_search(&case_with(name, &[]));
+        eprintln!(
+            "{name}: {checked} neighbourhoods equal a fresh search; {sorts} sorts in 400 steps"
+        );
+        assert!(checked > 0);
+    }
 }

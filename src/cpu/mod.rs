@@ -264,8 +264,9 @@ pub struct CpuSim {
     /// Positions and kinds at the last sort, against which `step_with` decides whether
     /// the grid and the candidates still hold.
     sorted: Option<Sorted>,
-    /// Sorts so far.
+    /// Sorts so far, and rebuilds of the candidates within a step.
     pub sorts: u64,
+    pub rebuilds: u64,
     pub work: Work,
     /// Wall time per stage, kept when EISPH_PROFILE is set (`eisph run` prints it).
     pub clock: Option<StageClock>,
@@ -274,19 +275,15 @@ pub struct CpuSim {
 /// The particles as the last sort left them.
 #[derive(Debug, Clone)]
 struct Sorted {
-    x: Vec<f64>,
-    y: Vec<f64>,
     kind: Vec<u32>,
 }
 
-/// The grid and the candidates take pairs within 2 h_ij times CELL_MARGIN at the sort's
-/// positions, so they hold every pair within 2 h_ij as long as no particle has moved more
-/// than (CELL_MARGIN - 1) h_ij (two particles closing in, each by that much) at the
-/// positions a stage uses. `step_with` sorts again once the largest displacement since the
-/// sort, plus this step's two displacements (to x* and x^{n+1}) bounded by 2 dt u_max
-/// with u_max the largest intrinsic speed now doubled for the step's acceleration, would
-/// pass RESORT_SHARE of that budget on the smallest h.
-pub const RESORT_SHARE: f64 = 0.5;
+/// Before a step, `step_with` sorts again when the neighbour candidates would not hold
+/// through it (`neighbours::Candidates::holds`) with this step's two displacements (to x*
+/// and x^{n+1}) bounded by 2 dt u_max, u_max the largest intrinsic speed now times
+/// RESORT_SPEED_SLACK for the step's acceleration. Where that bound fails within the step,
+/// the stage at x* or x^{n+1} rebuilds the list from the grid, as the search did before.
+pub const RESORT_SPEED_SLACK: f64 = 2.0;
 
 /// Accumulated wall time of each stage of the step, in the order first seen.
 #[derive(Debug, Clone, Default)]
@@ -351,6 +348,7 @@ impl CpuSim {
             cand: neighbours::Candidates::default(),
             sorted: None,
             sorts: 0,
+            rebuilds: 0,
             work: Work::default(),
             clock: std::env::var_os("EISPH_PROFILE").map(|_| StageClock::default()),
         }
@@ -395,15 +393,14 @@ impl CpuSim {
         );
         self.sorts += 1;
         self.sorted = Some(Sorted {
-            x: pt.x.clone(),
-            y: pt.y.clone(),
             kind: pt.kind.clone(),
         });
     }
 
-    /// Whether the last sort's grid and candidates no longer hold for a step of dt: a
-    /// particle was added, removed or changed kind, or the displacement bound of
-    /// RESORT_SHARE is reached. In slow porous flow a sort then lasts hundreds of steps.
+    /// Whether the grid and the candidates would not hold through a step of dt: a
+    /// particle was added, removed or changed kind, or a particle would move or an h grow
+    /// past what the candidates allow (see RESORT_SPEED_SLACK). In slow porous flow a
+    /// sort then lasts many steps.
     pub fn needs_sort(&self, dt: f64) -> bool {
         let Some(s) = &self.sorted else {
             return true;
@@ -412,18 +409,30 @@ impl CpuSim {
         if s.kind != pt.kind {
             return true;
         }
-        let mut d2: f64 = 0.0;
-        let mut u2: f64 = 0.0;
-        let mut h_min = f64::INFINITY;
-        for i in 0..pt.len() {
-            let (dx, dy) = (pt.x[i] - s.x[i], pt.y[i] - s.y[i]);
-            d2 = d2.max(dx * dx + dy * dy);
-            let e2 = pt.eps[i] * pt.eps[i];
-            u2 = u2.max((pt.ux[i] * pt.ux[i] + pt.uy[i] * pt.uy[i]) / e2);
-            h_min = h_min.min(pt.h[i]);
+        let u = (0..pt.len())
+            .filter(|&i| pt.kind[i] == FLUID)
+            .map(|i| pt.ux[i].hypot(pt.uy[i]) / pt.eps[i])
+            .fold(0.0, f64::max);
+        let extra = 2.0 * dt * RESORT_SPEED_SLACK * u;
+        !self.cand.holds(&pt.x, &pt.y, &pt.h, &pt.kind, extra)
+    }
+
+    /// Rebuilds the candidates at the given positions where they no longer hold there
+    /// (from the grid of the last sort, which the next step replaces).
+    fn ensure_candidates(&mut self, at_predicted: bool) {
+        let pt = &self.scene.particles;
+        let w = &self.work;
+        let (x, y, h) = if at_predicted {
+            (&w.xs, &w.ys, &w.h_s)
+        } else {
+            (&pt.x, &pt.y, &pt.h)
+        };
+        if !self.cand.holds(x, y, h, &pt.kind, 0.0) {
+            self.cand
+                .build(&self.scene.params, &self.grid, x, y, h, &pt.kind);
+            self.sorted = None;
+            self.rebuilds += 1;
         }
-        let budget = RESORT_SHARE * (CELL_MARGIN - 1.0) * h_min;
-        d2.sqrt() + 2.0 * dt * 2.0 * u2.sqrt() > budget
     }
 
     /// One full step with the time step dt.
@@ -446,6 +455,7 @@ impl CpuSim {
                 sink::source(&mut self.scene, &self.grid, &mut self.work)
             );
         }
+        timed!(self, "sort check", self.ensure_candidates(true));
         timed!(
             self,
             "divergence",
@@ -466,6 +476,7 @@ impl CpuSim {
             self.scene.disp_dt += dt;
             if self.scene.disp_steps >= self.scene.params.disp_every {
                 let span = self.scene.disp_dt;
+                timed!(self, "sort check", self.ensure_candidates(false));
                 timed!(
                     self,
                     "dispersion",

@@ -1,18 +1,26 @@
-//! Neighbour candidates, once per step after the sort (the CPU twin of
-//! shaders/neighbours.wgsl): every real particle and wall ghost within 2 h_ij times the cell
-//! margin of a fluid particle at x^n. The predictor (at x^n), the divergence (at x*) and
-//! the salinity transport (at x^{n+1}) loop over this list and keep the pairs within 2 h_ij
-//! at their own positions, instead of searching the grid three times. The margin covers
-//! the step's displacement, dt |u| / eps, far less than 5 % of 2 h in any stable step (the
-//! same bound the grid's cell margin rests on).
+//! Neighbour candidates, built after the sort (the CPU counterpart of
+//! shaders/neighbours.wgsl): every real particle and wall ghost within (hb_i + hb_j) times
+//! the cell margin of a fluid particle, hb = HB_SLACK h at the build. The predictor (at
+//! x^n), the divergence (at x*) and the salinity transport (at x^{n+1}) loop over this list
+//! and keep the pairs within 2 h_ij at their own positions, instead of searching the grid
+//! three times.
+//!
+//! The list holds every pair at positions x and smoothing lengths h as long as no h has
+//! grown past its hb and no particle has moved more than (CELL_MARGIN - 1) of the
+//! smallest hb since the build (two particles closing in, each by that much): `holds`
+//! checks exactly that, and the step rebuilds the list where it fails (`CpuSim::step_with`).
 
 use super::grid::Grid;
 use super::walls::{images, Image};
 use super::{At, Nb, CELL_MARGIN};
-use crate::scene::{Params, FLUID};
+use crate::scene::{Params, DEAD, FLUID};
 
 /// Bits of an entry that hold j; the image code is above them.
 const J_MASK: u32 = 0x0fff_ffff;
+
+/// hb / h at the build: a particle's h may grow by this much (entering a porosity ramp)
+/// before the list must be rebuilt.
+pub const HB_SLACK: f64 = 1.02;
 
 #[derive(Debug, Clone, Default)]
 pub struct Candidates {
@@ -22,6 +30,12 @@ pub struct Candidates {
     chunk_len: usize,
     span: Vec<(u32, u32)>,
     chunks: Vec<Vec<u32>>,
+    /// Positions and hb at the build.
+    xb: Vec<f64>,
+    yb: Vec<f64>,
+    hb: Vec<f64>,
+    /// (CELL_MARGIN - 1) times the smallest hb of a live particle.
+    reach: f64,
 }
 
 impl Candidates {
@@ -32,8 +46,31 @@ impl Candidates {
         &self.chunks[i / self.chunk_len][a as usize..b as usize]
     }
 
-    /// Rebuilds the list for the particles at x, y with smoothing lengths h (sorted by
-    /// `grid`); only fluid particles get candidates.
+    /// Whether the list holds every pair within 2 h_ij at positions x, y and smoothing
+    /// lengths h, with `extra` more displacement to come (0 for a check at the positions
+    /// themselves).
+    pub fn holds(&self, x: &[f64], y: &[f64], h: &[f64], kind: &[u32], extra: f64) -> bool {
+        if self.xb.len() != x.len() {
+            return false;
+        }
+        let mut d2: f64 = 0.0;
+        // fluid particles and their neighbours (inflow particles too) move
+        for i in 0..x.len() {
+            if kind[i] == DEAD {
+                continue;
+            }
+            if h[i] > self.hb[i] {
+                return false;
+            }
+            let (dx, dy) = (x[i] - self.xb[i], y[i] - self.yb[i]);
+            d2 = d2.max(dx * dx + dy * dy);
+        }
+        d2.sqrt() + extra <= self.reach
+    }
+
+    /// Rebuilds the list for the particles at x, y with smoothing lengths h (found in
+    /// `grid`, which must hold them within its cell margin); only fluid particles get
+    /// candidates.
     pub fn build(
         &mut self,
         params: &Params,
@@ -58,6 +95,18 @@ impl Candidates {
             let k = images(params, c[0], c[1], f64::INFINITY, &mut all);
             self.table = all[..k].to_vec();
         }
+        self.xb.clear();
+        self.xb.extend_from_slice(x);
+        self.yb.clear();
+        self.yb.extend_from_slice(y);
+        self.hb.clear();
+        self.hb.extend(h.iter().map(|&v| HB_SLACK * v));
+        let hb_min = (0..n)
+            .filter(|&i| kind[i] != DEAD)
+            .map(|i| self.hb[i])
+            .fold(f64::INFINITY, f64::min);
+        self.reach = (CELL_MARGIN - 1.0) * hb_min;
+        let hb = &self.hb;
         let table = &self.table;
         let code = |img: &Image| {
             table
@@ -73,7 +122,7 @@ impl Candidates {
             for i in range {
                 let before = list.len() as u32;
                 if kind[i] == FLUID {
-                    let (xi, yi, hi) = (x[i], y[i], h[i]);
+                    let (xi, yi, hi) = (x[i], y[i], hb[i]);
                     let mut imgs = [Image::IDENTITY; 9];
                     let k = images(params, xi, yi, (hi + params.h_max) * CELL_MARGIN, &mut imgs);
                     for img in &imgs[..k] {
@@ -86,7 +135,7 @@ impl Candidates {
                                     continue;
                                 }
                                 let (dx, dy) = (qx - x[j], qy - y[j]);
-                                let reach = (hi + h[j]) * CELL_MARGIN;
+                                let reach = (hi + hb[j]) * CELL_MARGIN;
                                 if dx * dx + dy * dy < reach * reach {
                                     list.push(j as u32 | c);
                                 }

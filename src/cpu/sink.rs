@@ -7,8 +7,9 @@
 //! Jacobi update is then (div_i + Gamma_i) / dt.
 //!
 //! `remove` runs after the correction. The candidates are the fluid particles in the 3 x 3
-//! block of grid cells around the sink (cells are wider than 2 h_max), visited in the order
-//! of the sort, so the GPU pass visits the same ones in the same order:
+//! block of grid cells around the sink (cells are wider than 2 h_max), in the order of the
+//! last sort (the CPU path sorts only when its neighbour candidates need it, the GPU path
+//! every step, so the two may sum in different orders; ties go to the smallest id):
 //! - SPR: the volume Q dt accumulates; when it reaches the fluid volume of the particle
 //!   nearest the sink, that particle is deleted.
 //! - MRPR_K / MRPR_E: every step the particles within 2h lose Q dt of fluid volume (split by
