@@ -347,8 +347,29 @@ fn threads_do_not_change_the_result() {
     assert_eq!(a.particles.uy, b.particles.uy);
 }
 
+/// The particles' present positions, for a neighbour search.
+fn at_now(pt: &eisph::scene::Particles) -> eisph::cpu::At<'_> {
+    eisph::cpu::At {
+        x: &pt.x,
+        y: &pt.y,
+        h: &pt.h,
+        fall: None,
+    }
+}
+
 /// A pair as (id of j, the image's flips and the bits of its wall coordinates).
 type PairKey = (u32, bool, bool, u64, u64);
+
+fn key(pt: &eisph::scene::Particles, nb: &eisph::cpu::Nb) -> PairKey {
+    let m = nb.img;
+    (
+        pt.id[nb.j],
+        m.flip_x,
+        m.flip_y,
+        m.xw.to_bits(),
+        m.yw.to_bits(),
+    )
+}
 
 /// Every pair within 2 h_ij of each fluid particle (ghosts included), by the particle's
 /// id, from a search of a grid built at the present positions.
@@ -356,12 +377,7 @@ fn fresh_pairs(sim: &CpuSim) -> std::collections::HashMap<u32, Vec<PairKey>> {
     let mut fresh = CpuSim::new(sim.scene.clone());
     fresh.sort();
     let pt = &fresh.scene.particles;
-    let at = eisph::cpu::At {
-        x: &pt.x,
-        y: &pt.y,
-        h: &pt.h,
-        fall: None,
-    };
+    let at = at_now(pt);
     let mut out = std::collections::HashMap::new();
     for i in 0..pt.len() {
         if pt.kind[i] != eisph::scene::FLUID {
@@ -369,14 +385,7 @@ fn fresh_pairs(sim: &CpuSim) -> std::collections::HashMap<u32, Vec<PairKey>> {
         }
         let mut v = Vec::new();
         eisph::cpu::for_neighbours(&fresh.scene.params, &fresh.grid, i, at, |nb| {
-            let m = nb.img;
-            v.push((
-                pt.id[nb.j],
-                m.flip_x,
-                m.flip_y,
-                m.xw.to_bits(),
-                m.yw.to_bits(),
-            ))
+            v.push(key(pt, &nb))
         });
         v.sort();
         out.insert(pt.id[i], v);
@@ -395,26 +404,14 @@ fn candidates_match_a_fresh_search(case: &eisph::Case) -> (usize, u64) {
         if step % 50 == 49 {
             let want = fresh_pairs(&sim);
             let pt = &sim.scene.particles;
-            let at = eisph::cpu::At {
-                x: &pt.x,
-                y: &pt.y,
-                h: &pt.h,
-                fall: None,
-            };
+            let at = at_now(pt);
             for i in 0..pt.len() {
                 if pt.kind[i] != eisph::scene::FLUID {
                     continue;
                 }
                 let mut got = Vec::new();
                 eisph::cpu::neighbours::for_candidates(&sim.scene.params, &sim.cand, i, at, |nb| {
-                    let m = nb.img;
-                    got.push((
-                        pt.id[nb.j],
-                        m.flip_x,
-                        m.flip_y,
-                        m.xw.to_bits(),
-                        m.yw.to_bits(),
-                    ))
+                    got.push(key(pt, &nb))
                 });
                 got.sort();
                 assert_eq!(

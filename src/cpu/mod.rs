@@ -575,13 +575,50 @@ impl Nb<'_> {
     }
 }
 
+/// The pair of particle i with neighbour j seen through `img` (the identity or a wall's
+/// mirror) at the positions `at`, if it lies within 2 h_ij and r > 0.
+#[inline]
+pub fn pair<'a>(params: &Params, at: At, i: usize, j: usize, img: &'a Image) -> Option<Nb<'a>> {
+    let (xs, ys, hs) = (at.x, at.y, at.h);
+    let g = params.gravity;
+    let (xj, yj, g_offset) = if img.is_identity() {
+        (xs[j], ys[j], 0.0)
+    } else {
+        let (fx, fy) = match at.fall {
+            Some((s, dt2)) => (dt2 * s[j] * g[0], dt2 * s[j] * g[1]),
+            None => (0.0, 0.0),
+        };
+        let (bx, by) = (xs[j] - fx, ys[j] - fy);
+        let (mx, my) = img.point(bx, by);
+        (mx + fx, my + fy, g[0] * (mx - bx) + g[1] * (my - by))
+    };
+    let (dx, dy) = (xs[i] - xj, ys[i] - yj);
+    let hij = 0.5 * (hs[i] + hs[j]);
+    let r2 = dx * dx + dy * dy;
+    if r2 >= 4.0 * hij * hij {
+        return None;
+    }
+    let r = r2.sqrt();
+    // a ghost or a neighbour exactly on top of i has no direction: skip it
+    if r < 1e-9 * hij {
+        return None;
+    }
+    Some(Nb {
+        j,
+        img,
+        dx,
+        dy,
+        r,
+        hij,
+        g_offset,
+    })
+}
+
 /// Visits every neighbour j of particle i (real particles and wall ghosts) within 2 h_ij
 /// (r > 0), at the positions `at`.
 #[inline]
 pub fn for_neighbours(params: &Params, grid: &Grid, i: usize, at: At, mut f: impl FnMut(Nb)) {
-    let (xs, ys, hs) = (at.x, at.y, at.h);
-    let (xi, yi, hi) = (xs[i], ys[i], hs[i]);
-    let g = params.gravity;
+    let (xi, yi, hi) = (at.x[i], at.y[i], at.h[i]);
     let reach = hi + params.h_max;
     let mut imgs = [Image::IDENTITY; 9];
     let n = images(params, xi, yi, reach, &mut imgs);
@@ -593,37 +630,9 @@ pub fn for_neighbours(params: &Params, grid: &Grid, i: usize, at: At, mut f: imp
                 if ident && j == i {
                     continue;
                 }
-                let (xj, yj, g_offset) = if ident {
-                    (xs[j], ys[j], 0.0)
-                } else {
-                    let (fx, fy) = match at.fall {
-                        Some((s, dt2)) => (dt2 * s[j] * g[0], dt2 * s[j] * g[1]),
-                        None => (0.0, 0.0),
-                    };
-                    let (bx, by) = (xs[j] - fx, ys[j] - fy);
-                    let (mx, my) = img.point(bx, by);
-                    (mx + fx, my + fy, g[0] * (mx - bx) + g[1] * (my - by))
-                };
-                let (dx, dy) = (xi - xj, yi - yj);
-                let hij = 0.5 * (hi + hs[j]);
-                let r2 = dx * dx + dy * dy;
-                if r2 >= 4.0 * hij * hij {
-                    continue;
+                if let Some(nb) = pair(params, at, i, j, img) {
+                    f(nb);
                 }
-                let r = r2.sqrt();
-                // a ghost or a neighbour exactly on top of i has no direction: skip it
-                if r < 1e-9 * hij {
-                    continue;
-                }
-                f(Nb {
-                    j,
-                    img,
-                    dx,
-                    dy,
-                    r,
-                    hij,
-                    g_offset,
-                });
             }
         });
     }

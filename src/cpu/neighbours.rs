@@ -161,41 +161,11 @@ impl Candidates {
 /// `super::for_neighbours`, in the order of the search at x^n.
 #[inline]
 pub fn for_candidates(params: &Params, cand: &Candidates, i: usize, at: At, mut f: impl FnMut(Nb)) {
-    let (xs, ys, hs) = (at.x, at.y, at.h);
-    let (xi, yi, hi) = (xs[i], ys[i], hs[i]);
-    let g = params.gravity;
     for &e in cand.of(i) {
         let j = (e & J_MASK) as usize;
         let img = &cand.table[(e >> 28) as usize];
-        let (xj, yj, g_offset) = if img.is_identity() {
-            (xs[j], ys[j], 0.0)
-        } else {
-            let (fx, fy) = match at.fall {
-                Some((s, dt2)) => (dt2 * s[j] * g[0], dt2 * s[j] * g[1]),
-                None => (0.0, 0.0),
-            };
-            let (bx, by) = (xs[j] - fx, ys[j] - fy);
-            let (mx, my) = img.point(bx, by);
-            (mx + fx, my + fy, g[0] * (mx - bx) + g[1] * (my - by))
-        };
-        let (dx, dy) = (xi - xj, yi - yj);
-        let hij = 0.5 * (hi + hs[j]);
-        let r2 = dx * dx + dy * dy;
-        if r2 >= 4.0 * hij * hij {
-            continue;
+        if let Some(nb) = super::pair(params, at, i, j, img) {
+            f(nb);
         }
-        let r = r2.sqrt();
-        if r < 1e-9 * hij {
-            continue;
-        }
-        f(Nb {
-            j,
-            img,
-            dx,
-            dy,
-            r,
-            hij,
-            g_offset,
-        });
     }
 }
