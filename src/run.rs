@@ -50,7 +50,7 @@ impl Backend for CpuSim {
         let t0 = std::time::Instant::now();
         let natural = crate::cpu::timestep::dt(&self.scene);
         if let Some(c) = self.clock.as_mut() {
-            c.add_since("time step", t0);
+            c.add("time step", t0);
         }
         let dt = if matches!(self.scene.params.dt, TimeStep::Adaptive(_)) {
             crate::cpu::timestep::landing(natural, max_dt.max(1e-12))
@@ -63,7 +63,7 @@ impl Backend for CpuSim {
         let t0 = std::time::Instant::now();
         self.check()?;
         if let Some(c) = self.clock.as_mut() {
-            c.add_since("check", t0);
+            c.add("check", t0);
         }
         Ok(dt)
     }

@@ -261,21 +261,15 @@ pub struct CpuSim {
     pub grid: Grid,
     /// Neighbour candidates (rebuilt by `sort`).
     pub cand: neighbours::Candidates,
-    /// Positions and kinds at the last sort, against which `step_with` decides whether
-    /// the grid and the candidates still hold.
-    sorted: Option<Sorted>,
+    /// The grid must be built again before the next step: none yet, or a stage rebuilt
+    /// the candidates from it within the step (see `ensure_candidates`).
+    must_sort: bool,
     /// Sorts so far, and rebuilds of the candidates within a step.
     pub sorts: u64,
     pub rebuilds: u64,
     pub work: Work,
     /// Wall time per stage, kept when EISPH_PROFILE is set (`eisph run` prints it).
     pub clock: Option<StageClock>,
-}
-
-/// The particles as the last sort left them.
-#[derive(Debug, Clone)]
-struct Sorted {
-    kind: Vec<u32>,
 }
 
 /// Before a step, `step_with` sorts again when the neighbour candidates would not hold
@@ -293,11 +287,8 @@ pub struct StageClock {
 }
 
 impl StageClock {
-    pub fn add_since(&mut self, name: &'static str, since: std::time::Instant) {
-        self.add(name, since)
-    }
-
-    fn add(&mut self, name: &'static str, since: std::time::Instant) {
+    /// Adds the time since `since` to stage `name`, as one call.
+    pub fn add(&mut self, name: &'static str, since: std::time::Instant) {
         let s = since.elapsed().as_secs_f64();
         match self.stages.iter_mut().find(|(n, _, _)| *n == name) {
             Some((_, t, k)) => {
@@ -346,7 +337,7 @@ impl CpuSim {
             scene,
             grid,
             cand: neighbours::Candidates::default(),
-            sorted: None,
+            must_sort: true,
             sorts: 0,
             rebuilds: 0,
             work: Work::default(),
@@ -392,9 +383,7 @@ impl CpuSim {
             &pt.kind,
         );
         self.sorts += 1;
-        self.sorted = Some(Sorted {
-            kind: pt.kind.clone(),
-        });
+        self.must_sort = false;
     }
 
     /// Whether the grid and the candidates would not hold through a step of dt: a
@@ -402,18 +391,11 @@ impl CpuSim {
     /// past what the candidates allow (see RESORT_SPEED_SLACK). In slow porous flow a
     /// sort then lasts many steps.
     pub fn needs_sort(&self, dt: f64) -> bool {
-        let Some(s) = &self.sorted else {
-            return true;
-        };
-        let pt = &self.scene.particles;
-        if s.kind != pt.kind {
+        if self.must_sort {
             return true;
         }
-        let u = (0..pt.len())
-            .filter(|&i| pt.kind[i] == FLUID)
-            .map(|i| pt.ux[i].hypot(pt.uy[i]) / pt.eps[i])
-            .fold(0.0, f64::max);
-        let extra = 2.0 * dt * RESORT_SPEED_SLACK * u;
+        let pt = &self.scene.particles;
+        let extra = 2.0 * dt * RESORT_SPEED_SLACK * timestep::max_speed(&self.scene);
         !self.cand.holds(&pt.x, &pt.y, &pt.h, &pt.kind, extra)
     }
 
@@ -430,7 +412,7 @@ impl CpuSim {
         if !self.cand.holds(x, y, h, &pt.kind, 0.0) {
             self.cand
                 .build(&self.scene.params, &self.grid, x, y, h, &pt.kind);
-            self.sorted = None;
+            self.must_sort = true;
             self.rebuilds += 1;
         }
     }

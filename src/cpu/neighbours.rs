@@ -5,8 +5,9 @@
 //! and keep the pairs within 2 h_ij at their own positions, instead of searching the grid
 //! three times.
 //!
-//! The list holds every pair at positions x and smoothing lengths h as long as no h has
-//! grown past its hb and no particle has moved more than (CELL_MARGIN - 1) of the
+//! The list holds every pair at positions x and smoothing lengths h as long as the
+//! particles and their kinds are those of the build, no h has grown past its hb and no
+//! particle has moved more than (CELL_MARGIN - 1) of the
 //! smallest hb since the build (two particles closing in, each by that much): `holds`
 //! checks exactly that, and the step rebuilds the list where it fails (`CpuSim::step_with`).
 
@@ -30,10 +31,11 @@ pub struct Candidates {
     chunk_len: usize,
     span: Vec<(u32, u32)>,
     chunks: Vec<Vec<u32>>,
-    /// Positions and hb at the build.
+    /// Positions, hb and kinds at the build.
     xb: Vec<f64>,
     yb: Vec<f64>,
     hb: Vec<f64>,
+    kind: Vec<u32>,
     /// (CELL_MARGIN - 1) times the smallest hb of a live particle.
     reach: f64,
 }
@@ -50,7 +52,9 @@ impl Candidates {
     /// lengths h, with `extra` more displacement to come (0 for a check at the positions
     /// themselves).
     pub fn holds(&self, x: &[f64], y: &[f64], h: &[f64], kind: &[u32], extra: f64) -> bool {
-        if self.xb.len() != x.len() {
+        // a particle added, removed or changed in kind (an inflow particle turned fluid has
+        // no candidates yet)
+        if self.kind != kind {
             return false;
         }
         let mut d2: f64 = 0.0;
@@ -101,6 +105,8 @@ impl Candidates {
         self.yb.extend_from_slice(y);
         self.hb.clear();
         self.hb.extend(h.iter().map(|&v| HB_SLACK * v));
+        self.kind.clear();
+        self.kind.extend_from_slice(kind);
         let hb_min = (0..n)
             .filter(|&i| kind[i] != DEAD)
             .map(|i| self.hb[i])
