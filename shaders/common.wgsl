@@ -283,6 +283,9 @@ const S_ZONE0: u32 = 32u;
 @group(0) @binding(21) var<storage, read_write> sea: SeaBuf;
 
 const NB: u32 = 64u;
+// the neighbour list's margins (src/cpu/neighbours.rs HB_SLACK, src/cpu/mod.rs CELL_MARGIN)
+const HB_SLACK: f32 = 1.02;
+const CELL_MARGIN: f32 = 1.05;
 
 fn pred(j: u32) -> Pred {
     return Pred(work[j].xs, work[j].us, work[j].s, work[j].eps_s, work[j].h_s);

@@ -1,7 +1,9 @@
 // Neighbour candidates, once per step after the sort: every real particle and wall ghost
-// within 2 h_ij (times the cell margin 1.05, so that the pairs at the predicted positions are
-// all included) of particle i at x^n, as j | image code << 28. The stages then loop over
-// this list instead of the grid.
+// within (hb_i + hb_j) times the cell margin 1.05 of particle i at x^n, hb = 1.02 h, as
+// j | image code << 28, the margins of the CPU path's list (src/cpu/neighbours.rs). The
+// stages then loop over this list instead of the grid and keep the pairs within 2 h_ij at
+// their own positions: at x* a particle whose h grew by up to 2 % in the step (entering a
+// porosity ramp) or that moved by up to 5 % of h still finds all of them.
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
@@ -10,10 +12,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         return;
     }
     let xi = dst[i].pos;
-    let hi = dst[i].h;
+    let hi = HB_SLACK * dst[i].h;
     var count = 0u;
     let base = i * NB;
-    let imgs = make_images(xi, hi + P.h_max);
+    let imgs = make_images(xi, (hi + P.h_max) * CELL_MARGIN);
     for (var k = 0u; k < imgs.n; k = k + 1u) {
         let im = imgs.m[k];
         let ident = is_identity(im);
@@ -31,8 +33,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                     continue;
                 }
                 let d = q - dst[j].pos;
-                let hij = 0.5 * (hi + dst[j].h) * 1.05;
-                if (dot(d, d) >= 4.0 * hij * hij) {
+                let reach = (hi + HB_SLACK * dst[j].h) * CELL_MARGIN;
+                if (dot(d, d) >= reach * reach) {
                     continue;
                 }
                 if (count < NB) {
