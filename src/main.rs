@@ -63,8 +63,13 @@ enum Cmd {
         dx: Option<f64>,
         #[arg(long, value_enum)]
         backend: Option<BackendChoice>,
+        /// Run every rate again, replacing complete runs of the same case (which are
+        /// otherwise reused)
         #[arg(long)]
         force: bool,
+        /// No progress bar
+        #[arg(long)]
+        quiet: bool,
     },
     /// Measure particle-steps per second of both paths on one scene at several resolutions.
     Bench {
@@ -193,29 +198,10 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                      for small scenes --backend cpu may be faster"
                 );
             }
-            let bar = if quiet {
-                indicatif::ProgressBar::hidden()
-            } else {
-                indicatif::ProgressBar::new(1000)
-            };
-            bar.set_style(
-                indicatif::ProgressStyle::with_template("{bar:30} {msg}")
-                    .expect("a valid template"),
-            );
-            let wall0 = std::time::Instant::now();
+            let bar = progress_bar(quiet);
+            let mut wall0 = Some(std::time::Instant::now());
             let summary = eisph::run::run(&c, backend.as_mut(), &out, force, &mut |p| {
-                let frac = ((p.time - p.start) / (p.end - p.start)).clamp(0.0, 1.0);
-                bar.set_position((frac * 1000.0) as u64);
-                let el = wall0.elapsed().as_secs_f64();
-                let left = if frac > 0.0 {
-                    el * (1.0 - frac) / frac
-                } else {
-                    0.0
-                };
-                bar.set_message(format!(
-                    "t = {:.3} / {:.3} s, {} steps, {:.0} steps/s, {} particles, {:.0} s left",
-                    p.time, p.end, p.steps, p.steps_per_s, p.particles, left
-                ));
+                show_progress(&bar, &mut wall0, &p)
             });
             bar.finish_and_clear();
             let s = summary?;
@@ -246,9 +232,13 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
             dx,
             backend,
             force,
+            quiet,
         } => {
             let case = case.unwrap_or_else(|| PathBuf::from("cases/lens_stoeckl2012.json"));
             let mut make = |scene: eisph::Scene, end: f64| make_backend(backend, scene, end);
+            let bar = progress_bar(quiet);
+            // one clock per rate, restarted as each rate is announced
+            let wall0 = std::cell::Cell::new(None);
             let rows = eisph::sweep::run(
                 &case,
                 &out,
@@ -259,8 +249,18 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                 },
                 force,
                 &mut make,
-                &mut |_| {},
-            )?;
+                &mut |p| {
+                    let mut w = wall0.get();
+                    show_progress(&bar, &mut w, &p);
+                    wall0.set(w);
+                },
+                &mut |m| {
+                    wall0.set(Some(std::time::Instant::now()));
+                    bar.suspend(|| eprintln!("{m}"));
+                },
+            );
+            bar.finish_and_clear();
+            let rows = rows?;
             println!("recharge_m_s  lens_depth_max_m  dupuit_ghyben_herzberg_m");
             for (w, d, a) in rows {
                 println!("{w:.3e}  {d:.4}  {a:.4}");
@@ -279,4 +279,39 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
             eisph::bench::run(&case, &dx, steps, cpu_max, &csv)
         }
     }
+}
+
+/// The progress bar of a run (hidden with --quiet).
+fn progress_bar(quiet: bool) -> indicatif::ProgressBar {
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(1000)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {msg}").expect("a valid template"),
+    );
+    bar
+}
+
+/// Shows a run's progress: simulated time, steps, speed and the wall time left, timed
+/// from `wall0` (from the first report where it is unset).
+fn show_progress(
+    bar: &indicatif::ProgressBar,
+    wall0: &mut Option<std::time::Instant>,
+    p: &eisph::run::Progress,
+) {
+    let t0 = *wall0.get_or_insert_with(std::time::Instant::now);
+    let frac = ((p.time - p.start) / (p.end - p.start)).clamp(0.0, 1.0);
+    bar.set_position((frac * 1000.0) as u64);
+    let el = t0.elapsed().as_secs_f64();
+    let left = if frac > 0.0 {
+        el * (1.0 - frac) / frac
+    } else {
+        0.0
+    };
+    bar.set_message(format!(
+        "t = {:.3} / {:.3} s, {} steps, {:.0} steps/s, {} particles, {:.0} s left",
+        p.time, p.end, p.steps, p.steps_per_s, p.particles, left
+    ));
 }

@@ -137,6 +137,22 @@ fn io_err(what: String) -> impl FnOnce(std::io::Error) -> Error {
     move |e| Error::Io { what, source: e }
 }
 
+/// The status and the case (as compact JSON) of the run whose manifest `dir` holds.
+fn earlier_run(dir: &Path) -> Option<(String, String)> {
+    let manifest = std::fs::read_to_string(dir.join(MANIFEST)).ok()?;
+    let v = serde_json::from_str::<serde_json::Value>(&manifest).ok()?;
+    let status = v.get("status")?.as_str()?.to_string();
+    Some((status, v.get("case")?.to_string()))
+}
+
+/// Whether `dir` holds a complete run of exactly this case (the sweep reuses it).
+pub fn completed(dir: &Path, case: &Case) -> bool {
+    let case_json = serde_json::to_value(case)
+        .expect("a case serialises")
+        .to_string();
+    matches!(earlier_run(dir), Some((status, c)) if status == "complete" && c == case_json)
+}
+
 /// Decides where a run writes: `dir` itself when it is new or empty, or a staging
 /// directory beside it when it holds an earlier run that may be replaced.
 pub fn claim_output(dir: &Path, case_json: &str, force: bool) -> Result<PathBuf> {
@@ -157,12 +173,7 @@ pub fn claim_output(dir: &Path, case_json: &str, force: bool) -> Result<PathBuf>
         return Ok(dir.to_path_buf());
     }
     if !force {
-        let manifest = std::fs::read_to_string(dir.join(MANIFEST)).ok();
-        let earlier = manifest
-            .as_deref()
-            .and_then(|m| serde_json::from_str::<serde_json::Value>(m).ok())
-            .and_then(|v| v.get("case").map(|c| c.to_string()));
-        match earlier {
+        match earlier_run(dir).map(|(_, c)| c) {
             None => {
                 return Err(Error::OutputExists {
                     dir: dir.display().to_string(),

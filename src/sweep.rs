@@ -44,7 +44,11 @@ pub fn dupuit_depth(case: &Case, w: f64) -> Result<(f64, f64)> {
 }
 
 /// Runs the sweep: one run per rate under `dir/recharge_<rate>`, then `dir/sweep.csv` and
-/// `dir/sweep.png`.
+/// `dir/sweep.png`. A rate whose directory already holds a complete run of the same case
+/// is read, not run again (unless `force`): an interrupted sweep goes on where it
+/// stopped, and rates run apart (`--rates`, one process per core) join one sweep.
+/// `announce` hears which rate starts or is reused.
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     path: &Path,
     dir: &Path,
@@ -53,6 +57,7 @@ pub fn run(
     force: bool,
     make_backend: &mut dyn FnMut(Scene, f64) -> Result<Box<dyn Backend>>,
     progress: &mut dyn FnMut(crate::run::Progress),
+    announce: &mut dyn FnMut(&str),
 ) -> Result<Vec<(f64, f64, f64)>> {
     let (base, _) = crate::run::prepare(path, ov)?;
     if !base
@@ -76,7 +81,7 @@ pub fn run(
         source: e,
     })?;
     let mut out = Vec::new();
-    for &w in &rates {
+    for (k, &w) in rates.iter().enumerate() {
         let mut case = base.clone();
         for z in &mut case.inflows {
             let v = z.velocity_m_s;
@@ -84,11 +89,24 @@ pub fn run(
             z.velocity_m_s = [v[0] / speed * w, v[1] / speed * w];
         }
         case.validate()?;
-        let scene = Scene::from_case(&case)?;
-        crate::cpu::timestep::check_fixed(&scene)?;
-        let mut backend = make_backend(scene, case.run.end_time_s)?;
         let sub = dir.join(format!("recharge_{w:.3e}"));
-        crate::run::run(&case, backend.as_mut(), &sub, force, progress)?;
+        let label = format!("recharge {w:.3e} m/s ({} of {})", k + 1, rates.len());
+        if !force && crate::run::completed(&sub, &case) {
+            announce(&format!(
+                "{label}: reusing the complete run in {}",
+                sub.display()
+            ));
+        } else {
+            let scene = Scene::from_case(&case)?;
+            crate::cpu::timestep::check_fixed(&scene)?;
+            let mut backend = make_backend(scene, case.run.end_time_s)?;
+            announce(&format!(
+                "{label}: running on the {} backend into {}",
+                backend.name(),
+                sub.display()
+            ));
+            crate::run::run(&case, backend.as_mut(), &sub, force, progress)?;
+        }
         let (header, rows) =
             crate::output::csv::read(&sub.join("diagnostics.csv")).map_err(|e| Error::Io {
                 what: format!("cannot read {}", sub.join("diagnostics.csv").display()),

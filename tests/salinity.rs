@@ -282,4 +282,40 @@ fn sweep_writes_runs_csv_and_plot() {
         .join("recharge_1.330e-5")
         .join("diagnostics.csv")
         .exists());
+
+    // the same sweep again reuses both complete runs and writes the same CSV; a longer end
+    // time is another case, which does not replace the earlier runs unless forced
+    let again = |end: &str, force: bool| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_eisph"))
+            .args([
+                "sweep",
+                common::case_path("lens_stoeckl2012.json").to_str().unwrap(),
+                "--out",
+            ])
+            .arg(&dir)
+            .args(["--end-time", end, "--rates", "6.65e-6,1.33e-5"])
+            .args(["--backend", "cpu", "--quiet"])
+            .args(force.then_some("--force"))
+            .output()
+            .unwrap();
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stderr).to_string(),
+        )
+    };
+    let (ok, log) = again("0.01", false);
+    assert!(ok, "{log}");
+    assert_eq!(log.matches("reusing the complete run").count(), 2, "{log}");
+    assert_eq!(std::fs::read_to_string(dir.join("sweep.csv")).unwrap(), csv);
+    let (ok, log) = again("0.02", false);
+    assert!(!ok && log.contains("different earlier run"), "{log}");
+    let (ok, log) = again("0.02", true);
+    assert!(ok, "{log}");
+    assert_eq!(log.matches("reusing").count(), 0, "{log}");
+    assert_eq!(
+        log.matches("running on the cpu backend").count(),
+        2,
+        "{log}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
