@@ -7,9 +7,11 @@
 //!
 //! The list holds every pair at positions x and smoothing lengths h as long as the
 //! particles and their kinds are those of the build, no h has grown past its hb and no
-//! particle has moved more than (CELL_MARGIN - 1) of the
-//! smallest hb since the build (two particles closing in, each by that much): `holds`
-//! checks exactly that, and the step rebuilds the list where it fails (`CpuSim::step_with`).
+//! particle has moved more than (CELL_MARGIN - 1) of the smallest hb, and of h_max, since
+//! the build (two particles closing in, each by that much: a pair within 2 h_ij <= 2 h_max
+//! then was within 2 h_max CELL_MARGIN, one grid cell, and within (hb_i + hb_j)
+//! CELL_MARGIN at the build): `holds` checks exactly that, and the step rebuilds the list
+//! where it fails (`CpuSim::step_with`).
 
 use super::grid::Grid;
 use super::walls::{images, Image};
@@ -36,7 +38,9 @@ pub struct Candidates {
     yb: Vec<f64>,
     hb: Vec<f64>,
     kind: Vec<u32>,
-    /// (CELL_MARGIN - 1) times the smallest hb of a live particle.
+    /// (CELL_MARGIN - 1) times the smallest hb of a live particle, or h_max where that is
+    /// smaller (uniform h: hb = HB_SLACK h_max would let a pair at the build lie just past
+    /// the grid's block).
     reach: f64,
 }
 
@@ -111,7 +115,7 @@ impl Candidates {
             .filter(|&i| kind[i] != DEAD)
             .map(|i| self.hb[i])
             .fold(f64::INFINITY, f64::min);
-        self.reach = (CELL_MARGIN - 1.0) * hb_min;
+        self.reach = (CELL_MARGIN - 1.0) * hb_min.min(params.h_max);
         let hb = &self.hb;
         let table = &self.table;
         let code = |img: &Image| {
