@@ -317,5 +317,21 @@ fn sweep_writes_runs_csv_and_plot() {
         2,
         "{log}"
     );
+    // a run of the case itself is the sweep's run at the case's own recharge
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eisph"))
+        .args([
+            "run",
+            common::case_path("lens_stoeckl2012.json").to_str().unwrap(),
+            "--out",
+        ])
+        .arg(dir.join("recharge_1.330e-5"))
+        .args(["--end-time", "0.02", "--backend", "cpu", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    let (ok, log) = again("0.02", false);
+    assert!(ok, "{log}");
+    assert_eq!(log.matches("reusing").count(), 1, "{log}");
     let _ = std::fs::remove_dir_all(&dir);
 }
