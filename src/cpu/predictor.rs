@@ -11,17 +11,11 @@ use crate::cpu::neighbours::{for_candidates, Candidates};
 use crate::kernel::dw_dr;
 use crate::scene::{Scene, FLUID, INFLOW};
 
-/// V_L of the Lennard-Jones force: the square of the largest intrinsic speed, floored.
+/// V_L of the Lennard-Jones force: the square of the largest intrinsic speed, floored
+/// (as the GPU's predictor squares its largest speed).
 pub fn wall_strength(scene: &Scene) -> f64 {
-    let pt = &scene.particles;
-    let mut umax2: f64 = 0.0;
-    for i in 0..pt.len() {
-        if pt.kind[i] == FLUID {
-            umax2 =
-                umax2.max((pt.ux[i] * pt.ux[i] + pt.uy[i] * pt.uy[i]) / (pt.eps[i] * pt.eps[i]));
-        }
-    }
-    umax2.max(scene.params.lj_floor)
+    let u = super::timestep::max_speed(scene);
+    (u * u).max(scene.params.lj_floor)
 }
 
 pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
