@@ -256,6 +256,8 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                 },
                 &mut |m| {
                     wall0.set(Some(std::time::Instant::now()));
+                    bar.set_position(0);
+                    bar.set_message("");
                     bar.suspend(|| eprintln!("{m}"));
                 },
             );

@@ -137,20 +137,27 @@ fn io_err(what: String) -> impl FnOnce(std::io::Error) -> Error {
     move |e| Error::Io { what, source: e }
 }
 
-/// The status and the case (as compact JSON) of the run whose manifest `dir` holds.
-fn earlier_run(dir: &Path) -> Option<(String, String)> {
+/// The status, the case (as compact JSON; serde_json's float_roundtrip reads every number
+/// back to the bits it was written from) and the backend of the run whose manifest `dir`
+/// holds.
+fn earlier_run(dir: &Path) -> Option<(String, String, String)> {
     let manifest = std::fs::read_to_string(dir.join(MANIFEST)).ok()?;
     let v = serde_json::from_str::<serde_json::Value>(&manifest).ok()?;
     let status = v.get("status")?.as_str()?.to_string();
-    Some((status, v.get("case")?.to_string()))
+    let backend = v.get("backend").and_then(|b| b.as_str()).unwrap_or("");
+    Some((status, v.get("case")?.to_string(), backend.to_string()))
 }
 
-/// Whether `dir` holds a complete run of exactly this case (the sweep reuses it).
-pub fn completed(dir: &Path, case: &Case) -> bool {
+/// The backend of the complete run of exactly this case that `dir` holds, if it holds
+/// one (the sweep reuses it).
+pub fn completed(dir: &Path, case: &Case) -> Option<String> {
     let case_json = serde_json::to_value(case)
         .expect("a case serialises")
         .to_string();
-    matches!(earlier_run(dir), Some((status, c)) if status == "complete" && c == case_json)
+    match earlier_run(dir) {
+        Some((status, c, backend)) if status == "complete" && c == case_json => Some(backend),
+        _ => None,
+    }
 }
 
 /// Decides where a run writes: `dir` itself when it is new or empty, or a staging
@@ -173,7 +180,7 @@ pub fn claim_output(dir: &Path, case_json: &str, force: bool) -> Result<PathBuf>
         return Ok(dir.to_path_buf());
     }
     if !force {
-        match earlier_run(dir).map(|(_, c)| c) {
+        match earlier_run(dir).map(|(_, c, _)| c) {
             None => {
                 return Err(Error::OutputExists {
                     dir: dir.display().to_string(),

@@ -91,9 +91,12 @@ pub fn run(
         case.validate()?;
         let sub = dir.join(format!("recharge_{w:.3e}"));
         let label = format!("recharge {w:.3e} m/s ({} of {})", k + 1, rates.len());
-        if !force && crate::run::completed(&sub, &case) {
+        let earlier = (!force)
+            .then(|| crate::run::completed(&sub, &case))
+            .flatten();
+        if let Some(backend) = earlier {
             announce(&format!(
-                "{label}: reusing the complete run in {}",
+                "{label}: reusing the complete run of this case in {} (made on {backend})",
                 sub.display()
             ));
         } else {

@@ -237,6 +237,34 @@ fn dupuit_ghyben_herzberg_depth_matches_the_numerics_check() {
     assert!((z0 - 0.17).abs() < 0.005, "z0 {z0}");
 }
 
+/// A run's manifest holds its case as JSON, and a later run (or the sweep) compares that
+/// with its own case to decide whether the earlier run is of the same case: every number
+/// must read back to the bits it was written from, including long ones like the products
+/// the sweep makes (the reading must not be one ulp off).
+#[test]
+fn case_json_reads_back_bit_for_bit() {
+    let case = case_with("lens_stoeckl2012_sea_boundary.json", &[]);
+    let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut worst = 0usize;
+    for k in 0..2000 {
+        // values over many magnitudes with all 53 bits used
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let unit = (state >> 11) as f64 / (1u64 << 53) as f64;
+        let v = unit * 10f64.powi((k % 24) as i32 - 12);
+        let mut c = case.clone();
+        c.run.end_time_s = v;
+        c.inflows[0].velocity_m_s = [0.0, -1.33e-5 * (1.0 + unit)];
+        let once = serde_json::to_value(&c).unwrap().to_string();
+        let back: serde_json::Value = serde_json::from_str(&once).unwrap();
+        if back.to_string() != once {
+            worst += 1;
+        }
+    }
+    assert_eq!(worst, 0, "{worst} of 2000 cases did not read back the same");
+}
+
 /// The sweep command writes one run per rate, the CSV and the plot.
 #[test]
 fn sweep_writes_runs_csv_and_plot() {
@@ -308,7 +336,10 @@ fn sweep_writes_runs_csv_and_plot() {
     assert_eq!(log.matches("reusing the complete run").count(), 2, "{log}");
     assert_eq!(std::fs::read_to_string(dir.join("sweep.csv")).unwrap(), csv);
     let (ok, log) = again("0.02", false);
-    assert!(!ok && log.contains("different earlier run"), "{log}");
+    assert!(
+        !ok && log.contains("that run had a different case"),
+        "{log}"
+    );
     let (ok, log) = again("0.02", true);
     assert!(ok, "{log}");
     assert_eq!(log.matches("reusing").count(), 0, "{log}");
@@ -333,5 +364,18 @@ fn sweep_writes_runs_csv_and_plot() {
     let (ok, log) = again("0.02", false);
     assert!(ok, "{log}");
     assert_eq!(log.matches("reusing").count(), 1, "{log}");
+    // a run that did not complete is run again, not reused
+    let manifest = dir.join("recharge_6.650e-6").join("eisph-run.json");
+    let m = std::fs::read_to_string(&manifest).unwrap();
+    assert!(m.contains("\"complete\""));
+    std::fs::write(&manifest, m.replace("\"complete\"", "\"failed\"")).unwrap();
+    let (ok, log) = again("0.02", false);
+    assert!(ok, "{log}");
+    assert_eq!(log.matches("reusing").count(), 1, "{log}");
+    assert_eq!(
+        log.matches("running on the cpu backend").count(),
+        1,
+        "{log}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
