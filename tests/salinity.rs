@@ -246,19 +246,21 @@ fn case_json_reads_back_bit_for_bit() {
     let case = case_with("lens_stoeckl2012_sea_boundary.json", &[]);
     let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
     let mut worst = 0usize;
-    for k in 0..2000 {
+    for k in 0..2000i32 {
         // values over many magnitudes with all 53 bits used
         state = state
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
         let unit = (state >> 11) as f64 / (1u64 << 53) as f64;
-        let v = unit * 10f64.powi((k % 24) as i32 - 12);
+        let v = unit * 10f64.powi(k % 24 - 12);
         let mut c = case.clone();
         c.run.end_time_s = v;
         c.inflows[0].velocity_m_s = [0.0, -1.33e-5 * (1.0 + unit)];
         let once = serde_json::to_value(&c).unwrap().to_string();
         let back: serde_json::Value = serde_json::from_str(&once).unwrap();
-        if back.to_string() != once {
+        // (compared as text: a Value compared with a String would test for a JSON string)
+        let twice = back.to_string();
+        if twice != once {
             worst += 1;
         }
     }
