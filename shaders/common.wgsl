@@ -82,7 +82,7 @@ struct Params {
     sea_columns: u32,
     // salinity transport every this many steps, with their summed dt (S_DISP_*)
     disp_every: u32,
-    pad1: u32,
+    p_clamp: u32,
     pad2: u32,
     pad3: u32,
 }
@@ -644,6 +644,22 @@ fn lj_add(d: vec2<f32>, v_l: f32) -> vec2<f32> {
         return v_l * (q2 * q2 - q2) / r2 * d;
     }
     return vec2<f32>(0.0, 0.0);
+}
+
+// src/cpu/walls.rs capped_wall_kick: the wall leaves a particle moving away along its
+// force at most as fast as it approached (w, its velocity after the other forces, reversed)
+// plus sqrt(lj_floor)
+fn capped_wall_kick(a: vec2<f32>, w: vec2<f32>, dt: f32) -> vec2<f32> {
+    let mag = length(a);
+    if (mag == 0.0) {
+        return a;
+    }
+    let wn = dot(w, a) / mag;
+    let limit = max(max(-wn, 0.0) + sqrt(P.lj_floor) - wn, 0.0);
+    if (mag * dt <= limit) {
+        return a;
+    }
+    return a * (limit / (mag * dt));
 }
 
 fn lennard_jones(x: vec2<f32>, v_l: f32) -> vec2<f32> {

@@ -43,8 +43,17 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             visc = visc + coef * (pi.vel - uj);
         }
         let eps = pi.eps;
-        let a_wall = lennard_jones(pi.pos, v_l);
         let lambda = eps * mu_i * pi.invk / pi.rho;
+        // the intrinsic velocity the step would give without the wall, and the factor on
+        // the wall's kick (src/cpu/predictor.rs)
+        let f_other = visc + eps * P.gravity;
+        var w_other = (pi.vel + dt * (f_other - lambda * pi.vel)) / eps;
+        var k = 1.0;
+        if (P.drag_semi != 0u) {
+            k = 1.0 / (1.0 + dt * lambda);
+            w_other = k * (pi.vel + dt * f_other) / eps;
+        }
+        let a_wall = capped_wall_kick(lennard_jones(pi.pos, v_l), w_other, k * dt);
         let f = visc + eps * (P.gravity + a_wall);
         if (P.drag_semi != 0u) {
             let s = 1.0 / (1.0 + dt * lambda);

@@ -48,9 +48,12 @@ fn commit(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
     if (!stepping(i)) {
         return;
     }
-    let p = p_next[i];
-    p_cur[i] = p;
+    var p = p_next[i];
     if (dst[i].kind == FLUID) {
+        if (P.p_clamp != 0u) {
+            p = max(p, 0.0);
+        }
         dst[i].p = p;
     }
+    p_cur[i] = p;
 }

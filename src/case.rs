@@ -452,6 +452,18 @@ pub enum DispersionForm {
     Harmonic,
 }
 
+/// What the Jacobi sweeps do with a negative pressure.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum NegativePressure {
+    /// Keep it (the paper; a sink or a draining column may pull the pressure below 0).
+    #[default]
+    Allow,
+    /// p = max(p, 0) after each sweep, as free-surface ISPH codes do: open water that hits
+    /// a wall fast (a dam break) pairs its particles under tension and blows up without it.
+    Clamp,
+}
+
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum SaltWeight {
@@ -514,6 +526,9 @@ pub struct Numerics {
     /// porous lens: about 200 s against 1e-2 s) k = 10 costs a tenth of the transport.
     #[serde(default = "d_every")]
     pub dispersion_every_steps: u32,
+    /// `allow` (default, the paper) or `clamp` (p >= 0 after each Jacobi sweep).
+    #[serde(default)]
+    pub negative_pressure: NegativePressure,
 }
 
 fn d_hf() -> f64 {

@@ -71,7 +71,8 @@ pub struct Params {
     pub sea_columns: u32,
     /// Salinity transport every this many steps (numerics.dispersion_every_steps).
     pub disp_every: u32,
-    pub pad1: u32,
+    /// 1: p = max(p, 0) after each Jacobi sweep.
+    pub p_clamp: u32,
     pub pad2: u32,
     pub pad3: u32,
 }

@@ -177,6 +177,8 @@ pub struct Params {
     pub disp_every: u32,
     pub drag: Drag,
     pub free_surface: FreeSurface,
+    /// p = max(p, 0) after each Jacobi sweep (numerics.negative_pressure = clamp).
+    pub clamp_negative: bool,
     /// Largest smoothing length anywhere.
     pub h_max: f64,
     /// Spacing of the virtual wall particles (dx/2) and the LJ cut-off r_c = 0.8 of it.
@@ -635,6 +637,7 @@ impl Scene {
             disp_every: n.dispersion_every_steps,
             drag: n.drag,
             free_surface: n.free_surface,
+            clamp_negative: n.negative_pressure == crate::case::NegativePressure::Clamp,
             h_max,
             wall_spacing,
             r_c: 0.8 * wall_spacing,

@@ -129,7 +129,7 @@ fn wgsl_structs_match_their_rust_twins() {
             sea_vp,
             sea_columns,
             disp_every,
-            pad1,
+            p_clamp,
             pad2,
             pad3,
         ]

@@ -480,3 +480,62 @@ fn neighbour_candidates_hold_every_pair_between_sorts() {
         assert!(checked > 0);
     }
 }
+
+/// Kinetic plus potential energy of the fluid (J per metre of thickness), the potential
+/// from the floor.
+fn mechanical_energy(s: &Scene) -> f64 {
+    let pt = &s.particles;
+    let g = s.params.g_abs;
+    (0..pt.len())
+        .filter(|&i| pt.kind[i] == eisph::scene::FLUID)
+        .map(|i| {
+            let u2 = (pt.ux[i] * pt.ux[i] + pt.uy[i] * pt.uy[i]) / (pt.eps[i] * pt.eps[i]);
+            pt.m[i] * (0.5 * u2 + g * (pt.y[i] - s.params.domain_min[1]))
+        })
+        .sum()
+}
+
+/// A hard scene: the dam break (cases/dam_break.json) runs 1 s at the adaptive step with
+/// the pressure clamp and the capped wall kick, and its water never gains energy (walls,
+/// viscosity and the impact only take it away). Without the clamp it blows up at the
+/// run-up, at 0.08 s.
+#[test]
+fn dam_break_holds_and_loses_energy() {
+    let case = case_with("dam_break.json", &[]);
+    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+    let e0 = mechanical_energy(&sim.scene);
+    // the energy that can be released: the column's centre of mass falls at most from
+    // H/2 = 0.05 m to the half-depth of the water spread over the box, 0.025 m
+    let released = e0 * (0.05 - 0.025) / 0.05;
+    let n0 = sim.scene.fluid_count();
+    let mut worst: f64 = f64::NEG_INFINITY;
+    let mut kinetic_peak: f64 = 0.0;
+    for k in 1..=20 {
+        let t = 0.05 * k as f64;
+        sim.advance(t, u64::MAX).unwrap();
+        let s = &sim.scene;
+        let e = mechanical_energy(s);
+        worst = worst.max(e - e0);
+        let pt = &s.particles;
+        let kin: f64 = (0..pt.len())
+            .map(|i| 0.5 * pt.m[i] * (pt.ux[i] * pt.ux[i] + pt.uy[i] * pt.uy[i]))
+            .sum();
+        kinetic_peak = kinetic_peak.max(kin);
+        assert_eq!(particles_outside(s), 0, "t = {t}");
+        assert_eq!(s.fluid_count(), n0, "t = {t}: water left the box");
+        eprintln!(
+            "dam break t = {t:.2}: (E - E0) / released {:.4}, kinetic / released {:.4}",
+            (e - e0) / released,
+            kin / released
+        );
+    }
+    // the collapse happened: at its peak the water carried a good part of what it can release
+    assert!(kinetic_peak > 0.3 * released, "kinetic peak {kinetic_peak}");
+    // never more energy than at the start, to 1 % of what the collapse releases (the step's
+    // pressure is an incompressible projection, which takes energy away, not adds it)
+    assert!(
+        worst <= 0.01 * released,
+        "energy grew by {} of what the collapse releases",
+        worst / released
+    );
+}

@@ -4,7 +4,7 @@
 //! Then x* = x^n + dt u*/eps^n, and eps*, 1/kappa*, h* at x*. Inflow particles move with
 //! their zone's velocity.
 
-use super::walls::lennard_jones;
+use super::walls::{capped_wall_kick, lennard_jones};
 use super::{At, Work};
 use crate::case::Drag;
 use crate::cpu::neighbours::{for_candidates, Candidates};
@@ -50,8 +50,31 @@ pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
                     vy += coef * (pt.uy[i] - ujy);
                 });
                 let eps = pt.eps[i];
-                let (ax, ay) = lennard_jones(prm, pt.x[i], pt.y[i], v_l);
                 let lambda = eps * mu_i * pt.inv_kappa[i] / pt.rho[i];
+                // the intrinsic velocity the step would give without the wall, and the
+                // factor k on the wall's intrinsic kick k dt a (the drag's s, or 1)
+                let (gx, gy) = (vx + eps * prm.gravity[0], vy + eps * prm.gravity[1]);
+                let (w, k) = match prm.drag {
+                    Drag::Explicit => (
+                        (
+                            (pt.ux[i] + dt * (gx - lambda * pt.ux[i])) / eps,
+                            (pt.uy[i] + dt * (gy - lambda * pt.uy[i])) / eps,
+                        ),
+                        1.0,
+                    ),
+                    Drag::SemiImplicit => {
+                        let s = 1.0 / (1.0 + dt * lambda);
+                        (
+                            (
+                                s * (pt.ux[i] + dt * gx) / eps,
+                                s * (pt.uy[i] + dt * gy) / eps,
+                            ),
+                            s,
+                        )
+                    }
+                };
+                let (ax, ay) =
+                    capped_wall_kick(prm, lennard_jones(prm, pt.x[i], pt.y[i], v_l), w, k * dt);
                 let fx = vx + eps * (prm.gravity[0] + ax);
                 let fy = vy + eps * (prm.gravity[1] + ay);
                 let (ux, uy, s) = match prm.drag {

@@ -1,7 +1,8 @@
 //! Explicit Jacobi pressure update (eq 28): p_i = (sum_j a_ij p_j - B_i) / a_i with
 //! a_ij = -A_ij > 0, B_i = (div_i + Gamma_i) / dt, repeated `pressure_sweeps` times with the same B.
 //! With a threshold, particles whose kernel sum is below it are free-surface particles at
-//! p = 0 (the paper). Inflow particles keep the pressure their zone prescribes.
+//! p = 0 (the paper). Inflow particles keep the pressure their zone prescribes. With
+//! numerics.negative_pressure = clamp, each sweep's pressure is floored at 0.
 
 use super::Work;
 use crate::case::FreeSurface;
@@ -9,12 +10,17 @@ use crate::scene::{Scene, FLUID};
 
 pub fn run(scene: &mut Scene, w: &mut Work, dt: f64) {
     let n = scene.particles.len();
+    let floor = if scene.params.clamp_negative {
+        0.0
+    } else {
+        f64::NEG_INFINITY
+    };
     for _ in 0..scene.params.sweeps {
         sweep(scene, w, dt);
         let pt = &mut scene.particles;
         for i in 0..n {
             if pt.kind[i] == FLUID {
-                pt.p[i] = w.p_next[i];
+                pt.p[i] = w.p_next[i].max(floor);
             }
         }
     }

@@ -197,3 +197,30 @@ pub fn lennard_jones(p: &Params, x: f64, y: f64, v_l: f64) -> (f64, f64) {
     }
     (fx, fy)
 }
+
+/// The Lennard-Jones acceleration `a` on a particle whose intrinsic velocity after this
+/// step's other forces would be `w` (and to which the wall adds the intrinsic velocity
+/// `dt` a: dt is the step times the drag's factor), limited so that the wall leaves it moving away along
+/// the force at most as fast as it approached (w reversed) plus sqrt(lj_floor) (the floor's
+/// speed scale): the wall can stop or reverse a particle that runs into it, never launch
+/// one. The force is stiff within r_c (it grows like r^-5), and explicit steps of open
+/// water at speed (CFL 0.25 h / u) let a particle running into a corner get close enough
+/// for one step to fling it at ten times the flow's speed; as V_L is the largest speed
+/// squared, that fed on itself (a dam break blew up at its run-up). A force that only holds
+/// a particle against what pushes it into the wall is never limited.
+#[inline]
+pub fn capped_wall_kick(p: &Params, a: (f64, f64), w: (f64, f64), dt: f64) -> (f64, f64) {
+    let mag = a.0.hypot(a.1);
+    if mag == 0.0 {
+        return a;
+    }
+    // w along the force (away from the wall)
+    let wn = (w.0 * a.0 + w.1 * a.1) / mag;
+    let limit = ((-wn).max(0.0) + p.lj_floor.sqrt() - wn).max(0.0);
+    if mag * dt <= limit {
+        a
+    } else {
+        let k = limit / (mag * dt);
+        (a.0 * k, a.1 * k)
+    }
+}

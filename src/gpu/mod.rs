@@ -363,6 +363,7 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
         },
         cap_porous_only: p.cap_porous_only as u32,
         n_sinks: scene.sinks.len() as u32,
+        p_clamp: p.clamp_negative as u32,
         ..sea_params(scene)
     }
 }
