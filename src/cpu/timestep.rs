@@ -6,7 +6,11 @@
 //! porous eps s^2/(K H) = porous dx^2/(K H), the explicit limit of Boussinesq water-table
 //! diffusion with diffusivity K H / eps at spacing s (prototype: at 8 mm dt = 2e-2 s held,
 //! at 4 mm 1e-2 s blew up and 5e-3 s held, so the hard limit lies between 0.54 and 1.08 of
-//! this scale; measured here: held at 0.72, failed at 1.08).
+//! this scale; measured here: held at 0.72, failed at 1.08). That is the limit of a free
+//! water table: porous boxes at rest with a free surface (dx = 5 mm) held 0.72 and lost
+//! their rest state at 0.9 (H = 0.1 m) and 1.08 (H = 0.35 m), while the sea-boundary lens,
+//! whose top is the recharge zone at a set pressure and whose only free water table is a
+//! 4 cm beach, ran 200 minutes at 1.8.
 
 use crate::case::{AdaptiveDt, Drag, TimeStep};
 use crate::scene::{Params, Scene, FLUID};
