@@ -267,33 +267,34 @@ fn case_json_reads_back_bit_for_bit() {
     assert_eq!(worst, 0, "{worst} of 2000 cases did not read back the same");
 }
 
-/// The sweep command writes one run per rate, the CSV and the plot.
+/// Runs the eisph command with these arguments: (success, stderr).
+fn eisph(args: &[&str]) -> (bool, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_eisph"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
+
+/// The sweep command writes one run per rate, the CSV and the plot, and reuses complete
+/// runs of the same case.
 #[test]
 fn sweep_writes_runs_csv_and_plot() {
     let dir = std::env::temp_dir().join(format!("eisph-sweep-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_eisph"))
-        .args([
-            "sweep",
-            common::case_path("lens_stoeckl2012.json").to_str().unwrap(),
-            "--out",
-        ])
-        .arg(&dir)
-        .args([
-            "--end-time",
-            "0.01",
-            "--rates",
-            "6.65e-6,1.33e-5",
-            "--backend",
-            "cpu",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let lens = common::case_path("lens_stoeckl2012.json");
+    let (lens, out) = (lens.to_str().unwrap(), dir.to_str().unwrap());
+    let sweep = |end: &str, extra: &[&str]| {
+        let mut args = vec!["sweep", lens, "--out", out, "--end-time", end];
+        args.extend(["--rates", "6.65e-6,1.33e-5", "--backend", "cpu", "--quiet"]);
+        args.extend(extra);
+        eisph(&args)
+    };
+    let (ok, log) = sweep("0.01", &[]);
+    assert!(ok, "{log}");
     let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().filter(|l| !l.starts_with('#')).collect();
     assert_eq!(
@@ -315,34 +316,16 @@ fn sweep_writes_runs_csv_and_plot() {
 
     // the same sweep again reuses both complete runs and writes the same CSV; a longer end
     // time is another case, which does not replace the earlier runs unless forced
-    let again = |end: &str, force: bool| {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_eisph"))
-            .args([
-                "sweep",
-                common::case_path("lens_stoeckl2012.json").to_str().unwrap(),
-                "--out",
-            ])
-            .arg(&dir)
-            .args(["--end-time", end, "--rates", "6.65e-6,1.33e-5"])
-            .args(["--backend", "cpu", "--quiet"])
-            .args(force.then_some("--force"))
-            .output()
-            .unwrap();
-        (
-            out.status.success(),
-            String::from_utf8_lossy(&out.stderr).to_string(),
-        )
-    };
-    let (ok, log) = again("0.01", false);
+    let (ok, log) = sweep("0.01", &[]);
     assert!(ok, "{log}");
     assert_eq!(log.matches("reusing the complete run").count(), 2, "{log}");
     assert_eq!(std::fs::read_to_string(dir.join("sweep.csv")).unwrap(), csv);
-    let (ok, log) = again("0.02", false);
+    let (ok, log) = sweep("0.02", &[]);
     assert!(
         !ok && log.contains("that run had a different case"),
         "{log}"
     );
-    let (ok, log) = again("0.02", true);
+    let (ok, log) = sweep("0.02", &["--force"]);
     assert!(ok, "{log}");
     assert_eq!(log.matches("reusing").count(), 0, "{log}");
     assert_eq!(
@@ -352,18 +335,20 @@ fn sweep_writes_runs_csv_and_plot() {
     );
     // a run of the case itself is the sweep's run at the case's own recharge
     let _ = std::fs::remove_dir_all(&dir);
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eisph"))
-        .args([
-            "run",
-            common::case_path("lens_stoeckl2012.json").to_str().unwrap(),
-            "--out",
-        ])
-        .arg(dir.join("recharge_1.330e-5"))
-        .args(["--end-time", "0.02", "--backend", "cpu", "--quiet"])
-        .output()
-        .unwrap();
-    assert!(run.status.success());
-    let (ok, log) = again("0.02", false);
+    let own = dir.join("recharge_1.330e-5");
+    let (ok, log) = eisph(&[
+        "run",
+        lens,
+        "--out",
+        own.to_str().unwrap(),
+        "--end-time",
+        "0.02",
+        "--backend",
+        "cpu",
+        "--quiet",
+    ]);
+    assert!(ok, "{log}");
+    let (ok, log) = sweep("0.02", &[]);
     assert!(ok, "{log}");
     assert_eq!(log.matches("reusing").count(), 1, "{log}");
     // a run that did not complete is run again, not reused
@@ -371,7 +356,7 @@ fn sweep_writes_runs_csv_and_plot() {
     let m = std::fs::read_to_string(&manifest).unwrap();
     assert!(m.contains("\"complete\""));
     std::fs::write(&manifest, m.replace("\"complete\"", "\"failed\"")).unwrap();
-    let (ok, log) = again("0.02", false);
+    let (ok, log) = sweep("0.02", &[]);
     assert!(ok, "{log}");
     assert_eq!(log.matches("reusing").count(), 1, "{log}");
     assert_eq!(
