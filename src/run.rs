@@ -139,13 +139,19 @@ fn io_err(what: String) -> impl FnOnce(std::io::Error) -> Error {
 
 /// The status, the case (as compact JSON; serde_json's float_roundtrip reads every number
 /// back to the bits it was written from) and the backend of the run whose manifest `dir`
-/// holds.
+/// holds. The case is read as a case and written again, so that a run made before a field
+/// with a default was added compares as the case with that default.
 fn earlier_run(dir: &Path) -> Option<(String, String, String)> {
     let manifest = std::fs::read_to_string(dir.join(MANIFEST)).ok()?;
     let v = serde_json::from_str::<serde_json::Value>(&manifest).ok()?;
     let status = v.get("status")?.as_str()?.to_string();
     let backend = v.get("backend").and_then(|b| b.as_str()).unwrap_or("");
-    Some((status, v.get("case")?.to_string(), backend.to_string()))
+    let case = v.get("case")?;
+    let case = serde_json::from_value::<Case>(case.clone())
+        .ok()
+        .and_then(|c| serde_json::to_value(c).ok())
+        .map_or_else(|| case.to_string(), |c| c.to_string());
+    Some((status, case, backend.to_string()))
 }
 
 /// The backend of the complete run of exactly this case that `dir` holds, if it holds

@@ -364,5 +364,15 @@ fn sweep_writes_runs_csv_and_plot() {
         1,
         "{log}"
     );
+    // a run made before a field with a default existed is still the same case
+    let manifest = dir.join("recharge_1.330e-5").join("eisph-run.json");
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&manifest).unwrap()).unwrap();
+    let numerics = m["case"]["numerics"].as_object_mut().unwrap();
+    assert!(numerics.remove("negative_pressure").is_some());
+    std::fs::write(&manifest, m.to_string()).unwrap();
+    let (ok, log) = sweep("0.02", &[]);
+    assert!(ok, "{log}");
+    assert_eq!(log.matches("reusing").count(), 2, "{log}");
     let _ = std::fs::remove_dir_all(&dir);
 }
