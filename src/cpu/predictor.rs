@@ -51,43 +51,32 @@ pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
                 });
                 let eps = pt.eps[i];
                 let lambda = eps * mu_i * pt.inv_kappa[i] / pt.rho[i];
-                // the intrinsic velocity the step would give without the wall, and the
-                // factor k on the wall's intrinsic kick k dt a (the drag's s, or 1)
-                let (gx, gy) = (vx + eps * prm.gravity[0], vy + eps * prm.gravity[1]);
-                let (w, k) = match prm.drag {
-                    Drag::Explicit => (
-                        (
-                            (pt.ux[i] + dt * (gx - lambda * pt.ux[i])) / eps,
-                            (pt.uy[i] + dt * (gy - lambda * pt.uy[i])) / eps,
+                // u* and the drag factor s with the wall's acceleration (ax, ay)
+                let step = |ax: f64, ay: f64| {
+                    let fx = vx + eps * (prm.gravity[0] + ax);
+                    let fy = vy + eps * (prm.gravity[1] + ay);
+                    match prm.drag {
+                        Drag::Explicit => (
+                            pt.ux[i] + dt * (fx - lambda * pt.ux[i]),
+                            pt.uy[i] + dt * (fy - lambda * pt.uy[i]),
+                            1.0,
                         ),
-                        1.0,
-                    ),
-                    Drag::SemiImplicit => {
-                        let s = 1.0 / (1.0 + dt * lambda);
-                        (
-                            (
-                                s * (pt.ux[i] + dt * gx) / eps,
-                                s * (pt.uy[i] + dt * gy) / eps,
-                            ),
-                            s,
-                        )
+                        Drag::SemiImplicit => {
+                            let s = 1.0 / (1.0 + dt * lambda);
+                            (s * (pt.ux[i] + dt * fx), s * (pt.uy[i] + dt * fy), s)
+                        }
                     }
                 };
-                let (ax, ay) =
-                    capped_wall_kick(prm, lennard_jones(prm, pt.x[i], pt.y[i], v_l), w, k * dt);
-                let fx = vx + eps * (prm.gravity[0] + ax);
-                let fy = vy + eps * (prm.gravity[1] + ay);
-                let (ux, uy, s) = match prm.drag {
-                    Drag::Explicit => (
-                        pt.ux[i] + dt * (fx - lambda * pt.ux[i]),
-                        pt.uy[i] + dt * (fy - lambda * pt.uy[i]),
-                        1.0,
-                    ),
-                    Drag::SemiImplicit => {
-                        let s = 1.0 / (1.0 + dt * lambda);
-                        (s * (pt.ux[i] + dt * fx), s * (pt.uy[i] + dt * fy), s)
-                    }
-                };
+                // the intrinsic velocity the step would give without the wall; the wall
+                // adds s dt a to it
+                let (u0x, u0y, s) = step(0.0, 0.0);
+                let (ax, ay) = capped_wall_kick(
+                    prm,
+                    lennard_jones(prm, pt.x[i], pt.y[i], v_l),
+                    (u0x / eps, u0y / eps),
+                    s * dt,
+                );
+                let (ux, uy, s) = step(ax, ay);
                 r.u = [ux, uy];
                 r.s = s;
                 r.x = [pt.x[i] + dt * ux / eps, pt.y[i] + dt * uy / eps];
