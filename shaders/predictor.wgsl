@@ -44,8 +44,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         }
         let eps = pi.eps;
         let lambda = eps * mu_i * pi.invk / pi.rho;
-        // the intrinsic velocity the step would give without the wall, and the factor on
-        // the wall's kick (src/cpu/predictor.rs)
+        // the intrinsic velocity the step would give without the wall, and the drag factor
+        // k (1 with explicit drag) on the wall's kick (src/cpu/predictor.rs)
         let f_other = visc + eps * P.gravity;
         var w_other = (pi.vel + dt * (f_other - lambda * pi.vel)) / eps;
         var k = 1.0;
@@ -56,9 +56,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let a_wall = capped_wall_kick(lennard_jones(pi.pos, v_l), w_other, k * dt);
         let f = visc + eps * (P.gravity + a_wall);
         if (P.drag_semi != 0u) {
-            let s = 1.0 / (1.0 + dt * lambda);
-            w.us = s * (pi.vel + dt * f);
-            w.s = s;
+            w.us = k * (pi.vel + dt * f);
+            w.s = k;
         } else {
             w.us = pi.vel + dt * (f - lambda * pi.vel);
             w.s = 1.0;
