@@ -253,6 +253,18 @@ const S_NB_OVERFLOW: u32 = 19u;
 // steps since the salinity transport last ran, and their summed dt (f32 bits)
 const S_DISP_STEPS: u32 = 20u;
 const S_DISP_DT: u32 = 21u;
+// the neighbour list's checks (neighbours.wgsl), reset by step_begin: the largest
+// displacement since the list's build at x* and at x^{n+1}, and since the sort at
+// x^{n+1} (f32 bits); an h grown past hb at x* and at x^{n+1}; the smallest h at x^n or
+// x* (f32 bits); whether the list was built again at x*; and the rebuilds in the run
+const S_MOVED_PRED: u32 = 22u;
+const S_MOVED_NEW: u32 = 23u;
+const S_MOVED_GRID: u32 = 24u;
+const S_GROWN_PRED: u32 = 25u;
+const S_GROWN_NEW: u32 = 26u;
+const S_HMIN: u32 = 27u;
+const S_RELISTED: u32 = 28u;
+const S_RELISTS: u32 = 29u;
 const S_ZONE0: u32 = 32u;
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -293,6 +305,20 @@ fn pred(j: u32) -> Pred {
 
 fn index(wid: vec3<u32>, nwg: vec3<u32>, lid: vec3<u32>) -> u32 {
     return (wid.y * nwg.x + wid.x) * WG + lid.x;
+}
+
+// state[w] = max(state[w], v) for v >= 0 (f32 bits order as u32 there); the load first
+// spares most invocations the atomic
+fn atomic_max_f(w: u32, v: f32) {
+    if (v > bitcast<f32>(atomicLoad(&state[w]))) {
+        atomicMax(&state[w], bitcast<u32>(v));
+    }
+}
+
+fn atomic_min_f(w: u32, v: f32) {
+    if (v < bitcast<f32>(atomicLoad(&state[w]))) {
+        atomicMin(&state[w], bitcast<u32>(v));
+    }
 }
 
 fn done() -> bool {

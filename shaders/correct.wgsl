@@ -60,6 +60,8 @@ fn advance(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     var q = dst[i];
     let w = work[i];
     let dt = dt_now();
+    let x_old = q.pos;
+    let h_old = q.h;
     if (q.kind == FLUID) {
         let u_new = vec2<f32>(w.div, w.a_diag);
         q.pos = q.pos + 0.5 * dt * (q.vel / q.eps + u_new / w.eps_s);
@@ -74,4 +76,16 @@ fn advance(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     q.invk = loc.invk;
     q.h = h_of(loc.eps);
     dst[i] = q;
+    // what the neighbour list's check at x^{n+1} needs, where the transport uses it
+    // (neighbours.wgsl, at_new): the list was built at x^n, or again at x*
+    if (P.has_salt != 0u) {
+        let relisted = atomicLoad(&state[S_RELISTED]) != 0u;
+        let x_list = select(x_old, w.xs, relisted);
+        let h_list = select(h_old, w.h_s, relisted);
+        atomic_max_f(S_MOVED_NEW, length(q.pos - x_list));
+        atomic_max_f(S_MOVED_GRID, length(q.pos - x_old));
+        if (q.h > HB_SLACK * h_list) {
+            atomicStore(&state[S_GROWN_NEW], 1u);
+        }
+    }
 }

@@ -3,37 +3,62 @@
 // j | image code << 28, the margins of the CPU path's list (src/cpu/neighbours.rs). The
 // stages then loop over this list instead of the grid and keep the pairs within 2 h_ij at
 // their own positions: at x* a particle whose h grew by up to 2 % in the step (entering a
-// porosity ramp) or that moved by up to 5 % of h still finds all of them.
+// porosity ramp) or that moved by up to 5 % of the smallest hb still finds all of them.
+//
+// Where a step moves a particle further, or grows an h past hb (the predictor and the
+// correction keep the largest displacement and a flag in state words), the list is built
+// again at x* before the divergence (`at_predicted`), and at x^{n+1} before a salinity
+// transport (`at_new`), as the CPU path's `ensure_candidates` does. The grid still bins
+// the particles at x^n, so those searches widen the cell block by the largest
+// displacement since then: every pair is found however far the step went.
 
-@compute @workgroup_size(64)
-fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
-    let i = index(wid, nwg, lid);
-    if (i >= atomicLoad(&state[S_N_LIVE])) {
-        return;
+// particle j's position and h: at x* from the predictor's work, else the particles'
+fn pos_of(j: u32, at_work: bool) -> vec2<f32> {
+    if (at_work) {
+        return work[j].xs;
     }
-    let xi = dst[i].pos;
-    let hi = HB_SLACK * dst[i].h;
+    return dst[j].pos;
+}
+
+fn h_of_slot(j: u32, at_work: bool) -> f32 {
+    if (at_work) {
+        return work[j].h_s;
+    }
+    return dst[j].h;
+}
+
+// Particle i's candidates at the positions `at_work` selects; `spread` is the largest
+// displacement of any particle since the sort (0 at the sort: the 3 x 3 block).
+fn build_list(i: u32, at_work: bool, spread: f32) {
+    let xi = pos_of(i, at_work);
+    let hi = HB_SLACK * h_of_slot(i, at_work);
     var count = 0u;
     let base = i * NB;
     let imgs = make_images(xi, (hi + P.h_max) * CELL_MARGIN);
+    let ext = (hi + HB_SLACK * P.h_max) * CELL_MARGIN + spread;
     for (var k = 0u; k < imgs.n; k = k + 1u) {
         let im = imgs.m[k];
         let ident = is_identity(im);
         let q = img_point(im, xi);
-        let c = cell_coords(q);
-        let x0 = select(c.x - 1u, 0u, c.x == 0u);
-        let x1 = min(c.x + 1u, P.nx - 1u);
-        let y0 = select(c.y - 1u, 0u, c.y == 0u);
-        let y1 = min(c.y + 1u, P.ny - 1u);
-        for (var row = y0; row <= y1; row = row + 1u) {
-            let lo = cell_start[row * P.nx + x0];
-            let hi_ = cell_start[row * P.nx + x1 + 1u];
+        var lo_c: vec2<u32>;
+        var hi_c: vec2<u32>;
+        if (spread > 0.0) {
+            lo_c = cell_coords(q - vec2<f32>(ext, ext));
+            hi_c = cell_coords(q + vec2<f32>(ext, ext));
+        } else {
+            let c = cell_coords(q);
+            lo_c = vec2<u32>(select(c.x - 1u, 0u, c.x == 0u), select(c.y - 1u, 0u, c.y == 0u));
+            hi_c = vec2<u32>(min(c.x + 1u, P.nx - 1u), min(c.y + 1u, P.ny - 1u));
+        }
+        for (var row = lo_c.y; row <= hi_c.y; row = row + 1u) {
+            let lo = cell_start[row * P.nx + lo_c.x];
+            let hi_ = cell_start[row * P.nx + hi_c.x + 1u];
             for (var j = lo; j < hi_; j = j + 1u) {
                 if (ident && j == i) {
                     continue;
                 }
-                let d = q - dst[j].pos;
-                let reach = (hi + HB_SLACK * dst[j].h) * CELL_MARGIN;
+                let d = q - pos_of(j, at_work);
+                let reach = (hi + HB_SLACK * h_of_slot(j, at_work)) * CELL_MARGIN;
                 if (dot(d, d) >= reach * reach) {
                     continue;
                 }
@@ -47,4 +72,48 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         }
     }
     nbr_count[i] = count;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = index(wid, nwg, lid);
+    if (i >= atomicLoad(&state[S_N_LIVE])) {
+        return;
+    }
+    build_list(i, false, 0.0);
+}
+
+// Whether the list no longer holds every pair within 2 h_ij: the largest displacement
+// since its build (state word `moved`) is past (CELL_MARGIN - 1) times the smallest hb
+// or h_max, or an h grew past its hb (`grown`): Candidates::holds.
+fn list_stale(moved: u32, grown: u32) -> bool {
+    let d = bitcast<f32>(atomicLoad(&state[moved]));
+    let hmin = bitcast<f32>(atomicLoad(&state[S_HMIN]));
+    return atomicLoad(&state[grown]) != 0u || d > (CELL_MARGIN - 1.0) * min(HB_SLACK * hmin, P.h_max);
+}
+
+@compute @workgroup_size(64)
+fn at_predicted(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = index(wid, nwg, lid);
+    if (!stepping(i) || !list_stale(S_MOVED_PRED, S_GROWN_PRED)) {
+        return;
+    }
+    if (i == 0u) {
+        atomicAdd(&state[S_RELISTS], 1u);
+        atomicStore(&state[S_RELISTED], 1u);
+    }
+    // the list was built at x^n, where the grid bins the particles
+    build_list(i, true, bitcast<f32>(atomicLoad(&state[S_MOVED_PRED])));
+}
+
+@compute @workgroup_size(64)
+fn at_new(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = index(wid, nwg, lid);
+    if (!stepping(i) || !disp_due() || !list_stale(S_MOVED_NEW, S_GROWN_NEW)) {
+        return;
+    }
+    if (i == 0u) {
+        atomicAdd(&state[S_RELISTS], 1u);
+    }
+    build_list(i, false, bitcast<f32>(atomicLoad(&state[S_MOVED_GRID])));
 }

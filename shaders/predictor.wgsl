@@ -78,4 +78,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     w.a_diag = 0.0;
     w.ksum = 0.0;
     work[i] = w;
+    // what the neighbour list's check at x* needs (neighbours.wgsl, at_predicted)
+    atomic_max_f(S_MOVED_PRED, length(w.xs - pi.pos));
+    atomic_min_f(S_HMIN, min(pi.h, w.h_s));
+    if (w.h_s > HB_SLACK * pi.h) {
+        atomicStore(&state[S_GROWN_PRED], 1u);
+    }
 }

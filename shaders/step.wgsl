@@ -110,6 +110,10 @@ fn step_begin() {
         atomicStore(&state[S_DT_NATURAL], bitcast<u32>(dt));
     }
     atomicStore(&state[S_DT], bitcast<u32>(dt));
+    for (var w = S_MOVED_PRED; w <= S_RELISTED; w = w + 1u) {
+        atomicStore(&state[w], 0u);
+    }
+    atomicStore(&state[S_HMIN], bitcast<u32>(1e30));
     if (P.has_salt != 0u) {
         atomicAdd(&state[S_DISP_STEPS], 1u);
         let acc = bitcast<f32>(atomicLoad(&state[S_DISP_DT]));

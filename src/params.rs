@@ -240,6 +240,7 @@ pub mod state {
     pub const NB_OVERFLOW: usize = 19;
     pub const DISP_STEPS: usize = 20;
     pub const DISP_DT: usize = 21;
+    pub const RELISTS: usize = 29;
     pub const ZONE0: usize = 32;
     pub const WORDS: usize = 64;
     pub const MAX_ZONES: usize = WORDS - ZONE0;

@@ -359,12 +359,16 @@ fn run_outputs_and_directory_protection() {
             )
             .unwrap(),
             "/numerics/dt",
-            json!({ "adaptive": { "open_water": 0.8 } }),
+            json!({ "adaptive": { "open_water": 2.0, "cfl": 2.0 } }),
         ),
         "/run/end_time_s",
         json!(2.0),
     );
-    // the paper's pressure gradient blows up at this step (the capped default does not)
+    // the paper's pressure gradient blows up at this step (the capped default does not):
+    // at 0.65 s on the CPU path and 0.08 s on lavapipe, in each of several runs. (At the
+    // open-water factor 0.8 alone the CPU path blew up at 1.83 s, and lavapipe, whose runs
+    // differ by the order of its atomics, sometimes held to 2 s once its neighbour list
+    // stopped losing pairs in fast steps.)
     let unstable = edit(unstable, "/numerics/pressure_gradient", json!("symmetric"));
     let (failed, _) = run_case(
         &dir,

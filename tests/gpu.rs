@@ -833,3 +833,103 @@ fn gpu_run_loop_lands_on_output_times() {
     let s = gpu.scene().unwrap();
     assert!(eisph::cpu::timestep::max_speed(s) < 1e-2);
 }
+
+/// Checks that every real pair within 2 h_ij at positions x with smoothing lengths h is
+/// in the neighbour lists; returns the pairs checked, or the first one missing as
+/// (i, j, r / h_ij).
+fn lists_hold(
+    lists: &[Vec<u32>],
+    pt: &[params::Particle],
+    x: &[[f32; 2]],
+    h: &[f32],
+) -> Result<usize, (usize, usize, f32)> {
+    let mut checked = 0;
+    for i in 0..lists.len() {
+        if pt[i].kind != eisph::scene::FLUID {
+            continue;
+        }
+        for j in 0..lists.len() {
+            if j == i || pt[j].kind == eisph::scene::DEAD {
+                continue;
+            }
+            let r = ((x[i][0] - x[j][0]).powi(2) + (x[i][1] - x[j][1]).powi(2)).sqrt();
+            let hij = 0.5 * (h[i] + h[j]);
+            // 1e-5 below the support: f32 round-off at its very edge is no miss
+            if r < 2.0 * hij * (1.0 - 1e-5) {
+                if !lists[i].contains(&(j as u32)) {
+                    return Err((i, j, r / hij));
+                }
+                checked += 1;
+            }
+        }
+    }
+    Ok(checked)
+}
+
+/// A step that moves particles further than the neighbour list's margin (the dam break's
+/// impact and run-up, up to 0.28 h in a step) must not lose pairs: the GPU builds its
+/// list at x^n, and where the step moved a particle past the margin or grew an h past it,
+/// builds it again at x* (neighbours.wgsl), and at x^{n+1} for the salinity transport.
+/// Every real pair within 2 h_ij at x* must be in the list the divergence reads, and with
+/// salt, every pair at x^{n+1} in the list the transport reads. With the list left as
+/// built at x^n, particle 161 missed its neighbour 180 at 1.99 h at step 49.
+#[test]
+fn gpu_neighbour_list_holds_every_pair_where_it_is_used() {
+    let Some(ctx) = for_test("gpu_neighbour_list_holds_every_pair_where_it_is_used") else {
+        return;
+    };
+    let salty = json!([
+        {"box": {"min": [0.0, 0.0], "max": [0.05, 0.05]}, "salinity": 1.0},
+        {"box": {"min": [0.0, 0.0], "max": [0.05, 0.1]}}
+    ]);
+    for (label, edits) in [
+        ("fresh", vec![]),
+        ("salt under fresh", vec![("/water", salty)]),
+    ] {
+        let case = common::case_with("dam_break.json", &edits);
+        let mut gpu = GpuSim::new(ctx.clone(), Scene::from_case(&case).unwrap(), 1.0).unwrap();
+        let (mut at_star, mut at_new, mut steps_far) = (0usize, 0usize, 0usize);
+        let with_salt = !edits.is_empty();
+        for step in 0..300 {
+            gpu.partial_step(Stage::Divergence).unwrap();
+            let pt = gpu.read_particles().unwrap();
+            let w = gpu.read_work().unwrap();
+            let n = w.len();
+            let far = (0..n).any(|i| {
+                let d = ((w[i].xs[0] - pt[i].pos[0]).powi(2) + (w[i].xs[1] - pt[i].pos[1]).powi(2))
+                    .sqrt();
+                d > 0.05 * 1.02 * pt[i].h
+            });
+            steps_far += far as usize;
+            let xs: Vec<[f32; 2]> = w.iter().map(|w| w.xs).collect();
+            let hs: Vec<f32> = w.iter().map(|w| w.h_s).collect();
+            match lists_hold(&gpu.read_neighbours().unwrap(), &pt, &xs, &hs) {
+                Ok(k) => at_star += k,
+                Err((i, j, q)) => panic!(
+                    "{label}, step {step}: particle {} misses its neighbour {} at x* (r = {q:.4} h)",
+                    pt[i].id, pt[j].id
+                ),
+            }
+            gpu.step_n(1).unwrap();
+            if with_salt {
+                let pt = gpu.read_particles().unwrap();
+                let lists = gpu.read_neighbours().unwrap();
+                let x: Vec<[f32; 2]> = pt.iter().map(|p| p.pos).collect();
+                let h: Vec<f32> = pt.iter().map(|p| p.h).collect();
+                match lists_hold(&lists, &pt[..lists.len()], &x, &h) {
+                    Ok(k) => at_new += k,
+                    Err((i, j, q)) => panic!(
+                        "{label}, step {step}: particle {} misses its neighbour {} at x^(n+1) (r = {q:.4} h)",
+                        pt[i].id, pt[j].id
+                    ),
+                }
+            }
+        }
+        let relists = gpu.relists().unwrap();
+        eprintln!("{label}: {at_star} pairs at x* and {at_new} at x^(n+1) in the lists; {steps_far} of 300 steps moved a particle past the margin; {relists} rebuilds");
+        // the check means something only if steps went past the margin and the list was
+        // rebuilt
+        assert!(steps_far > 0 && relists > 0);
+        assert!(!with_salt || at_new > 0);
+    }
+}

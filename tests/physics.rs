@@ -395,8 +395,8 @@ fn fresh_pairs(sim: &CpuSim) -> std::collections::HashMap<u32, Vec<PairKey>> {
 
 /// Steps `case` 400 times and, every 50 steps, holds each fluid particle's pairs from
 /// the candidates at x^n against a fresh search, and the divergence pass's pairs at x*
-/// against a search of the grid at x* (the search the stages made before the candidates);
-/// returns the neighbourhoods checked and the sorts.
+/// against every pair within 2 h_ij there; returns the neighbourhoods checked and the
+/// sorts.
 fn candidates_match_a_fresh_search(case: &eisph::Case) -> (usize, u64) {
     let mut sim = CpuSim::new(Scene::from_case(case).unwrap());
     let mut checked = 0;
@@ -436,10 +436,23 @@ fn candidates_match_a_fresh_search(case: &eisph::Case) -> (usize, u64) {
                 if sim.work.span[i].0 == sim.work.span[i].1 {
                     continue;
                 }
+                // every particle and every image, not the grid: the grid bins the
+                // particles where the last sort found them
                 let mut want = Vec::new();
-                eisph::cpu::for_neighbours(&sim.scene.params, &sim.grid, i, at, |nb| {
-                    want.push((nb.j, nb.dx.to_bits(), nb.dy.to_bits()))
-                });
+                let p = &sim.scene.params;
+                let mut imgs = [eisph::cpu::walls::Image::IDENTITY; 9];
+                let k =
+                    eisph::cpu::walls::images(p, at.x[i], at.y[i], at.h[i] + p.h_max, &mut imgs);
+                for img in &imgs[..k] {
+                    for j in 0..n {
+                        if img.is_identity() && j == i {
+                            continue;
+                        }
+                        if let Some(nb) = eisph::cpu::pair(p, at, i, j, img) {
+                            want.push((nb.j, nb.dx.to_bits(), nb.dy.to_bits()));
+                        }
+                    }
+                }
                 let mut got: Vec<_> = w
                     .pairs_of(i)
                     .iter()
@@ -468,10 +481,13 @@ fn neighbour_candidates_hold_every_pair_between_sorts() {
     // the test means something only if steps ran on candidates from an earlier sort
     assert!(sorts < 400, "every step sorted");
     assert!(checked > 0);
+    // and the dam break, whose steps move particles up to 0.28 h: the list is rebuilt at
+    // x* from a grid the particles have moved away from
     for name in [
         "darcy_column.json",
         "darcy_ponded.json",
         "jump_vertical.json",
+        "dam_break.json",
     ] {
         let (checked, sorts) = candidates_match_a_fresh_search(&case_with(name, &[]));
         eprintln!(

@@ -92,6 +92,20 @@ impl Grid {
         self.start[self.cells()] as usize
     }
 
+    /// Calls f(range) for the contiguous index ranges (one per cell row) of the cells that
+    /// meet the square of half-width `ext` around the point: every particle binned
+    /// within `ext` of it in each coordinate.
+    #[inline]
+    pub fn for_span(&self, x: f64, y: f64, ext: f64, mut f: impl FnMut(std::ops::Range<usize>)) {
+        let (x0, y0) = self.coords(x - ext, y - ext);
+        let (x1, y1) = self.coords(x + ext, y + ext);
+        for row in y0..=y1 {
+            let a = self.start[row * self.nx + x0] as usize;
+            let b = self.start[row * self.nx + x1 + 1] as usize;
+            f(a..b);
+        }
+    }
+
     /// Calls f(range) for the three contiguous index ranges (one per cell row) of the 3x3
     /// block of cells around the point.
     #[inline]

@@ -27,7 +27,7 @@ pub mod timestep;
 pub mod walls;
 
 use crate::error::{Error, Result};
-use crate::scene::{Params, Scene, FLUID};
+use crate::scene::{Params, Scene, DEAD, FLUID};
 use grid::Grid;
 use walls::{images, Image};
 
@@ -264,6 +264,8 @@ pub struct CpuSim {
     /// The grid must be built again before the next step: none yet, or a stage rebuilt
     /// the candidates from it within the step (see `ensure_candidates`).
     must_sort: bool,
+    /// The positions the grid binned the particles at (the last sort's).
+    binned: (Vec<f64>, Vec<f64>),
     /// Sorts so far, and rebuilds of the candidates within a step.
     pub sorts: u64,
     pub rebuilds: u64,
@@ -338,6 +340,7 @@ impl CpuSim {
             grid,
             cand: neighbours::Candidates::default(),
             must_sort: true,
+            binned: (Vec::new(), Vec::new()),
             sorts: 0,
             rebuilds: 0,
             work: Work::default(),
@@ -381,7 +384,12 @@ impl CpuSim {
             &pt.y,
             &pt.h,
             &pt.kind,
+            0.0,
         );
+        self.binned.0.clear();
+        self.binned.0.extend_from_slice(&pt.x);
+        self.binned.1.clear();
+        self.binned.1.extend_from_slice(&pt.y);
         self.sorts += 1;
         self.must_sort = false;
     }
@@ -410,8 +418,14 @@ impl CpuSim {
             (&pt.x, &pt.y, &pt.h)
         };
         if !self.cand.holds(x, y, h, &pt.kind, 0.0) {
+            let (xg, yg) = &self.binned;
+            // (the particles are those of the sort: `holds` fails on any change)
+            let spread = (0..x.len().min(xg.len()))
+                .filter(|&i| pt.kind[i] != DEAD)
+                .map(|i| (x[i] - xg[i]).hypot(y[i] - yg[i]))
+                .fold(0.0, f64::max);
             self.cand
-                .build(&self.scene.params, &self.grid, x, y, h, &pt.kind);
+                .build(&self.scene.params, &self.grid, x, y, h, &pt.kind, spread);
             self.must_sort = true;
             self.rebuilds += 1;
         }

@@ -76,9 +76,13 @@ impl Candidates {
         d2.sqrt() + extra <= self.reach
     }
 
-    /// Rebuilds the list for the particles at x, y with smoothing lengths h (found in
-    /// `grid`, which must hold them within its cell margin); only fluid particles get
-    /// candidates.
+    /// Rebuilds the list for the particles at x, y with smoothing lengths h, found in
+    /// `grid`, which binned them where they were up to `spread` away (0 at the sort: the
+    /// 3x3 block around each particle holds every candidate the list needs; a rebuild
+    /// within a step searches the cells within the reach plus the spread, so that it
+    /// finds every pair however far the particles moved since the sort); only fluid
+    /// particles get candidates.
+    #[allow(clippy::too_many_arguments)]
     pub fn build(
         &mut self,
         params: &Params,
@@ -87,6 +91,7 @@ impl Candidates {
         y: &[f64],
         h: &[f64],
         kind: &[u32],
+        spread: f64,
     ) {
         let n = x.len();
         assert!(
@@ -139,7 +144,7 @@ impl Candidates {
                         let (qx, qy) = img.point(xi, yi);
                         let ident = img.is_identity();
                         let c = code(img) << 28;
-                        grid.for_block(qx, qy, |r| {
+                        let visit = |r: std::ops::Range<usize>| {
                             for j in r {
                                 if ident && j == i {
                                     continue;
@@ -150,7 +155,13 @@ impl Candidates {
                                     list.push(j as u32 | c);
                                 }
                             }
-                        });
+                        };
+                        if spread > 0.0 {
+                            let ext = (hi + HB_SLACK * params.h_max) * CELL_MARGIN + spread;
+                            grid.for_span(qx, qy, ext, visit);
+                        } else {
+                            grid.for_block(qx, qy, visit);
+                        }
                     }
                 }
                 spans.push((before, list.len() as u32));

@@ -2,6 +2,7 @@
 
 use crate::error::{Error, Result};
 
+#[derive(Clone)]
 pub struct GpuContext {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,

@@ -74,6 +74,8 @@ struct Pipelines {
     grid_count: wgpu::ComputePipeline,
     grid_scatter: wgpu::ComputePipeline,
     neighbours: wgpu::ComputePipeline,
+    relist_predicted: wgpu::ComputePipeline,
+    relist_new: wgpu::ComputePipeline,
     predictor: wgpu::ComputePipeline,
     divergence: wgpu::ComputePipeline,
     sweep: wgpu::ComputePipeline,
@@ -149,6 +151,7 @@ impl Pipelines {
         let sinks = module("sinks");
         let boundary = module("boundary");
         let sea = module("sea");
+        let neighbours = module("neighbours");
         Pipelines {
             args_total: mk(&step, "args_total"),
             args_live: mk(&step, "args_live"),
@@ -159,7 +162,9 @@ impl Pipelines {
             grid_clear: mk(&module("grid_clear"), "main"),
             grid_count: mk(&module("grid_count"), "main"),
             grid_scatter: mk(&module("grid_scatter"), "main"),
-            neighbours: mk(&module("neighbours"), "main"),
+            neighbours: mk(&neighbours, "main"),
+            relist_predicted: mk(&neighbours, "at_predicted"),
+            relist_new: mk(&neighbours, "at_new"),
             predictor: mk(&module("predictor"), "main"),
             divergence: mk(&module("divergence"), "main"),
             sweep: mk(&pressure, "sweep"),
@@ -199,6 +204,8 @@ pub struct GpuSim {
     sea: wgpu::Buffer,
     cell_count: wgpu::Buffer,
     cell_start: wgpu::Buffer,
+    nbr: wgpu::Buffer,
+    nbr_count: wgpu::Buffer,
     args: wgpu::Buffer,
     indirect: wgpu::Buffer,
     staging: wgpu::Buffer,
@@ -703,6 +710,8 @@ impl GpuSim {
             sea: sea_buf,
             cell_count,
             cell_start,
+            nbr,
+            nbr_count,
             args,
             indirect,
             staging,
@@ -804,6 +813,8 @@ impl GpuSim {
                 self.indirect(&mut pass, &p.predictor);
             }
             if upto >= Stage::Divergence {
+                // the list again at x* where the step moved a particle past its margin
+                self.indirect(&mut pass, &p.relist_predicted);
                 if n_sinks > 0 {
                     Self::single(&mut pass, &p.sink_source);
                 }
@@ -824,6 +835,8 @@ impl GpuSim {
             }
             if upto >= Stage::Full {
                 if self.has_salt {
+                    // and at x^{n+1}, where the transport runs
+                    self.indirect(&mut pass, &p.relist_new);
                     self.indirect(&mut pass, &p.disp_coefficients);
                     self.indirect(&mut pass, &p.disp_rates);
                     self.indirect(&mut pass, &p.disp_apply);
@@ -849,8 +862,13 @@ impl GpuSim {
     }
 
     fn read(&self, buf: &wgpu::Buffer, bytes: usize) -> Result<Vec<u8>> {
+        self.read_at(buf, 0, bytes)
+    }
+
+    /// Reads `bytes` (at most the staging buffer's size) from `offset` in `buf`.
+    fn read_at(&self, buf: &wgpu::Buffer, offset: usize, bytes: usize) -> Result<Vec<u8>> {
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
-        enc.copy_buffer_to_buffer(buf, 0, &self.staging, 0, bytes as u64);
+        enc.copy_buffer_to_buffer(buf, offset as u64, &self.staging, 0, bytes as u64);
         self.ctx.queue.submit(Some(enc.finish()));
         let slice = self.staging.slice(..bytes as u64);
         let (tx, rx) = std::sync::mpsc::channel();
@@ -892,6 +910,30 @@ impl GpuSim {
         let n = (st[state::N_LIVE] as usize).min(self.capacity);
         let bytes = self.read(&self.work, n * std::mem::size_of::<Work>())?;
         Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+
+    /// How many times a step rebuilt the neighbour list at x* or x^{n+1} (a particle moved
+    /// past the list's margin, or an h grew past it), over the run.
+    pub fn relists(&self) -> Result<u64> {
+        Ok(self.read_state()?[state::RELISTS] as u64)
+    }
+
+    /// Reads each live particle's neighbour list: entries j | image code << 28.
+    pub fn read_neighbours(&self) -> Result<Vec<Vec<u32>>> {
+        let st = self.read_state()?;
+        let n = (st[state::N_LIVE] as usize).min(self.capacity);
+        let counts: Vec<u32> = bytemuck::cast_slice(&self.read(&self.nbr_count, n * 4)?).to_vec();
+        // in pieces of whole lists that fit the staging buffer
+        let per = (self.staging.size() as usize / (NB * 4)).max(1);
+        let mut all: Vec<u32> = Vec::with_capacity(n * NB);
+        for a in (0..n).step_by(per) {
+            let b = (a + per).min(n);
+            let bytes = self.read_at(&self.nbr, a * NB * 4, (b - a) * NB * 4)?;
+            all.extend_from_slice(bytemuck::cast_slice(&bytes));
+        }
+        Ok((0..n)
+            .map(|i| all[i * NB..i * NB + (counts[i] as usize).min(NB)].to_vec())
+            .collect())
     }
 
     /// Reads the cell starts of the last sort.
