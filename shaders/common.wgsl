@@ -105,7 +105,8 @@ struct Particle {
     vp0: f32,
     // volume exchanged with a sea boundary since the particle entered its band
     sea_acc: f32,
-    pad: f32,
+    // h when the neighbour list was built (neighbours.wgsl; 0 before)
+    h_list: f32,
 }
 
 struct Work {
@@ -253,19 +254,33 @@ const S_NB_OVERFLOW: u32 = 19u;
 // steps since the salinity transport last ran, and their summed dt (f32 bits)
 const S_DISP_STEPS: u32 = 20u;
 const S_DISP_DT: u32 = 21u;
-// the neighbour list's checks (neighbours.wgsl), reset by step_begin: the largest
-// displacement since the list's build at x* and at x^{n+1}, and since the sort at
-// x^{n+1} (f32 bits); an h grown past hb at x* and at x^{n+1}; the smallest h at x^n or
-// x* (f32 bits); whether the list was built again at x*; and the rebuilds in the run
+// The neighbour list's checks (neighbours.wgsl), for this step, reset by step_begin: the
+// largest displacement x* - x^n, x^{n+1} - x* and x^{n+1} - x^n (f32 bits); an h grown
+// past its hb at x* and at x^{n+1}; the smallest h at x^n or x* (f32 bits); whether the
+// list was built again at x* and at x^{n+1}.
 const S_MOVED_PRED: u32 = 22u;
 const S_MOVED_NEW: u32 = 23u;
-const S_MOVED_GRID: u32 = 24u;
+const S_MOVED_STEP: u32 = 24u;
 const S_GROWN_PRED: u32 = 25u;
 const S_GROWN_NEW: u32 = 26u;
 const S_HMIN: u32 = 27u;
 const S_RELISTED: u32 = 28u;
+const S_RELISTED_NEW: u32 = 30u;
+// rebuilds within a step, and sorts, over the run
 const S_RELISTS: u32 = 29u;
-const S_ZONE0: u32 = 32u;
+const S_SORTS: u32 = 31u;
+// The sort only when needed (step.wgsl, step_begin): whether this step sorts; a sort
+// owed (set at the start); the displacement bound since the last sort (the sum of each
+// step's largest, f32 bits) and the smallest h since then; whether the step's particles
+// hold a dead one, and how many inflow particles they hold, now and at the last sort.
+const S_SORT: u32 = 32u;
+const S_MUST_SORT: u32 = 33u;
+const S_MOVED_ACC: u32 = 34u;
+const S_HMIN_ACC: u32 = 35u;
+const S_ANY_DEAD: u32 = 36u;
+const S_INFLOW_COUNT: u32 = 37u;
+const S_INFLOW_AT_SORT: u32 = 38u;
+const S_ZONE0: u32 = 64u;
 
 @group(0) @binding(0) var<uniform> P: Params;
 @group(0) @binding(1) var<storage, read_write> src: array<Particle>;
@@ -298,6 +313,8 @@ const NB: u32 = 64u;
 // the neighbour list's margins (src/cpu/neighbours.rs HB_SLACK, src/cpu/mod.rs CELL_MARGIN)
 const HB_SLACK: f32 = 1.02;
 const CELL_MARGIN: f32 = 1.05;
+// the sort's forecast of a step's displacement, 2 dt u_max times this (src/cpu/mod.rs)
+const RESORT_SPEED_SLACK: f32 = 2.0;
 
 fn pred(j: u32) -> Pred {
     return Pred(work[j].xs, work[j].us, work[j].s, work[j].eps_s, work[j].h_s);

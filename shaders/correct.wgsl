@@ -61,7 +61,6 @@ fn advance(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     let w = work[i];
     let dt = dt_now();
     let x_old = q.pos;
-    let h_old = q.h;
     if (q.kind == FLUID) {
         let u_new = vec2<f32>(w.div, w.a_diag);
         q.pos = q.pos + 0.5 * dt * (q.vel / q.eps + u_new / w.eps_s);
@@ -76,14 +75,14 @@ fn advance(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     q.invk = loc.invk;
     q.h = h_of(loc.eps);
     dst[i] = q;
-    // what the neighbour list's check at x^{n+1} needs, where the transport uses it
-    // (neighbours.wgsl, at_new): the list was built at x^n, or again at x*
+    // what the sort's decision and the neighbour list's check at x^{n+1} need (step.wgsl,
+    // neighbours.wgsl at_new, where the transport uses the list): the list was built at
+    // the last sort, or again at x*
+    atomic_max_f(S_MOVED_STEP, length(q.pos - x_old));
     if (P.has_salt != 0u) {
         let relisted = atomicLoad(&state[S_RELISTED]) != 0u;
-        let x_list = select(x_old, w.xs, relisted);
-        let h_list = select(h_old, w.h_s, relisted);
-        atomic_max_f(S_MOVED_NEW, length(q.pos - x_list));
-        atomic_max_f(S_MOVED_GRID, length(q.pos - x_old));
+        atomic_max_f(S_MOVED_NEW, length(q.pos - w.xs));
+        let h_list = select(q.h_list, w.h_s, relisted);
         if (q.h > HB_SLACK * h_list) {
             atomicStore(&state[S_GROWN_NEW], 1u);
         }

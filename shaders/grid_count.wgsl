@@ -4,7 +4,7 @@
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
-    if (i >= atomicLoad(&state[S_N_TOTAL])) {
+    if (i >= atomicLoad(&state[S_N_TOTAL]) || atomicLoad(&state[S_SORT]) == 0u) {
         return;
     }
     let q = src[i];

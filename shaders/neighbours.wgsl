@@ -1,16 +1,17 @@
-// Neighbour candidates, once per step after the sort: every real particle and wall ghost
+// Neighbour candidates, after each sort (step.wgsl decides when): every real particle and wall ghost
 // within (hb_i + hb_j) times the cell margin 1.05 of particle i at x^n, hb = 1.02 h, as
 // j | image code << 28, the margins of the CPU path's list (src/cpu/neighbours.rs). The
 // stages then loop over this list instead of the grid and keep the pairs within 2 h_ij at
 // their own positions: at x* a particle whose h grew by up to 2 % in the step (entering a
 // porosity ramp) or that moved by up to 5 % of the smallest hb still finds all of them.
 //
-// Where a step moves a particle further, or grows an h past hb (the predictor and the
-// correction keep the largest displacement and a flag in state words), the list is built
-// again at x* before the divergence (`at_predicted`), and at x^{n+1} before a salinity
-// transport (`at_new`), as the CPU path's `ensure_candidates` does. The grid still bins
-// the particles at x^n, so those searches widen the cell block by the largest
-// displacement since then: every pair is found however far the step went.
+// Where the particles moved further since the sort, or an h grew past hb (the predictor
+// and the correction keep the largest displacement and a flag in state words, step_end
+// sums the displacements since the sort), the list is built again at x* before the
+// divergence (`at_predicted`), and at x^{n+1} before a salinity transport (`at_new`), as
+// the CPU path's `ensure_candidates` does. The grid still bins the particles where the
+// sort found them, so those searches widen the cell block by the displacement bound
+// since then: every pair is found however far the particles went.
 
 // particle j's position and h: at x* from the predictor's work, else the particles'
 fn pos_of(j: u32, at_work: bool) -> vec2<f32> {
@@ -77,43 +78,61 @@ fn build_list(i: u32, at_work: bool, spread: f32) {
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
-    if (i >= atomicLoad(&state[S_N_LIVE])) {
+    if (i >= atomicLoad(&state[S_N_LIVE]) || atomicLoad(&state[S_SORT]) == 0u) {
         return;
     }
+    dst[i].h_list = dst[i].h;
     build_list(i, false, 0.0);
 }
 
-// Whether the list no longer holds every pair within 2 h_ij: the largest displacement
-// since its build (state word `moved`) is past (CELL_MARGIN - 1) times the smallest hb
-// or h_max, or an h grew past its hb (`grown`): Candidates::holds.
-fn list_stale(moved: u32, grown: u32) -> bool {
-    let d = bitcast<f32>(atomicLoad(&state[moved]));
-    let hmin = bitcast<f32>(atomicLoad(&state[S_HMIN]));
-    return atomicLoad(&state[grown]) != 0u || d > (CELL_MARGIN - 1.0) * min(HB_SLACK * hmin, P.h_max);
+// Whether the list no longer holds every pair within 2 h_ij: a bound on the displacement
+// since its build, `moved`, is past (CELL_MARGIN - 1) times the smallest hb since the
+// sort, or h_max, or an h grew past its hb (state word `grown`): Candidates::holds.
+fn list_stale(moved: f32, grown: u32) -> bool {
+    let hmin = min(bitcast<f32>(atomicLoad(&state[S_HMIN_ACC])), bitcast<f32>(atomicLoad(&state[S_HMIN])));
+    return atomicLoad(&state[grown]) != 0u || !(moved <= (CELL_MARGIN - 1.0) * min(HB_SLACK * hmin, P.h_max));
+}
+
+// the bound on the displacement since the sort: the steps before this one, and this one's
+// to x* (x_new false) or to x^{n+1}
+fn moved_since_sort(x_new: bool) -> f32 {
+    let before = bitcast<f32>(atomicLoad(&state[S_MOVED_ACC]));
+    if (x_new) {
+        return before + bitcast<f32>(atomicLoad(&state[S_MOVED_STEP]));
+    }
+    return before + bitcast<f32>(atomicLoad(&state[S_MOVED_PRED]));
 }
 
 @compute @workgroup_size(64)
 fn at_predicted(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
-    if (!stepping(i) || !list_stale(S_MOVED_PRED, S_GROWN_PRED)) {
+    // the list was built where the grid binned the particles, at the last sort
+    let moved = moved_since_sort(false);
+    if (!stepping(i) || !list_stale(moved, S_GROWN_PRED)) {
         return;
     }
     if (i == 0u) {
         atomicAdd(&state[S_RELISTS], 1u);
         atomicStore(&state[S_RELISTED], 1u);
     }
-    // the list was built at x^n, where the grid bins the particles
-    build_list(i, true, bitcast<f32>(atomicLoad(&state[S_MOVED_PRED])));
+    build_list(i, true, moved);
 }
 
 @compute @workgroup_size(64)
 fn at_new(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
-    if (!stepping(i) || !disp_due() || !list_stale(S_MOVED_NEW, S_GROWN_NEW)) {
+    // the list was built at the last sort, or again at x* in this step
+    let spread = moved_since_sort(true);
+    var moved = spread;
+    if (atomicLoad(&state[S_RELISTED]) != 0u) {
+        moved = bitcast<f32>(atomicLoad(&state[S_MOVED_NEW]));
+    }
+    if (!stepping(i) || !disp_due() || !list_stale(moved, S_GROWN_NEW)) {
         return;
     }
     if (i == 0u) {
         atomicAdd(&state[S_RELISTS], 1u);
+        atomicStore(&state[S_RELISTED_NEW], 1u);
     }
-    build_list(i, false, bitcast<f32>(atomicLoad(&state[S_MOVED_GRID])));
+    build_list(i, false, spread);
 }

@@ -81,7 +81,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     // what the neighbour list's check at x* needs (neighbours.wgsl, at_predicted)
     atomic_max_f(S_MOVED_PRED, length(w.xs - pi.pos));
     atomic_min_f(S_HMIN, min(pi.h, w.h_s));
-    if (w.h_s > HB_SLACK * pi.h) {
+    if (w.h_s > HB_SLACK * pi.h_list) {
         atomicStore(&state[S_GROWN_PRED], 1u);
     }
 }

@@ -254,7 +254,7 @@ fn exchange() {
         nq.id = atomicAdd(&state[S_NEXT_ID], 1u);
         nq.vp0 = vp;
         nq.sea_acc = 0.0;
-        nq.pad = 0.0;
+        nq.h_list = 0.0;
         dst[slot] = nq;
         sea.head.held = ds_add(sea.head.held, -vp);
         sea.head.held_salt = ds_add(sea.head.held_salt, -c * vp);

@@ -30,6 +30,8 @@ fn reduce_clear() {
     atomicStore(&state[S_UMAX], 0u);
     atomicStore(&state[S_YMIN], ord(1e30));
     atomicStore(&state[S_YMAX], ord(-1e30));
+    atomicStore(&state[S_ANY_DEAD], 0u);
+    atomicStore(&state[S_INFLOW_COUNT], 0u);
 }
 
 // over the (sorted, live) particles of the previous step's end
@@ -40,6 +42,12 @@ fn reduce(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
         return;
     }
     let q = src[i];
+    // what the sort's decision needs: a particle removed, or an inflow particle turned fluid
+    if (q.kind == DEAD) {
+        atomicStore(&state[S_ANY_DEAD], 1u);
+    } else if (q.kind == INFLOW) {
+        atomicAdd(&state[S_INFLOW_COUNT], 1u);
+    }
     if (q.kind != FLUID) {
         return;
     }
@@ -110,9 +118,35 @@ fn step_begin() {
         atomicStore(&state[S_DT_NATURAL], bitcast<u32>(dt));
     }
     atomicStore(&state[S_DT], bitcast<u32>(dt));
+    // Sort only when needed (the CPU path's CpuSim::needs_sort): when particles were
+    // added, removed or changed kind, when the last step rebuilt the neighbour list within
+    // it, or when the list would not hold through this step, its forecast displacement
+    // 2 dt u_max RESORT_SPEED_SLACK added to the bound since the last sort. Otherwise the
+    // particles keep their order (grid_scatter.wgsl, carry) and the list its entries.
+    let hmin = bitcast<f32>(atomicLoad(&state[S_HMIN_ACC]));
+    let reach = (CELL_MARGIN - 1.0) * min(HB_SLACK * hmin, P.h_max);
+    let moved = bitcast<f32>(atomicLoad(&state[S_MOVED_ACC]));
+    let umax = bitcast<f32>(atomicLoad(&state[S_UMAX]));
+    let sort = atomicLoad(&state[S_MUST_SORT]) != 0u
+        || atomicLoad(&state[S_ANY_DEAD]) != 0u
+        || atomicLoad(&state[S_N_TOTAL]) != atomicLoad(&state[S_N_LIVE])
+        || atomicLoad(&state[S_INFLOW_COUNT]) != atomicLoad(&state[S_INFLOW_AT_SORT])
+        || atomicLoad(&state[S_RELISTED]) != 0u
+        || atomicLoad(&state[S_RELISTED_NEW]) != 0u
+        || !(moved + 2.0 * dt * RESORT_SPEED_SLACK * umax <= reach);
+    atomicStore(&state[S_SORT], select(0u, 1u, sort));
+    if (sort) {
+        atomicStore(&state[S_MUST_SORT], 0u);
+        atomicStore(&state[S_MOVED_ACC], 0u);
+        atomicStore(&state[S_HMIN_ACC], bitcast<u32>(1e30));
+        atomicStore(&state[S_INFLOW_AT_SORT], atomicLoad(&state[S_INFLOW_COUNT]));
+        atomicAdd(&state[S_SORTS], 1u);
+    }
+    // this step's checks of the list (neighbours.wgsl)
     for (var w = S_MOVED_PRED; w <= S_RELISTED; w = w + 1u) {
         atomicStore(&state[w], 0u);
     }
+    atomicStore(&state[S_RELISTED_NEW], 0u);
     atomicStore(&state[S_HMIN], bitcast<u32>(1e30));
     if (P.has_salt != 0u) {
         atomicAdd(&state[S_DISP_STEPS], 1u);
@@ -135,4 +169,9 @@ fn step_end() {
     }
     let added = atomicExchange(&state[S_N_NEW], 0u);
     atomicAdd(&state[S_N_TOTAL], added);
+    // the bounds since the last sort
+    let moved = bitcast<f32>(atomicLoad(&state[S_MOVED_ACC])) + bitcast<f32>(atomicLoad(&state[S_MOVED_STEP]));
+    atomicStore(&state[S_MOVED_ACC], bitcast<u32>(moved));
+    let hmin = min(bitcast<f32>(atomicLoad(&state[S_HMIN_ACC])), bitcast<f32>(atomicLoad(&state[S_HMIN])));
+    atomicStore(&state[S_HMIN_ACC], bitcast<u32>(hmin));
 }

@@ -96,7 +96,8 @@ pub struct Particle {
     pub vp0: f32,
     /// Volume exchanged with a sea boundary since the particle entered its band.
     pub sea_acc: f32,
-    pub pad: f32,
+    /// h when the neighbour list was built (shaders/neighbours.wgsl).
+    pub h_list: f32,
 }
 
 #[repr(C)]
@@ -241,7 +242,9 @@ pub mod state {
     pub const DISP_STEPS: usize = 20;
     pub const DISP_DT: usize = 21;
     pub const RELISTS: usize = 29;
-    pub const ZONE0: usize = 32;
-    pub const WORDS: usize = 64;
+    pub const SORTS: usize = 31;
+    pub const MUST_SORT: usize = 33;
+    pub const ZONE0: usize = 64;
+    pub const WORDS: usize = 96;
     pub const MAX_ZONES: usize = WORDS - ZONE0;
 }

@@ -71,7 +71,14 @@ impl Backend for CpuSim {
         self.scene.time
     }
     fn profile(&self) -> Option<String> {
-        self.clock.as_ref().map(|c| c.report())
+        self.clock.as_ref().map(|c| {
+            format!(
+                "{}\n  {} sorts, {} rebuilds of the neighbour list within a step",
+                c.report().trim_end(),
+                self.sorts,
+                self.rebuilds
+            )
+        })
     }
     fn scene(&mut self) -> Result<&Scene> {
         Ok(&self.scene)

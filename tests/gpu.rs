@@ -138,7 +138,7 @@ fn wgsl_structs_match_their_rust_twins() {
         &m,
         "Particle",
         params::Particle,
-        [pos, vel, p, c, rho, m, vp, eps, invk, h, kind, zone, id, vp0, sea_acc, pad]
+        [pos, vel, p, c, rho, m, vp, eps, invk, h, kind, zone, id, vp0, sea_acc, h_list]
     );
     check_twin!(
         &m,
@@ -932,4 +932,42 @@ fn gpu_neighbour_list_holds_every_pair_where_it_is_used() {
         assert!(steps_far > 0 && relists > 0);
         assert!(!with_salt || at_new > 0);
     }
+}
+
+/// In slow porous flow the GPU sorts only when needed (shaders/step.wgsl, step_begin): a
+/// porous lock exchange at its adaptive step sorts in under a quarter of its steps, and
+/// the list of an earlier sort still holds every pair at x* after the steps it skipped.
+#[test]
+fn gpu_sorts_only_when_needed() {
+    let Some(ctx) = for_test("gpu_sorts_only_when_needed") else {
+        return;
+    };
+    let case = common::case_with("lock_exchange.json", &[]);
+    let mut gpu = GpuSim::new(ctx, Scene::from_case(&case).unwrap(), 60.0).unwrap();
+    let mut checked = 0;
+    for k in 0..8 {
+        gpu.step_n(49).unwrap();
+        gpu.partial_step(Stage::Divergence).unwrap();
+        let pt = gpu.read_particles().unwrap();
+        let w = gpu.read_work().unwrap();
+        let xs: Vec<[f32; 2]> = w.iter().map(|w| w.xs).collect();
+        let hs: Vec<f32> = w.iter().map(|w| w.h_s).collect();
+        match lists_hold(&gpu.read_neighbours().unwrap(), &pt, &xs, &hs) {
+            Ok(n) => checked += n,
+            Err((i, j, q)) => panic!(
+                "after {} steps: particle {} misses its neighbour {} at x* (r = {q:.4} h)",
+                50 * k + 49,
+                pt[i].id,
+                pt[j].id
+            ),
+        }
+    }
+    let (sorts, relists) = (gpu.sorts().unwrap(), gpu.relists().unwrap());
+    eprintln!(
+        "{sorts} sorts and {relists} rebuilds in 400 steps; {checked} pairs at x* in the lists"
+    );
+    // the CPU path sorted 13 times in 400 steps of this scene (tests/physics.rs); the GPU's
+    // bound on the displacement since the sort (the sum of each step's largest) is cruder
+    assert!(sorts < 100, "{sorts} sorts in 400 steps");
+    assert!(checked > 0);
 }

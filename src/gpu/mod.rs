@@ -74,6 +74,7 @@ struct Pipelines {
     grid_count: wgpu::ComputePipeline,
     grid_scatter: wgpu::ComputePipeline,
     neighbours: wgpu::ComputePipeline,
+    carry: wgpu::ComputePipeline,
     relist_predicted: wgpu::ComputePipeline,
     relist_new: wgpu::ComputePipeline,
     predictor: wgpu::ComputePipeline,
@@ -152,6 +153,7 @@ impl Pipelines {
         let boundary = module("boundary");
         let sea = module("sea");
         let neighbours = module("neighbours");
+        let scatter = module("grid_scatter");
         Pipelines {
             args_total: mk(&step, "args_total"),
             args_live: mk(&step, "args_live"),
@@ -161,7 +163,8 @@ impl Pipelines {
             step_end: mk(&step, "step_end"),
             grid_clear: mk(&module("grid_clear"), "main"),
             grid_count: mk(&module("grid_count"), "main"),
-            grid_scatter: mk(&module("grid_scatter"), "main"),
+            grid_scatter: mk(&scatter, "main"),
+            carry: mk(&scatter, "carry"),
             neighbours: mk(&neighbours, "main"),
             relist_predicted: mk(&neighbours, "at_predicted"),
             relist_new: mk(&neighbours, "at_new"),
@@ -273,7 +276,7 @@ fn to_gpu(scene: &Scene, i: usize) -> Particle {
         id: pt.id[i],
         vp0: pt.vp0[i] as f32,
         sea_acc: pt.sea_acc[i] as f32,
-        pad: 0.0,
+        h_list: 0.0,
     }
 }
 
@@ -525,6 +528,7 @@ impl GpuSim {
         words[state::N_TOTAL] = n as u32;
         words[state::NEXT_ID] = scene.next_id;
         words[state::DISP_STEPS] = scene.disp_steps;
+        words[state::MUST_SORT] = 1;
         words[state::DISP_DT] = (scene.disp_dt as f32).to_bits();
         let state_buf = init("state", bytemuck::cast_slice(&words));
         // media, polygon vertices and ramp edges
@@ -797,6 +801,7 @@ impl GpuSim {
         {
             let mut pass = begin(enc, bg, "scatter");
             self.indirect(&mut pass, &p.grid_scatter);
+            self.indirect(&mut pass, &p.carry);
             Self::single(&mut pass, &p.args_live);
         }
         enc.copy_buffer_to_buffer(&self.args, 0, &self.indirect, 0, 12);
@@ -916,6 +921,12 @@ impl GpuSim {
     /// past the list's margin, or an h grew past it), over the run.
     pub fn relists(&self) -> Result<u64> {
         Ok(self.read_state()?[state::RELISTS] as u64)
+    }
+
+    /// How many steps sorted the particles (the others kept the last sort's order and
+    /// neighbour list), over the run.
+    pub fn sorts(&self) -> Result<u64> {
+        Ok(self.read_state()?[state::SORTS] as u64)
     }
 
     /// Reads each live particle's neighbour list: entries j | image code << 28.
@@ -1140,6 +1151,18 @@ impl crate::run::Backend for GpuSim {
         self.end_batch(&st);
         self.check_state(&st)?;
         Ok(f32::from_bits(st[state::DT]) as f64)
+    }
+
+    /// No wall time per stage on the GPU (the passes run in one submission); the sorts and
+    /// the list's rebuilds, when EISPH_PROFILE is set.
+    fn profile(&self) -> Option<String> {
+        std::env::var_os("EISPH_PROFILE")?;
+        let st = self.read_state().ok()?;
+        Some(format!(
+            "  no per-stage times on the GPU; {} sorts, {} rebuilds of the neighbour list within a step",
+            st[state::SORTS],
+            st[state::RELISTS]
+        ))
     }
 
     fn advance(&mut self, until: f64, max_steps: u64) -> Result<u64> {
