@@ -309,7 +309,8 @@ const S_ZONE0: u32 = 64u;
 @group(0) @binding(20) var<storage, read_write> sinks: array<Sink>;
 @group(0) @binding(21) var<storage, read_write> sea: SeaBuf;
 
-const NB: u32 = 64u;
+// neighbour-list slots per particle, set per scene (src/gpu/mod.rs, list_slots)
+override NB: u32 = 64u;
 // the neighbour list's margins (src/cpu/neighbours.rs HB_SLACK, src/cpu/mod.rs CELL_MARGIN)
 const HB_SLACK: f32 = 1.02;
 const CELL_MARGIN: f32 = 1.05;

@@ -79,12 +79,12 @@ fn advance(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     // neighbours.wgsl at_new, where the transport uses the list): the list was built at
     // the last sort, or again at x*
     atomic_max_f(S_MOVED_STEP, length(q.pos - x_old));
+    let relisted = atomicLoad(&state[S_RELISTED]) != 0u;
+    let h_list = select(q.h_list, w.h_s, relisted);
+    if (q.h > HB_SLACK * h_list) {
+        atomicStore(&state[S_GROWN_NEW], 1u);
+    }
     if (P.has_salt != 0u) {
-        let relisted = atomicLoad(&state[S_RELISTED]) != 0u;
         atomic_max_f(S_MOVED_NEW, length(q.pos - w.xs));
-        let h_list = select(q.h_list, w.h_s, relisted);
-        if (q.h > HB_SLACK * h_list) {
-            atomicStore(&state[S_GROWN_NEW], 1u);
-        }
     }
 }

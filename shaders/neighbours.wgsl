@@ -30,7 +30,15 @@ fn h_of_slot(j: u32, at_work: bool) -> f32 {
 
 // Particle i's candidates at the positions `at_work` selects; `spread` is the largest
 // displacement of any particle since the sort (0 at the sort: the 3 x 3 block).
-fn build_list(i: u32, at_work: bool, spread: f32) {
+fn build_list(i: u32, at_work: bool, spread_in: f32) {
+    // a particle that moved more than 4 cells in a step has blown up: stop the run rather
+    // than search most of the grid for every particle
+    var spread = spread_in;
+    if (!(spread <= 4.0 * P.cell)) {
+        spread = 4.0 * P.cell;
+        atomicStore(&state[S_UNSTABLE], 1u);
+        atomicStore(&state[S_UNSTABLE_ID], dst[i].id);
+    }
     let xi = pos_of(i, at_work);
     let hi = HB_SLACK * h_of_slot(i, at_work);
     var count = 0u;

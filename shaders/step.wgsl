@@ -16,9 +16,14 @@ fn args_total() {
     set_args(atomicLoad(&state[S_N_TOTAL]));
 }
 
-// after the sort: only the live particles remain
+// after the sort: only the live particles remain (a step that did not sort has them all,
+// or is a step that does not run, whose counts the next step's sort needs)
 @compute @workgroup_size(1)
 fn args_live() {
+    if (atomicLoad(&state[S_SORT]) == 0u) {
+        set_args(atomicLoad(&state[S_N_LIVE]));
+        return;
+    }
     let n = cell_start[P.ncells];
     atomicStore(&state[S_N_TOTAL], n);
     atomicStore(&state[S_N_LIVE], n);
@@ -65,6 +70,9 @@ fn reduce(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
 
 @compute @workgroup_size(1)
 fn step_begin() {
+    // a step that does not run (the batch is done) neither sorts nor drops the particles
+    // added by the last step that ran (args_live keeps the counts when S_SORT is 0)
+    atomicStore(&state[S_SORT], 0u);
     if (done()) {
         return;
     }
@@ -120,7 +128,8 @@ fn step_begin() {
     atomicStore(&state[S_DT], bitcast<u32>(dt));
     // Sort only when needed (the CPU path's CpuSim::needs_sort): when particles were
     // added, removed or changed kind, when the last step rebuilt the neighbour list within
-    // it, or when the list would not hold through this step, its forecast displacement
+    // it or grew an h past the list's margin, or when the list would not hold through this
+    // step, its forecast displacement
     // 2 dt u_max RESORT_SPEED_SLACK added to the bound since the last sort. Otherwise the
     // particles keep their order (grid_scatter.wgsl, carry) and the list its entries.
     let hmin = bitcast<f32>(atomicLoad(&state[S_HMIN_ACC]));
@@ -133,6 +142,7 @@ fn step_begin() {
         || atomicLoad(&state[S_INFLOW_COUNT]) != atomicLoad(&state[S_INFLOW_AT_SORT])
         || atomicLoad(&state[S_RELISTED]) != 0u
         || atomicLoad(&state[S_RELISTED_NEW]) != 0u
+        || atomicLoad(&state[S_GROWN_NEW]) != 0u
         || !(moved + 2.0 * dt * RESORT_SPEED_SLACK * umax <= reach);
     atomicStore(&state[S_SORT], select(0u, 1u, sort));
     if (sort) {

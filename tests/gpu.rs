@@ -971,3 +971,74 @@ fn gpu_sorts_only_when_needed() {
     assert!(sorts < 100, "{sorts} sorts in 400 steps");
     assert!(checked > 0);
 }
+
+/// The neighbour list's slots follow the scene (eisph::gpu::list_slots): at h_factor 2 a
+/// particle in the porosity ramp has more candidates than the 64 slots of h_factor 1.2,
+/// and the GPU still agrees with the CPU over 200 steps.
+#[test]
+fn wide_kernel_200_steps_agree() {
+    let edits = [
+        ("/numerics/dt", json!({ "fixed_s": 0.0015 })),
+        ("/numerics/h_factor", json!(2.0)),
+    ];
+    let case = common::case_with("jump_vertical.json", &edits);
+    let scene = Scene::from_case(&case).unwrap();
+    let mut cpu = CpuSim::new(scene.clone());
+    cpu.sort();
+    let (most, slots) = (cpu.cand.max_len(), eisph::gpu::list_slots(&scene));
+    eprintln!("h_factor 2: at most {most} candidates, {slots} slots");
+    assert!(most > eisph::gpu::NB_MIN && slots >= most * 3 / 2);
+    // positions within 2e-3 of a spacing, twice porosity_jump_200_steps_agree's: a
+    // particle sums about 2.5 times the pairs in f32 (measured 7.8e-4)
+    two_hundred_steps("jump_vertical.json", &edits, 50, 2e-3, 2e-3);
+}
+
+/// The run loop ends each batch with steps that do not run (it asks for a step or two more
+/// than it needs, and the GPU stops at the target). Those steps must keep the particles
+/// the last step added: a recharge box advanced in stops of 1.5 steps keeps every
+/// inflow refill, as the CPU path does. (When such a step took the last sort's count of
+/// live particles, refills made in the step before it were lost.)
+#[test]
+fn gpu_batches_keep_the_particles_their_last_step_added() {
+    let Some(ctx) = for_test("gpu_batches_keep_the_particles_their_last_step_added") else {
+        return;
+    };
+    let dt = 0.02;
+    // the rain zone on the water table, so that the slow flow lets steps go without a sort
+    let case = common::case_with(
+        "recharge_box.json",
+        &[
+            ("/numerics/dt", json!({ "fixed_s": dt })),
+            ("/inflows/0/segment", json!([[0.0, 0.1], [0.1, 0.1]])),
+            (
+                "/inflows/0/pressure",
+                json!({ "hydrostatic": { "level_m": 0.12 } }),
+            ),
+        ],
+    );
+    let scene = Scene::from_case(&case).unwrap();
+    let mut gpu = GpuSim::new(ctx, scene.clone(), 14.0).unwrap();
+    let mut cpu = CpuSim::new(scene);
+    for k in 1..=400 {
+        gpu.advance(k as f64 * 1.5 * dt, u64::MAX).unwrap();
+    }
+    for _ in 0..600 {
+        cpu.step_with(dt);
+    }
+    let live = |s: &Scene| {
+        (0..s.particles.len())
+            .filter(|&i| s.particles.kind[i] != eisph::scene::DEAD)
+            .count()
+    };
+    let (cl, cc) = (live(&cpu.scene), cpu.scene.converted_count);
+    let sorts = gpu.sorts().unwrap();
+    let g = gpu.scene().unwrap();
+    eprintln!(
+        "after 600 steps: gpu {} particles, {} converted, {sorts} sorts; cpu {cl}, {cc}",
+        live(g),
+        g.converted_count
+    );
+    assert!(cc > 0, "the test needs inflow particles that turn fluid");
+    assert!(sorts < 600, "the test needs steps that do not sort");
+    assert_eq!((live(g), g.converted_count), (cl, cc));
+}

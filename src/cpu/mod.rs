@@ -423,7 +423,10 @@ impl CpuSim {
             let spread = (0..x.len().min(xg.len()))
                 .filter(|&i| pt.kind[i] != DEAD)
                 .map(|i| (x[i] - xg[i]).hypot(y[i] - yg[i]))
-                .fold(0.0, f64::max);
+                .fold(0.0, f64::max)
+                // a particle that moved more than 4 cells has blown up (the check after the
+                // step stops the run): no search of most of the grid for every particle
+                .min(4.0 * self.grid.cell);
             self.cand
                 .build(&self.scene.params, &self.grid, x, y, h, &pt.kind, spread);
             self.must_sort = true;

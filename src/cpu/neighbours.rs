@@ -52,6 +52,15 @@ impl Candidates {
         &self.chunks[i / self.chunk_len][a as usize..b as usize]
     }
 
+    /// The most candidates any particle has.
+    pub fn max_len(&self) -> usize {
+        self.span
+            .iter()
+            .map(|&(a, b)| (b - a) as usize)
+            .max()
+            .unwrap_or(0)
+    }
+
     /// Whether the list holds every pair within 2 h_ij at positions x, y and smoothing
     /// lengths h, with `extra` more displacement to come (0 for a check at the positions
     /// themselves).

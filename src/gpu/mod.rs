@@ -96,8 +96,18 @@ struct Pipelines {
 
 const BINDINGS: u32 = 22;
 
-/// Neighbour-list slots per particle (shaders/common.wgsl, NB).
-pub const NB: usize = 64;
+/// The fewest neighbour-list slots per particle (shaders/common.wgsl, NB).
+pub const NB_MIN: usize = 64;
+
+/// Neighbour-list slots per particle for a scene: 1.5 times the most candidates a particle
+/// has at the start (the CPU path's list, which the GPU's matches), in multiples of 16,
+/// and at least NB_MIN. At h_factor 1.2 a particle has about 30; at 2, about 60.
+pub fn list_slots(scene: &Scene) -> usize {
+    let mut probe = crate::cpu::CpuSim::new(scene.clone());
+    probe.sort();
+    let most = probe.cand.max_len();
+    (most * 3 / 2).div_ceil(16).max(NB_MIN / 16) * 16
+}
 
 fn layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     let entries: Vec<wgpu::BindGroupLayoutEntry> = (0..BINDINGS)
@@ -123,7 +133,7 @@ fn layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 }
 
 impl Pipelines {
-    fn new(device: &wgpu::Device, bgl: &wgpu::BindGroupLayout) -> Pipelines {
+    fn new(device: &wgpu::Device, bgl: &wgpu::BindGroupLayout, nb: usize) -> Pipelines {
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("eisph step"),
             bind_group_layouts: &[Some(bgl)],
@@ -135,13 +145,17 @@ impl Pipelines {
                 source: wgpu::ShaderSource::Wgsl(stage_source(name).expect("a stage").into()),
             })
         };
+        let constants = [("NB", nb as f64)];
         let mk = |m: &wgpu::ShaderModule, entry: &str| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
                 layout: Some(&pl),
                 module: m,
                 entry_point: Some(entry),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &constants,
+                    ..Default::default()
+                },
                 cache: None,
             })
         };
@@ -214,6 +228,8 @@ pub struct GpuSim {
     staging: wgpu::Buffer,
     ncells: usize,
     capacity: usize,
+    /// Neighbour-list slots per particle (list_slots).
+    nb: usize,
     sweeps: u32,
     has_salt: bool,
     vol_unit: f64,
@@ -466,8 +482,9 @@ impl GpuSim {
             0
         };
         let capacity = n + extra.ceil() as usize + 64 + sea_room;
+        let nb = list_slots(&scene);
         let limits = device.limits();
-        let bytes = (capacity * std::mem::size_of::<Particle>()).max(capacity * NB * 4) as u64;
+        let bytes = (capacity * std::mem::size_of::<Particle>()).max(capacity * nb * 4) as u64;
         if bytes > limits.max_storage_buffer_binding_size || bytes > limits.max_buffer_size {
             return Err(Error::Gpu(format!(
                 "{capacity} particles need {} MiB in their largest buffer (the neighbour lists), above this adapter's {} MiB per binding",
@@ -519,9 +536,9 @@ impl GpuSim {
         let cell_count = mk("cell_count", (grid.cells() + 2) * 4);
         let cell_start = mk("cell_start", (grid.cells() + 2) * 4);
         let keyrank = mk("keyrank", capacity * 8);
-        let nbr = mk("neighbours", capacity * NB * 4);
+        let nbr = mk("neighbours", capacity * nb * 4);
         let nbr_count = mk("neighbour counts", capacity * 4);
-        let coef = mk("laplacian coefficients", capacity * NB * 4);
+        let coef = mk("laplacian coefficients", capacity * nb * 4);
         let p_cur = mk("jacobi pressure", capacity * 4);
         let disp = mk("dispersion coefficients", capacity * 16);
         let mut words = vec![0u32; state::WORDS];
@@ -653,7 +670,7 @@ impl GpuSim {
             usage: wgpu::BufferUsages::UNIFORM,
         });
         let bgl = layout(device);
-        let pipes = Pipelines::new(device, &bgl);
+        let pipes = Pipelines::new(device, &bgl, nb);
         let make_bg = |s: &wgpu::Buffer, d: &wgpu::Buffer| {
             let bufs: [&wgpu::Buffer; BINDINGS as usize] = [
                 &uniform,
@@ -721,6 +738,7 @@ impl GpuSim {
             staging,
             ncells: grid.cells(),
             capacity,
+            nb,
             sweeps: p.sweeps,
             has_salt: p.has_salt,
             vol_unit,
@@ -935,15 +953,15 @@ impl GpuSim {
         let n = (st[state::N_LIVE] as usize).min(self.capacity);
         let counts: Vec<u32> = bytemuck::cast_slice(&self.read(&self.nbr_count, n * 4)?).to_vec();
         // in pieces of whole lists that fit the staging buffer
-        let per = (self.staging.size() as usize / (NB * 4)).max(1);
-        let mut all: Vec<u32> = Vec::with_capacity(n * NB);
+        let per = (self.staging.size() as usize / (self.nb * 4)).max(1);
+        let mut all: Vec<u32> = Vec::with_capacity(n * self.nb);
         for a in (0..n).step_by(per) {
             let b = (a + per).min(n);
-            let bytes = self.read_at(&self.nbr, a * NB * 4, (b - a) * NB * 4)?;
+            let bytes = self.read_at(&self.nbr, a * self.nb * 4, (b - a) * self.nb * 4)?;
             all.extend_from_slice(bytemuck::cast_slice(&bytes));
         }
         Ok((0..n)
-            .map(|i| all[i * NB..i * NB + (counts[i] as usize).min(NB)].to_vec())
+            .map(|i| all[i * self.nb..i * self.nb + (counts[i] as usize).min(self.nb)].to_vec())
             .collect())
     }
 
@@ -962,7 +980,8 @@ impl GpuSim {
         }
         if st[state::NB_OVERFLOW] != 0 {
             return Err(Error::Gpu(format!(
-                "a particle has more than {NB} neighbour candidates: the particles have clumped (an unstable run?)"
+                "a particle has more than {} neighbour candidates (1.5 times the most at the start): the particles have clumped (an unstable run?)",
+                self.nb
             )));
         }
         if st[state::UNSTABLE] != 0 {
@@ -1036,6 +1055,10 @@ impl GpuSim {
         self.ctx.queue.submit(Some(enc.finish()));
         let st = self.read_state()?;
         self.end_batch(&st);
+        if upto < Stage::Full {
+            // the step's end did not fold its displacement into the bound since the sort
+            self.write_words(state::MUST_SORT, &[1]);
+        }
         self.check_state(&st)
     }
 
