@@ -70,6 +70,13 @@ enum Cmd {
         /// No progress bar
         #[arg(long)]
         quiet: bool,
+        /// Rates run at once, each in its own process with its share of the CPU threads
+        /// (EISPH_THREADS or every core); then the sweep collects them
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Run the rates but write no sweep.csv or sweep.png (for the jobs of --jobs)
+        #[arg(long, hide = true)]
+        no_summary: bool,
     },
     /// Measure particle-steps per second of both paths on one scene at several resolutions.
     Bench {
@@ -110,6 +117,80 @@ enum Cmd {
         #[arg(long)]
         dx: Option<f64>,
     },
+}
+
+/// Runs a sweep's rates in `jobs` processes at once (`eisph sweep --rates ... --no-summary`),
+/// each with its share of the CPU threads, and waits for them all.
+#[allow(clippy::too_many_arguments)]
+fn sweep_jobs(
+    case: &std::path::Path,
+    out: &std::path::Path,
+    rates: &[f64],
+    jobs: usize,
+    end_time: Option<f64>,
+    dx: Option<f64>,
+    backend: Option<BackendChoice>,
+    force: bool,
+) -> eisph::Result<()> {
+    use clap::ValueEnum;
+    let exe = std::env::current_exe().map_err(|e| eisph::Error::Io {
+        what: "cannot find this program to start the sweep's jobs".into(),
+        source: e,
+    })?;
+    let threads = (eisph::cpu::threads() / jobs).max(1);
+    let mut children = Vec::new();
+    for j in 0..jobs.min(rates.len()) {
+        // rates j, j + jobs, ...; `{}` prints an f64 that reads back bit for bit
+        let mine: Vec<String> = rates
+            .iter()
+            .skip(j)
+            .step_by(jobs)
+            .map(|w| format!("{w}"))
+            .collect();
+        let mut cmd = std::process::Command::new(&exe);
+        cmd.arg("sweep").arg(case).arg("--out").arg(out);
+        cmd.arg("--rates")
+            .arg(mine.join(","))
+            .args(["--quiet", "--no-summary"]);
+        if let Some(t) = end_time {
+            cmd.arg("--end-time").arg(format!("{t}"));
+        }
+        if let Some(d) = dx {
+            cmd.arg("--dx").arg(format!("{d}"));
+        }
+        if let Some(b) = backend.and_then(|b| b.to_possible_value()) {
+            cmd.arg("--backend").arg(b.get_name());
+        }
+        if force {
+            cmd.arg("--force");
+        }
+        cmd.env("EISPH_THREADS", threads.to_string());
+        let child = cmd.spawn().map_err(|e| eisph::Error::Io {
+            what: format!("cannot start the sweep's job for rates {}", mine.join(",")),
+            source: e,
+        })?;
+        children.push((mine.join(","), child));
+    }
+    eprintln!("sweep: {} jobs of {threads} thread(s) each", children.len());
+    let mut failed = Vec::new();
+    for (mine, mut child) in children {
+        match child.wait() {
+            Ok(s) if s.success() => {}
+            Ok(s) => failed.push(format!("rates {mine} ({s})")),
+            Err(e) => failed.push(format!("rates {mine} ({e})")),
+        }
+    }
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(eisph::Error::Invalid {
+            field: "sweep --jobs".into(),
+            reason: format!(
+                "the jobs for {} failed (their messages are above); the complete runs are kept",
+                failed.join(", ")
+            ),
+        })
+    }
 }
 
 /// The backend a run asked for: the GPU when an adapter is found (falling back to the CPU
@@ -233,8 +314,16 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
             backend,
             force,
             quiet,
+            jobs,
+            no_summary,
         } => {
             let case = case.unwrap_or_else(|| PathBuf::from("cases/lens_stoeckl2012.json"));
+            if jobs > 1 {
+                let all = eisph::sweep::rates_or_default(&rates);
+                sweep_jobs(&case, &out, &all, jobs, end_time, dx, backend, force)?;
+            }
+            // after the jobs, every rate is a complete run to reuse
+            let force = force && jobs <= 1;
             let mut make = |scene: eisph::Scene, end: f64| make_backend(backend, scene, end);
             let bar = progress_bar(quiet);
             // one clock per rate, restarted as each rate is announced
@@ -248,6 +337,7 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                     dx_m: dx,
                 },
                 force,
+                !no_summary,
                 &mut make,
                 &mut |p| {
                     let mut w = wall0.get();

@@ -43,11 +43,21 @@ pub fn dupuit_depth(case: &Case, w: f64) -> Result<(f64, f64)> {
     Ok((alpha * l * (w / (k * (1.0 + alpha))).sqrt(), l))
 }
 
+/// The given rates, or the paper's recharge times FACTORS.
+pub fn rates_or_default(rates: &[f64]) -> Vec<f64> {
+    if rates.is_empty() {
+        FACTORS.iter().map(|f| f * PAPER_RECHARGE).collect()
+    } else {
+        rates.to_vec()
+    }
+}
+
 /// Runs the sweep: one run per rate under `dir/recharge_<rate>`, then `dir/sweep.csv` and
 /// `dir/sweep.png`. A rate whose directory already holds a complete run of the same case
 /// is read, not run again (unless `force`): an interrupted sweep goes on where it
 /// stopped, and rates run apart (`--rates`, one process per core) join one sweep.
-/// `announce` hears which rate starts or is reused.
+/// `announce` hears which rate starts or is reused. Without `summary` the runs are made
+/// but no sweep.csv or sweep.png is written (a job of `eisph sweep --jobs`).
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     path: &Path,
@@ -55,6 +65,7 @@ pub fn run(
     rates: &[f64],
     ov: Overrides,
     force: bool,
+    summary: bool,
     make_backend: &mut dyn FnMut(Scene, f64) -> Result<Box<dyn Backend>>,
     progress: &mut dyn FnMut(crate::run::Progress),
     announce: &mut dyn FnMut(&str),
@@ -71,11 +82,7 @@ pub fn run(
                 .into(),
         });
     }
-    let rates: Vec<f64> = if rates.is_empty() {
-        FACTORS.iter().map(|f| f * PAPER_RECHARGE).collect()
-    } else {
-        rates.to_vec()
-    };
+    let rates = rates_or_default(rates);
     std::fs::create_dir_all(dir).map_err(|e| Error::Io {
         what: format!("cannot create {}", dir.display()),
         source: e,
@@ -122,6 +129,9 @@ pub fn run(
         let depth = rows.last().map(|r| r[col]).unwrap_or(f64::NAN);
         let (analytic, _) = dupuit_depth(&case, w)?;
         out.push((w, depth, analytic));
+    }
+    if !summary {
+        return Ok(out);
     }
     let (_, half_width) = dupuit_depth(&base, PAPER_RECHARGE)?;
     let mut csv = format!("# Dupuit-Ghyben-Herzberg strip island with half-width L = {half_width:.3} m (the recharge zone's length)\nrecharge_m_s,lens_depth_max_m,dupuit_ghyben_herzberg_m\n");

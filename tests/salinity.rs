@@ -374,5 +374,22 @@ fn sweep_writes_runs_csv_and_plot() {
     let (ok, log) = sweep("0.02", &[]);
     assert!(ok, "{log}");
     assert_eq!(log.matches("reusing").count(), 2, "{log}");
+
+    // --jobs 2 runs the two rates in two processes at once, then collects them: the same
+    // depths as the runs in this process
+    let depths = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let (ok, log) = sweep("0.02", &["--jobs", "2", "--force"]);
+    assert!(ok, "{log}");
+    assert!(log.contains("sweep: 2 jobs of"), "{log}");
+    assert_eq!(
+        log.matches("running on the cpu backend").count(),
+        2,
+        "{log}"
+    );
+    assert_eq!(log.matches("reusing").count(), 2, "{log}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("sweep.csv")).unwrap(),
+        depths
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
