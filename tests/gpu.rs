@@ -866,6 +866,17 @@ fn lists_hold(
     Ok(checked)
 }
 
+/// `lists_hold` at the predicted positions of a step run up to its divergence.
+fn lists_hold_at_predicted(
+    gpu: &GpuSim,
+    pt: &[params::Particle],
+    w: &[params::Work],
+) -> Result<usize, (usize, usize, f32)> {
+    let xs: Vec<[f32; 2]> = w.iter().map(|w| w.xs).collect();
+    let hs: Vec<f32> = w.iter().map(|w| w.h_s).collect();
+    lists_hold(&gpu.read_neighbours().unwrap(), pt, &xs, &hs)
+}
+
 /// A step that moves particles further than the neighbour list's margin (the dam break's
 /// impact and run-up, up to 0.28 h in a step) must not lose pairs: the GPU builds its
 /// list at x^n, and where the step moved a particle past the margin or grew an h past it,
@@ -901,9 +912,7 @@ fn gpu_neighbour_list_holds_every_pair_where_it_is_used() {
                 d > 0.05 * 1.02 * pt[i].h
             });
             steps_far += far as usize;
-            let xs: Vec<[f32; 2]> = w.iter().map(|w| w.xs).collect();
-            let hs: Vec<f32> = w.iter().map(|w| w.h_s).collect();
-            match lists_hold(&gpu.read_neighbours().unwrap(), &pt, &xs, &hs) {
+            match lists_hold_at_predicted(&gpu, &pt, &w) {
                 Ok(k) => at_star += k,
                 Err((i, j, q)) => panic!(
                     "{label}, step {step}: particle {} misses its neighbour {} at x* (r = {q:.4} h)",
@@ -950,9 +959,7 @@ fn gpu_sorts_only_when_needed() {
         gpu.partial_step(Stage::Divergence).unwrap();
         let pt = gpu.read_particles().unwrap();
         let w = gpu.read_work().unwrap();
-        let xs: Vec<[f32; 2]> = w.iter().map(|w| w.xs).collect();
-        let hs: Vec<f32> = w.iter().map(|w| w.h_s).collect();
-        match lists_hold(&gpu.read_neighbours().unwrap(), &pt, &xs, &hs) {
+        match lists_hold_at_predicted(&gpu, &pt, &w) {
             Ok(n) => checked += n,
             Err((i, j, q)) => panic!(
                 "after {} steps: particle {} misses its neighbour {} at x* (r = {q:.4} h)",
