@@ -72,8 +72,8 @@ enum Cmd {
         quiet: bool,
         /// Rates run at once, each in its own process with its share of the CPU threads
         /// (EISPH_THREADS or every core); then the sweep collects them
-        #[arg(long, default_value_t = 1)]
-        jobs: usize,
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
+        jobs: u16,
         /// Run the rates but write no sweep.csv or sweep.png (for the jobs of --jobs)
         #[arg(long, hide = true)]
         no_summary: bool,
@@ -318,6 +318,7 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
             no_summary,
         } => {
             let case = case.unwrap_or_else(|| PathBuf::from("cases/lens_stoeckl2012.json"));
+            let jobs = jobs as usize;
             if jobs > 1 {
                 let all = eisph::sweep::rates_or_default(&rates);
                 sweep_jobs(&case, &out, &all, jobs, end_time, dx, backend, force)?;
