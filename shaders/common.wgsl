@@ -317,6 +317,12 @@ const CELL_MARGIN: f32 = 1.05;
 // the sort's forecast of a step's displacement, 2 dt u_max times this (src/cpu/mod.rs)
 const RESORT_SPEED_SLACK: f32 = 2.0;
 
+// how far particles may move from the list's build, the smallest h since then being
+// hmin, before the list may miss a pair (src/cpu/neighbours.rs, Candidates::reach)
+fn list_margin(hmin: f32) -> f32 {
+    return (CELL_MARGIN - 1.0) * min(HB_SLACK * hmin, P.h_max);
+}
+
 fn pred(j: u32) -> Pred {
     return Pred(work[j].xs, work[j].us, work[j].s, work[j].eps_s, work[j].h_s);
 }

@@ -98,7 +98,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
 // sort, or h_max, or an h grew past its hb (state word `grown`): Candidates::holds.
 fn list_stale(moved: f32, grown: u32) -> bool {
     let hmin = min(bitcast<f32>(atomicLoad(&state[S_HMIN_ACC])), bitcast<f32>(atomicLoad(&state[S_HMIN])));
-    return atomicLoad(&state[grown]) != 0u || !(moved <= (CELL_MARGIN - 1.0) * min(HB_SLACK * hmin, P.h_max));
+    return atomicLoad(&state[grown]) != 0u || !(moved <= list_margin(hmin));
 }
 
 // the bound on the displacement since the sort: the steps before this one, and this one's

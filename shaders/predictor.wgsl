@@ -2,6 +2,16 @@
 // drag (explicit or consistent semi-implicit) and the wall force; x* = x + dt u*/eps; and
 // eps*, 1/kappa*, h* at x*. Inflow particles move with their zone.
 
+// u* from u^n and the force f (per unit mass, drag aside) with the drag lambda, explicit
+// or consistent semi-implicit, and the drag factor s: (u*, s)
+fn step_velocity(u: vec2<f32>, f: vec2<f32>, lambda: f32, dt: f32) -> vec3<f32> {
+    if (P.drag_semi != 0u) {
+        let s = 1.0 / (1.0 + dt * lambda);
+        return vec3<f32>(s * (u + dt * f), s);
+    }
+    return vec3<f32>(u + dt * (f - lambda * u), 1.0);
+}
+
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
@@ -44,24 +54,13 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         }
         let eps = pi.eps;
         let lambda = eps * mu_i * pi.invk / pi.rho;
-        // the intrinsic velocity the step would give without the wall, and the drag factor
-        // k (1 with explicit drag) on the wall's kick (src/cpu/predictor.rs)
-        let f_other = visc + eps * P.gravity;
-        var w_other = (pi.vel + dt * (f_other - lambda * pi.vel)) / eps;
-        var k = 1.0;
-        if (P.drag_semi != 0u) {
-            k = 1.0 / (1.0 + dt * lambda);
-            w_other = k * (pi.vel + dt * f_other) / eps;
-        }
-        let a_wall = capped_wall_kick(lennard_jones(pi.pos, v_l), w_other, k * dt);
-        let f = visc + eps * (P.gravity + a_wall);
-        if (P.drag_semi != 0u) {
-            w.us = k * (pi.vel + dt * f);
-            w.s = k;
-        } else {
-            w.us = pi.vel + dt * (f - lambda * pi.vel);
-            w.s = 1.0;
-        }
+        // the step without the wall: the intrinsic velocity it would give, and the drag
+        // factor s (1 with explicit drag) on the wall's kick (src/cpu/predictor.rs)
+        let free = step_velocity(pi.vel, visc + eps * P.gravity, lambda, dt);
+        let a_wall = capped_wall_kick(lennard_jones(pi.pos, v_l), free.xy / eps, free.z * dt);
+        let with_wall = step_velocity(pi.vel, visc + eps * (P.gravity + a_wall), lambda, dt);
+        w.us = with_wall.xy;
+        w.s = with_wall.z;
         w.xs = pi.pos + dt * w.us / eps;
     } else {
         let z = zones[pi.zone];

@@ -132,8 +132,7 @@ fn step_begin() {
     // step, its forecast displacement
     // 2 dt u_max RESORT_SPEED_SLACK added to the bound since the last sort. Otherwise the
     // particles keep their order (grid_scatter.wgsl, carry) and the list its entries.
-    let hmin = bitcast<f32>(atomicLoad(&state[S_HMIN_ACC]));
-    let reach = (CELL_MARGIN - 1.0) * min(HB_SLACK * hmin, P.h_max);
+    let reach = list_margin(bitcast<f32>(atomicLoad(&state[S_HMIN_ACC])));
     let moved = bitcast<f32>(atomicLoad(&state[S_MOVED_ACC]));
     let umax = bitcast<f32>(atomicLoad(&state[S_UMAX]));
     let sort = atomicLoad(&state[S_MUST_SORT]) != 0u
