@@ -5,8 +5,11 @@
 //! Darcy solution (`diagnostics::sea_drainage_table`). It runs on the CPU path, one
 //! thread, to 40 s at several spacings, sweep counts and steps, and prints for each the
 //! worst error of the table at 10, 20 and 40 s against the solution, the wall time and the
-//! particle-steps per second, with the machine named. Nothing is asserted: the acceptance
-//! bound (3 mm) is tests/sea.rs's.
+//! particle-steps per second, with the machine named. A second table runs the spacings
+//! to 200 s with the sea's lattice factor c at 1.008 (the default) and 0.9906 (the ratio
+//! of the SPH pressure to hydrostatic in a drained box): the table where the box comes to
+//! rest, above sea level, and the worst error measured from that rest level instead of
+//! from sea level. Nothing is asserted: the acceptance bound (3 mm) is tests/sea.rs's.
 
 use eisph::cpu::CpuSim;
 use eisph::diagnostics::{sea_drainage_table, water_table};
@@ -68,10 +71,7 @@ fn main() {
     }
     eisph::cpu::set_threads(1);
     for r in runs {
-        let mut v: serde_json::Value = serde_json::from_str(&text).expect("json");
-        v["numerics"]["dx_m"] = r.dx.into();
-        v["numerics"]["pressure_sweeps"] = r.sweeps.into();
-        v["numerics"]["dt"] = serde_json::json!({ "fixed_s": r.dt });
+        let v = edited(&text, &r, None);
         let case = match eisph::Case::parse(&v.to_string(), "sea_drainage.json")
             .and_then(|c| c.validate().map(|_| c))
         {
@@ -128,5 +128,77 @@ fn main() {
             wall,
             steps as f64 * n as f64 / wall
         );
+    }
+    equilibrium(&text);
+}
+
+/// The scene's JSON with the run's spacing, sweeps and step, and the sea's lattice factor.
+fn edited(text: &str, r: &Run, c: Option<f64>) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_str(text).expect("json");
+    v["numerics"]["dx_m"] = r.dx.into();
+    v["numerics"]["pressure_sweeps"] = r.sweeps.into();
+    v["numerics"]["dt"] = serde_json::json!({ "fixed_s": r.dt });
+    if let Some(c) = c {
+        v["sea"]["lattice_factor"] = c.into();
+    }
+    v
+}
+
+/// The drainage to 200 s, where the box has come to rest, for two lattice factors: the
+/// rest level above sea level, the worst error at 10, 20 and 40 s against the solution, and
+/// the same error with the table measured from the rest level (the solution's decay
+/// against the run's own).
+fn equilibrium(text: &str) {
+    println!();
+    println!("lattice factor c: the table's rest level at 200 s, and the error measured from it");
+    println!();
+    println!(
+        "{:>8} {:>12} {:>7} {:>14} {:>9} {:>16}",
+        "dx_m", "porous_s_m", "c", "rest_above_mm", "error_mm", "error_rest_mm"
+    );
+    for dx in [0.005, 0.0025] {
+        for c in [1.008, 0.9906] {
+            let r = Run {
+                dx,
+                sweeps: 5,
+                dt: 0.02 * (dx / 0.005) * (dx / 0.005),
+            };
+            let v = edited(text, &r, Some(c));
+            let case = eisph::Case::parse(&v.to_string(), "sea_drainage.json")
+                .and_then(|c| c.validate().map(|_| c))
+                .expect("the drainage scene at these spacings");
+            let sea = case.sea.expect("the scene has a sea");
+            let scene = Scene::from_case(&case).expect("scene");
+            let porous_s = scene.particles.vp[0].sqrt() / scene.particles.eps[0].sqrt();
+            let mut sim = CpuSim::new(scene);
+            let eta0 = water_table(&sim.scene, 0.02) - sea.level_m;
+            let mut got = Vec::new();
+            for t in [10.0, 20.0, 40.0, 200.0] {
+                if let Err(e) = sim.advance(t, u64::MAX) {
+                    println!("{dx:>8} {porous_s:>12.4} {c:>7}  failed: {e}");
+                    break;
+                }
+                got.push(water_table(&sim.scene, 0.02));
+            }
+            if got.len() < 4 {
+                continue;
+            }
+            let rest = got[3];
+            let (mut worst, mut worst_rest): (f64, f64) = (0.0, 0.0);
+            for (k, t) in [10.0, 20.0, 40.0].into_iter().enumerate() {
+                let want = sea_drainage_table(&case, eta0, t).expect("the drainage scene");
+                worst = worst.max((got[k] - want).abs());
+                worst_rest = worst_rest.max(((got[k] - rest) - (want - sea.level_m)).abs());
+            }
+            println!(
+                "{:>8} {:>12.4} {:>7} {:>14.2} {:>9.2} {:>16.2}",
+                dx,
+                porous_s,
+                c,
+                (rest - sea.level_m) * 1e3,
+                worst * 1e3,
+                worst_rest * 1e3
+            );
+        }
     }
 }
