@@ -270,7 +270,7 @@ fn pressure_bias_near(scene: &Scene, near: impl Fn(f64, f64) -> bool) -> f64 {
 /// the medium, each lattice fitted to its own region). The bounds: displacement
 /// under 3 mm and pressure bias under 2 % near the jump over 2 s. Measured: horizontal jump
 /// 2.1 mm and -1.6 %; vertical jump 3.01 mm (the top row in the ramp drifts towards the
-/// open water at about 0.75 mm/s) and -0.6 %. The vertical displacement is held at 3.5 mm
+/// open water at 0.8-1.2 mm/s, steadily: 4.4 mm at 4 s; README) and -0.6 %. The vertical displacement is held at 3.5 mm
 /// while that gap is open; with the ramp inside the medium it moved 110 mm, with lattices
 /// fitted to the domain 5 mm, with the porous lattice fitted to the medium's top instead of
 /// the fill level (its column 2.6 mm above the open water's) 3.4 mm.
