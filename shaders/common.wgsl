@@ -401,10 +401,13 @@ fn moved_since_sort(x_new: bool) -> f32 {
 }
 
 fn gather(p: vec2<f32>, at_work: bool, spread_in: f32) {
-    // (a blown-up step: as build_list, search no further than 4 cells; the run stops)
+    // a blown-up step: as build_list, search no further than 4 cells, and stop the run
+    // (flagged here too, so that a search that missed particles never goes unreported)
     var spread = spread_in;
     if (!(spread <= 4.0 * P.cell)) {
         spread = 4.0 * P.cell;
+        atomicStore(&state[S_UNSTABLE], 1u);
+        atomicStore(&state[S_UNSTABLE_ID], 0xffffffffu);
     }
     // (1e-4 of a cell over the f32 bound, which sums rounded per-step maxima)
     let ext = 1.0001 * P.cell + spread;

@@ -1009,10 +1009,13 @@ impl GpuSim {
             return Err(Error::Unstable {
                 time: self.time0 + f32::from_bits(st[state::TIME]) as f64,
                 step: self.steps0 + st[state::STEPS] as u64,
-                reason: format!(
-                    "particle {} has a non-finite state or moves faster than 10 sqrt(g H)",
-                    st[state::UNSTABLE_ID]
-                ),
+                reason: match st[state::UNSTABLE_ID] {
+                    // (a sink's or probe's search: no particle of its own)
+                    u32::MAX => "a particle moved more than 4 grid cells since the sort".into(),
+                    id => format!(
+                        "particle {id} has a non-finite state, moves faster than 10 sqrt(g H) or moved more than 4 grid cells since the sort"
+                    ),
+                },
             });
         }
         Ok(())
