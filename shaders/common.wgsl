@@ -83,7 +83,8 @@ struct Params {
     // salinity transport every this many steps, with their summed dt (S_DISP_*)
     disp_every: u32,
     p_clamp: u32,
-    pad2: u32,
+    // 1.0, which ds.wgsl multiplies its partial sums by (see there)
+    one: f32,
     pad3: u32,
 }
 
@@ -447,15 +448,6 @@ fn gather(p: vec2<f32>, at_work: bool, spread_in: f32) {
     }
 }
 
-// hi + lo sums (the budgets of sinks.wgsl and sea.wgsl) of two f32 (Knuth's two-sum; Vulkan rounds add and subtract correctly)
-fn ds_add(a: vec2<f32>, b: f32) -> vec2<f32> {
-    let s = a.x + b;
-    let bb = s - a.x;
-    let e = (a.x - (s - bb)) + (b - bb) + a.y;
-    let hi = s + e;
-    return vec2<f32>(hi, e - (hi - s));
-}
-
 fn dt_now() -> f32 {
     return bitcast<f32>(atomicLoad(&state[S_DT]));
 }
@@ -814,4 +806,9 @@ fn unord(u: u32) -> f32 {
         return bitcast<f32>(u & 0x7fffffffu);
     }
     return bitcast<f32>(~u);
+}
+
+// the 1 of ds.wgsl's two-sum, from the parameters: a value the compiler cannot see
+fn ds_one() -> f32 {
+    return P.one;
 }

@@ -146,6 +146,10 @@ fn exchange() {
             salt = salt + c_old * net;
         }
         dst[j].sea_acc = dst[j].sea_acc - dv;
+        // held takes the step's whole exchange, dv by dv as int_in and int_out do: the
+        // swap's parts cancel in the sum, and booked as the f32 sum of the net parts
+        // (flux_below, which the salt uses) the budget drifted by 3e-5 in 12 000 steps
+        sea.head.held = ds_add(sea.head.held, dv);
         let c_new = max(c_old + salt / dst[j].vp, 0.0);
         let rho = density(c_new);
         dst[j].c = c_new;
@@ -157,7 +161,6 @@ fn exchange() {
             c_face_top = ca;
         }
     }
-    sea.head.held = ds_add(sea.head.held, flux_below);
     sea.head.held_salt = ds_add(sea.head.held_salt, c_face_top * flux_below);
     // a particle owed to the sea: among the top three rows, the largest accumulated outflow
     for (var t = 0u; t < SEA_MAX_PER_STEP; t = t + 1u) {

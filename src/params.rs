@@ -73,7 +73,8 @@ pub struct Params {
     pub disp_every: u32,
     /// 1: p = max(p, 0) after each Jacobi sweep.
     pub p_clamp: u32,
-    pub pad2: u32,
+    /// 1.0, read at run time by ds.wgsl's two-sum so that the compiler cannot fold it.
+    pub one: f32,
     pub pad3: u32,
 }
 

@@ -130,7 +130,7 @@ fn wgsl_structs_match_their_rust_twins() {
             sea_columns,
             disp_every,
             p_clamp,
-            pad2,
+            one,
             pad3,
         ]
     );
@@ -1048,4 +1048,124 @@ fn gpu_batches_keep_the_particles_their_last_step_added() {
     assert!(cc > 0, "the test needs inflow particles that turn fluid");
     assert!(sorts < 600, "the test needs steps that do not sort");
     assert_eq!((live(g), g.converted_count), (cl, cc));
+}
+
+/// The GPU budgets (sinks, sea boundary) are two-f32 sums, ds.wgsl's `ds_add`. Adding
+/// 1e-7 twenty thousand times to 1 in plain f32 gives 1.00238 (each add rounds to one unit
+/// of 1.19e-7); kept in two words, the sum is 1.002 to about 1e-10 (the low word's own
+/// rounding, 2e4 x 2^-48 at most). A compiler that reassociates the two-sum ((a + b) - a
+/// folded to b) loses the low word: lavapipe did, until ds.wgsl multiplied its partial sums
+/// by a run-time 1 (measured then: 1.0023842, the plain sum). (2e4, not more: lavapipe
+/// stops a shader's loops after 65 535 iterations in all, silently.)
+#[test]
+fn two_float_sums_keep_their_low_word() {
+    let Some(ctx) = for_test("two_float_sums_keep_their_low_word") else {
+        return;
+    };
+    let src = format!(
+        "{}\n{}",
+        eisph::gpu::DS,
+        r#"
+@group(0) @binding(0) var<storage, read> input: array<f32>;
+@group(0) @binding(1) var<storage, read_write> output: array<vec2<f32>>;
+fn ds_one() -> f32 {
+    return input[3];
+}
+@compute @workgroup_size(1)
+fn main() {
+    var acc = vec2<f32>(input[0], 0.0);
+    let n = u32(input[2]);
+    for (var k = 0u; k < n; k = k + 1u) {
+        acc = ds_add(acc, input[1]);
+    }
+    var plain = input[0];
+    for (var k = 0u; k < n; k = k + 1u) {
+        plain = plain + input[1];
+    }
+    output[0] = acc;
+    output[1] = vec2<f32>(plain, 0.0);
+}
+"#
+    );
+    let dev = &ctx.device;
+    let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("ds test"),
+        source: wgpu::ShaderSource::Wgsl(src.into()),
+    });
+    let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("ds test"),
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    use wgpu::util::DeviceExt;
+    let input: [f32; 4] = [1.0, 1e-7, 2e4, 1.0];
+    let bytes: Vec<u8> = input.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let inp = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("ds in"),
+        contents: &bytes,
+        usage: wgpu::BufferUsages::STORAGE,
+    });
+    let out = dev.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("ds out"),
+        size: 16,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let back = dev.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("ds back"),
+        size: 16,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("ds test"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: inp.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: out.as_entire_binding(),
+            },
+        ],
+    });
+    let mut enc = dev.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bind, &[]);
+        pass.dispatch_workgroups(1, 1, 1);
+    }
+    enc.copy_buffer_to_buffer(&out, 0, &back, 0, 16);
+    ctx.queue.submit([enc.finish()]);
+    let slice = back.slice(..);
+    slice.map_async(wgpu::MapMode::Read, |r| r.expect("map the read-back"));
+    dev.poll(wgpu::PollType::wait_indefinitely())
+        .expect("the device");
+    let v: Vec<f32> = slice
+        .get_mapped_range()
+        .expect("mapped range")
+        .chunks(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    let ds = v[0] as f64 + v[1] as f64;
+    let plain = v[2] as f64;
+    let exact = 1.0 + 2e4 * (1e-7f32 as f64);
+    eprintln!(
+        "{}: two-f32 sum {ds:.12} (hi {}, lo {:e}), plain f32 {plain:.7}, exact {exact:.12}",
+        ctx.describe(),
+        v[0],
+        v[1]
+    );
+    // the plain sum shows the test can tell: it is 1.2e-3 off
+    assert!((plain - exact).abs() > 1e-4, "plain f32 sum {plain}");
+    assert!(
+        (ds - exact).abs() < 1e-8,
+        "two-f32 sum {ds} against {exact}: the low word was lost"
+    );
 }

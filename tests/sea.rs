@@ -15,14 +15,15 @@ use eisph::run::Backend;
 use eisph::Scene;
 
 /// The exchange's balances close to f64 round-off on the CPU. On the GPU each step's
-/// fluxes are f32 (only the budgets are two-f32 sums): measured 1.3e-6 of the volume
-/// exchanged in the 2 000-step drainage and 3e-5 in the 12 000-step intrusion, more than
-/// the f32 round-off of the step's sums accounts for (a drift to find); the bound is 1e-4.
+/// fluxes are f32, but every budget sums the same f32 numbers in two-f32 words (about 48
+/// bits), so the balance closes to their rounding: 2^-48 per add over some 4e5 adds in the
+/// intrusion is 2e-12 of the volume exchanged as a random walk; the bound is 1e-10
+/// (measured 6e-15; 3e-5 while lavapipe folded the two-sum's low word away, ds.wgsl).
 fn balance_tolerance(name: &str, b: &eisph::scene::SeaBudget) -> f64 {
     if name == "cpu" {
         1e-12
     } else {
-        1e-4 * (b.int_in + b.int_out)
+        1e-10 * (b.int_in + b.int_out)
     }
 }
 
@@ -160,15 +161,22 @@ fn salt_wedge_enters_a_fresh_box() {
         let b = &s.sea;
         let tol = balance_tolerance(&name, b);
         // on the GPU each particle's salinity is an f32 that dispersion and the exchange
-        // update every step: 1e-4 of the salt that came in (measured 2.5e-5)
-        let salt_tol = if name == "cpu" { tol } else { 1e-4 * b.salt_in };
+        // update every step: at most 6e-8 of a particle's salt (C vp <= 2.5e-5 m^2) per
+        // update, 4.8e6 updates (every particle, every step) as a random walk, 3e-9 m^2 or
+        // 1.6e-6 of the salt that came in; the bound is 1e-5 (measured 1e-11 to 2.5e-8;
+        // 5.7e-5 while the two-sum's low word was lost, ds.wgsl)
+        let salt_tol = if name == "cpu" { tol } else { 1e-5 * b.salt_in };
         let salt_gap = s.salt_volume() + b.held_salt - (b.salt_in - b.salt_out);
         assert!(
             salt_gap.abs() < salt_tol,
             "{name}: salt balance off by {salt_gap}"
         );
         let gap = (b.int_in - b.int_out) - (b.inserted - b.deleted + b.held);
-        eprintln!("{name}: salt balance {salt_gap:.2e}, exchange balance {gap:.2e} m^2");
+        eprintln!(
+            "{name}: salt balance {salt_gap:.2e} of {:.2e} in, exchange balance {gap:.2e} of {:.2e} m^2 exchanged",
+            b.salt_in,
+            b.int_in + b.int_out
+        );
         assert!(gap.abs() < tol, "{name}: exchange balance off by {gap}");
         assert_eq!(particles_outside(s), 0);
     }

@@ -23,6 +23,8 @@ use wgpu::util::DeviceExt;
 
 /// The stage shaders, each prefixed by `common.wgsl` (the prefix sum stands alone).
 pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
+/// The two-f32 sum of the budgets (part of every stage, after common.wgsl).
+pub const DS: &str = include_str!("../../shaders/ds.wgsl");
 pub const STAGES: &[(&str, &str)] = &[
     ("grid_clear", include_str!("../../shaders/grid_clear.wgsl")),
     ("grid_count", include_str!("../../shaders/grid_count.wgsl")),
@@ -43,12 +45,12 @@ pub const STAGES: &[(&str, &str)] = &[
 ];
 pub const PREFIX_SUM: &str = include_str!("../../shaders/prefix_sum.wgsl");
 
-/// The full source of a stage: common.wgsl then the stage.
+/// The full source of a stage: common.wgsl, ds.wgsl, then the stage.
 pub fn stage_source(name: &str) -> Option<String> {
     STAGES
         .iter()
         .find(|(n, _)| *n == name)
-        .map(|(_, s)| format!("{COMMON}\n{s}"))
+        .map(|(_, s)| format!("{COMMON}\n{DS}\n{s}"))
 }
 
 /// How far into a step to go (for the stage-by-stage comparison with the CPU).
@@ -404,6 +406,7 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
         cap_porous_only: p.cap_porous_only as u32,
         n_sinks: scene.sinks.len() as u32,
         p_clamp: p.clamp_negative as u32,
+        one: 1.0,
         ..sea_params(scene)
     }
 }
