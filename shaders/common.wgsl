@@ -281,6 +281,8 @@ const S_HMIN_ACC: u32 = 35u;
 const S_ANY_DEAD: u32 = 36u;
 const S_INFLOW_COUNT: u32 = 37u;
 const S_INFLOW_AT_SORT: u32 = 38u;
+// the most loop iterations one sea exchange invocation made (sea.wgsl)
+const S_SEA_LOOPS: u32 = 39u;
 const S_ZONE0: u32 = 64u;
 
 @group(0) @binding(0) var<uniform> P: Params;

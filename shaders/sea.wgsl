@@ -36,9 +36,13 @@ fn exchange() {
         return;
     }
     let n = atomicLoad(&state[S_N_LIVE]);
+    // loop iterations of this invocation, for the host (S_SEA_LOOPS: lavapipe stops an
+    // invocation's loops after 65 535 in all)
+    var it = 0u;
     // the band: fluid particles with an exchange, sorted by height (then id)
     var m = 0u;
     for (var i = 0u; i < n; i = i + 1u) {
+        it = it + 1u;
         if (dst[i].kind == FLUID && work[i].sea_q != 0.0) {
             sea.band[m] = i;
             m = m + 1u;
@@ -47,14 +51,17 @@ fn exchange() {
         }
     }
     if (m == 0u) {
+        atomicMax(&state[S_SEA_LOOPS], it);
         return;
     }
     for (var a = 1u; a < m; a = a + 1u) {
+        it = it + 1u;
         let key = sea.band[a];
         let ky = dst[key].pos.y;
         let kid = dst[key].id;
         var b = a;
         loop {
+            it = it + 1u;
             if (b == 0u) {
                 break;
             }
@@ -72,6 +79,7 @@ fn exchange() {
     var q_in = 0.0;
     var q_out = 0.0;
     for (var k = 0u; k < m; k = k + 1u) {
+        it = it + 1u;
         let q = work[sea.band[k]].sea_q;
         if (q < 0.0) {
             q_in = q_in - q;
@@ -93,6 +101,7 @@ fn exchange() {
     var v_top = 0.0;
     var c_top = 0.0;
     for (var k = 0u; k < m; k = k + 1u) {
+        it = it + 1u;
         let j = sea.band[k];
         if (dst[j].pos.y >= top - 2.5 * spacing_of(j)) {
             v_top = v_top + dst[j].vp;
@@ -114,6 +123,7 @@ fn exchange() {
     var c_prev = 0.0;
     var c_face_top = c_above;
     for (var k = 0u; k < m; k = k + 1u) {
+        it = it + 1u;
         let j = sea.band[k];
         let dv = -work[j].sea_q * dt;
         var part = net_out;
@@ -164,9 +174,11 @@ fn exchange() {
     sea.head.held_salt = ds_add(sea.head.held_salt, c_face_top * flux_below);
     // a particle owed to the sea: among the top three rows, the largest accumulated outflow
     for (var t = 0u; t < SEA_MAX_PER_STEP; t = t + 1u) {
+        it = it + 1u;
         var pick = NONE;
         var best = 0.0;
         for (var k = 0u; k < m; k = k + 1u) {
+            it = it + 1u;
             let j = sea.band[k];
             let q = dst[j];
             if (q.kind != FLUID || q.pos.y < top - 2.5 * spacing_of(j) || q.sea_acc <= 0.0) {
@@ -193,6 +205,7 @@ fn exchange() {
     // a particle's volume held: it enters at the lowest free lattice site on top of the
     // band's columns
     for (var t = 0u; t < SEA_MAX_PER_STEP; t = t + 1u) {
+        it = it + 1u;
         let held = held_now();
         if (held < P.sea_vp) {
             break;
@@ -203,6 +216,7 @@ fn exchange() {
         var found = false;
         var site = vec2<f32>(0.0, 0.0);
         for (var col = 0u; col < P.sea_columns; col = col + 1u) {
+            it = it + 1u;
             let d = (f32(col) + 0.5) * sx;
             var x = P.domain_max.x - d;
             if (P.sea_side == 1u) {
@@ -210,6 +224,7 @@ fn exchange() {
             }
             var ytop = P.domain_min.y - 0.5 * sy;
             for (var i = 0u; i < ntot; i = i + 1u) {
+                it = it + 1u;
                 if (dst[i].kind != DEAD && abs(dst[i].pos.x - x) < 0.5 * sx) {
                     ytop = max(ytop, dst[i].pos.y);
                 }
@@ -217,6 +232,7 @@ fn exchange() {
             let y = ytop + sy;
             var free = true;
             for (var i = 0u; i < ntot; i = i + 1u) {
+                it = it + 1u;
                 if (dst[i].kind != DEAD && length(dst[i].pos - vec2<f32>(x, y)) < 0.75 * min(sx, sy)) {
                     free = false;
                     break;
@@ -264,4 +280,5 @@ fn exchange() {
         sea.head.inserted = ds_add(sea.head.inserted, vp);
         sea.head.inserted_count = sea.head.inserted_count + 1u;
     }
+    atomicMax(&state[S_SEA_LOOPS], it);
 }

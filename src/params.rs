@@ -248,6 +248,8 @@ pub mod state {
     /// Whether this step sorts (step_begin); it gates the prefix scan.
     pub const SORT: usize = 32;
     pub const MUST_SORT: usize = 33;
+    /// The most loop iterations one invocation of the sea exchange made.
+    pub const SEA_LOOPS: usize = 39;
     pub const ZONE0: usize = 64;
     pub const WORDS: usize = 96;
     pub const MAX_ZONES: usize = WORDS - ZONE0;

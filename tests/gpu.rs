@@ -1169,3 +1169,35 @@ fn main() {
         "two-f32 sum {ds} against {exact}: the low word was lost"
     );
 }
+
+/// The sea exchange runs in one invocation that walks every particle. Lavapipe ends an
+/// invocation's loops after 65 535 iterations in all without a word, so a sea scene with
+/// more particles than that would run with a truncated band there; the exchange counts its
+/// iterations and on a CPU adapter the run stops with an error that names the limit and
+/// the way out. The box at rest at a 0.4 mm spacing has some 66 000 particles; on any other
+/// adapter it takes its step.
+#[test]
+fn sea_exchange_past_lavapipes_loop_limit_stops_the_run() {
+    let Some(ctx) = for_test("sea_exchange_past_lavapipes_loop_limit_stops_the_run") else {
+        return;
+    };
+    let cpu_adapter = ctx.info.device_type == wgpu::DeviceType::Cpu;
+    let case = common::case_with("sea_rest.json", &[("/numerics/dx_m", json!(0.0004))]);
+    let scene = Scene::from_case(&case).unwrap();
+    let n = scene.fluid_count();
+    assert!(
+        n as u32 > eisph::gpu::CPU_ADAPTER_LOOPS,
+        "{n} particles: not past the limit"
+    );
+    let mut sim = GpuSim::new(ctx, scene, 1.0).unwrap();
+    let r = sim.advance(0.02, 1);
+    eprintln!("{n} particles, CPU adapter {cpu_adapter}: {r:?}");
+    if cpu_adapter {
+        let e = r
+            .expect_err("a CPU adapter past the loop limit")
+            .to_string();
+        assert!(e.contains("65535") && e.contains("--backend cpu"), "{e}");
+    } else {
+        r.expect("a GPU without the limit takes the step");
+    }
+}

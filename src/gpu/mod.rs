@@ -23,6 +23,12 @@ use wgpu::util::DeviceExt;
 
 /// The stage shaders, each prefixed by `common.wgsl` (the prefix sum stands alone).
 pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
+/// Loop iterations in all after which lavapipe (llvmpipe's Vulkan) ends an invocation's
+/// loops, silently (tests/gpu.rs two_float_sums_keep_their_low_word measured it: 65 535).
+/// The sea exchange's single invocation walks every particle, and an insertion walks them
+/// twice per band column; it counts its iterations (S_SEA_LOOPS) so that a CPU adapter
+/// near the limit stops the run instead.
+pub const CPU_ADAPTER_LOOPS: u32 = 65_535;
 /// The two-f32 sum of the budgets (part of every stage, after common.wgsl).
 pub const DS: &str = include_str!("../../shaders/ds.wgsl");
 pub const STAGES: &[(&str, &str)] = &[
@@ -1006,6 +1012,15 @@ impl GpuSim {
             return Err(Error::Gpu(format!(
                 "a particle has more than {} neighbour candidates (1.5 times the most at the start): the particles have clumped (an unstable run?)",
                 self.nb
+            )));
+        }
+        if self.ctx.info.device_type == wgpu::DeviceType::Cpu
+            && st[state::SEA_LOOPS] >= CPU_ADAPTER_LOOPS - 512
+        {
+            return Err(Error::Gpu(format!(
+                "the sea exchange made {} loop iterations in one invocation, and {} is a CPU adapter (lavapipe), which ends an invocation's loops after {CPU_ADAPTER_LOOPS} without a word: the band and its insertions would be wrong; run this scene with --backend cpu",
+                st[state::SEA_LOOPS],
+                self.ctx.info.name
             )));
         }
         if st[state::UNSTABLE] != 0 {
