@@ -215,7 +215,8 @@ struct SeaHead {
 
 struct SeaBuf {
     head: SeaHead,
-    // the band's particle indices (scratch of the exchange pass)
+    // scratch of the exchange: the band's particle indices from 0, the particles near
+    // the wall from P.capacity (sea.wgsl collect)
     band: array<u32>,
 }
 
@@ -283,6 +284,9 @@ const S_INFLOW_COUNT: u32 = 37u;
 const S_INFLOW_AT_SORT: u32 = 38u;
 // the most loop iterations one sea exchange invocation made (sea.wgsl)
 const S_SEA_LOOPS: u32 = 39u;
+// the sea band's and the near list's counts (sea.wgsl collect; the exchange clears them)
+const S_SEA_BAND_N: u32 = 40u;
+const S_SEA_NEAR_N: u32 = 41u;
 const S_ZONE0: u32 = 64u;
 
 @group(0) @binding(0) var<uniform> P: Params;

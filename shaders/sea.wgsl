@@ -19,6 +19,44 @@ fn flux(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     work[i].sea_q = rate;
 }
 
+// Before the exchange, in parallel: the band (the fluid particles with an exchange) into
+// sea.band[0..], and the particles near the sea's wall, within a column of the band's
+// columns (where insertions look), into sea.band[capacity..], each in any order: the
+// exchange sorts the band and only reads the near list. It clears both counts.
+@compute @workgroup_size(64)
+fn collect(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = index(wid, nwg, lid);
+    if (!stepping(i)) {
+        return;
+    }
+    let q = dst[i];
+    if (q.kind == FLUID && work[i].sea_q != 0.0) {
+        sea.band[atomicAdd(&state[S_SEA_BAND_N], 1u)] = i;
+    } else {
+        dst[i].sea_acc = 0.0;
+    }
+    if (q.kind != DEAD && near_wall(q.pos)) {
+        sea.band[P.capacity + atomicAdd(&state[S_SEA_NEAR_N], 1u)] = i;
+    }
+}
+
+// within a column of the band's columns of the sea's wall (insertion's reach: a column's
+// top, and the free site above it, lie within 0.75 of a column past them)
+fn near_wall(x: vec2<f32>) -> bool {
+    var d = P.domain_max.x - x.x;
+    if (P.sea_side == 1u) {
+        d = x.x - P.domain_min.x;
+    }
+    return d < (f32(P.sea_columns) + 1.0) * P.sea_sx;
+}
+
+// band entry a goes before entry b: lower, then the smaller id
+fn band_before(a: u32, b: u32) -> bool {
+    let ya = dst[a].pos.y;
+    let yb = dst[b].pos.y;
+    return ya < yb || (ya == yb && dst[a].id < dst[b].id);
+}
+
 const SEA_MAX_PER_STEP: u32 = 4u;
 const NONE: u32 = 0xffffffffu;
 
@@ -35,45 +73,54 @@ fn exchange() {
     if (done()) {
         return;
     }
-    let n = atomicLoad(&state[S_N_LIVE]);
     // loop iterations of this invocation, for the host (S_SEA_LOOPS: lavapipe stops an
     // invocation's loops after 65 535 in all)
     var it = 0u;
-    // the band: fluid particles with an exchange, sorted by height (then id)
-    var m = 0u;
-    for (var i = 0u; i < n; i = i + 1u) {
-        it = it + 1u;
-        if (dst[i].kind == FLUID && work[i].sea_q != 0.0) {
-            sea.band[m] = i;
-            m = m + 1u;
-        } else {
-            dst[i].sea_acc = 0.0;
-        }
-    }
+    // the band (collect), sorted by height (then id): a heap sort, m log m
+    let m = atomicLoad(&state[S_SEA_BAND_N]);
+    var nn = atomicLoad(&state[S_SEA_NEAR_N]);
+    atomicStore(&state[S_SEA_BAND_N], 0u);
+    atomicStore(&state[S_SEA_NEAR_N], 0u);
     if (m == 0u) {
         atomicMax(&state[S_SEA_LOOPS], it);
         return;
     }
-    for (var a = 1u; a < m; a = a + 1u) {
+    // heapify, then take the largest to the end, m - 1 times
+    var start = m / 2u;
+    var end = m;
+    loop {
         it = it + 1u;
-        let key = sea.band[a];
-        let ky = dst[key].pos.y;
-        let kid = dst[key].id;
-        var b = a;
+        if (end <= 1u) {
+            break;
+        }
+        if (start > 0u) {
+            start = start - 1u;
+        } else {
+            end = end - 1u;
+            let t = sea.band[end];
+            sea.band[end] = sea.band[0];
+            sea.band[0] = t;
+        }
+        // sift down from start within [0, end)
+        var root = start;
         loop {
             it = it + 1u;
-            if (b == 0u) {
+            var child = 2u * root + 1u;
+            if (child >= end) {
                 break;
             }
-            let o = sea.band[b - 1u];
-            let oy = dst[o].pos.y;
-            if (oy < ky || (oy == ky && dst[o].id < kid)) {
+            if (child + 1u < end && band_before(sea.band[child], sea.band[child + 1u])) {
+                child = child + 1u;
+            }
+            if (band_before(sea.band[root], sea.band[child])) {
+                let t = sea.band[root];
+                sea.band[root] = sea.band[child];
+                sea.band[child] = t;
+                root = child;
+            } else {
                 break;
             }
-            sea.band[b] = o;
-            b = b - 1u;
         }
-        sea.band[b] = key;
     }
     let top = dst[sea.band[m - 1u]].pos.y;
     var q_in = 0.0;
@@ -203,7 +250,19 @@ fn exchange() {
         dst[pick].kind = DEAD;
     }
     // a particle's volume held: it enters at the lowest free lattice site on top of the
-    // band's columns
+    // band's columns. The near list (collect) has the live particles; any past the live
+    // count (none so far: inflow refills come after the exchange) join it here, and so
+    // does each particle inserted below
+    {
+        let ntot0 = atomicLoad(&state[S_N_TOTAL]) + atomicLoad(&state[S_N_NEW]);
+        for (var i = atomicLoad(&state[S_N_LIVE]); i < ntot0; i = i + 1u) {
+            it = it + 1u;
+            if (dst[i].kind != DEAD && near_wall(dst[i].pos)) {
+                sea.band[P.capacity + nn] = i;
+                nn = nn + 1u;
+            }
+        }
+    }
     for (var t = 0u; t < SEA_MAX_PER_STEP; t = t + 1u) {
         it = it + 1u;
         let held = held_now();
@@ -223,16 +282,18 @@ fn exchange() {
                 x = P.domain_min.x + d;
             }
             var ytop = P.domain_min.y - 0.5 * sy;
-            for (var i = 0u; i < ntot; i = i + 1u) {
+            for (var k = 0u; k < nn; k = k + 1u) {
                 it = it + 1u;
+                let i = sea.band[P.capacity + k];
                 if (dst[i].kind != DEAD && abs(dst[i].pos.x - x) < 0.5 * sx) {
                     ytop = max(ytop, dst[i].pos.y);
                 }
             }
             let y = ytop + sy;
             var free = true;
-            for (var i = 0u; i < ntot; i = i + 1u) {
+            for (var k = 0u; k < nn; k = k + 1u) {
                 it = it + 1u;
+                let i = sea.band[P.capacity + k];
                 if (dst[i].kind != DEAD && length(dst[i].pos - vec2<f32>(x, y)) < 0.75 * min(sx, sy)) {
                     free = false;
                     break;
@@ -275,6 +336,8 @@ fn exchange() {
         nq.sea_acc = 0.0;
         nq.h_list = 0.0;
         dst[slot] = nq;
+        sea.band[P.capacity + nn] = slot;
+        nn = nn + 1u;
         sea.head.held = ds_add(sea.head.held, -vp);
         sea.head.held_salt = ds_add(sea.head.held_salt, -c * vp);
         sea.head.inserted = ds_add(sea.head.inserted, vp);

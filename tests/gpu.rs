@@ -1170,18 +1170,18 @@ fn main() {
     );
 }
 
-/// The sea exchange runs in one invocation that walks every particle. Lavapipe ends an
-/// invocation's loops after 65 535 iterations in all without a word, so a sea scene with
-/// more particles than that would run with a truncated band there; the exchange counts its
-/// iterations and on a CPU adapter the run stops with an error that names the limit and
-/// the way out. The box at rest at a 0.4 mm spacing has some 66 000 particles; on any other
-/// adapter it takes its step.
+/// The sea exchange runs in one invocation. Lavapipe ends an invocation's loops after
+/// 65 535 iterations in all without a word, and the exchange once walked every particle,
+/// so a sea scene of more particles than that ran with a truncated band there. Now a
+/// parallel pass collects the band and the particles near the wall, and the exchange walks
+/// only those: the box at rest at a 0.4 mm spacing (some 66 000 particles, a band of about
+/// a thousand) takes its step on any adapter, its exchange counting a small fraction of the limit
+/// (it counts, and a CPU adapter near the limit would stop the run with an error).
 #[test]
-fn sea_exchange_past_lavapipes_loop_limit_stops_the_run() {
-    let Some(ctx) = for_test("sea_exchange_past_lavapipes_loop_limit_stops_the_run") else {
+fn sea_exchange_walks_the_band_not_every_particle() {
+    let Some(ctx) = for_test("sea_exchange_walks_the_band_not_every_particle") else {
         return;
     };
-    let cpu_adapter = ctx.info.device_type == wgpu::DeviceType::Cpu;
     let case = common::case_with("sea_rest.json", &[("/numerics/dx_m", json!(0.0004))]);
     let scene = Scene::from_case(&case).unwrap();
     let n = scene.fluid_count();
@@ -1190,14 +1190,14 @@ fn sea_exchange_past_lavapipes_loop_limit_stops_the_run() {
         "{n} particles: not past the limit"
     );
     let mut sim = GpuSim::new(ctx, scene, 1.0).unwrap();
-    let r = sim.advance(0.02, 1);
-    eprintln!("{n} particles, CPU adapter {cpu_adapter}: {r:?}");
-    if cpu_adapter {
-        let e = r
-            .expect_err("a CPU adapter past the loop limit")
-            .to_string();
-        assert!(e.contains("65535") && e.contains("--backend cpu"), "{e}");
-    } else {
-        r.expect("a GPU without the limit takes the step");
-    }
+    sim.advance(0.02, 1).expect("the step");
+    let loops = sim.sea_loops().unwrap();
+    eprintln!("{n} particles: the exchange made {loops} loop iterations");
+    // measured 26 349 (walking every particle took 66 144 and more: the cap): a heap
+    // sort of the band, about 1.5 m log2 m, and nine passes over it (the exchange's five,
+    // four deletion searches); half the cap leaves room for the rounding of m
+    assert!(
+        loops > 0 && loops < eisph::gpu::CPU_ADAPTER_LOOPS / 2,
+        "{loops} iterations"
+    );
 }

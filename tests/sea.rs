@@ -163,7 +163,7 @@ fn salt_wedge_enters_a_fresh_box() {
         // on the GPU each particle's salinity is an f32 that dispersion and the exchange
         // update every step: at most 6e-8 of a particle's salt (C vp <= 2.5e-5 m^2) per
         // update, 4.8e6 updates (every particle, every step) as a random walk, 3e-9 m^2 or
-        // 1.6e-6 of the salt that came in; the bound is 1e-5 (measured 1e-11 to 2.5e-8;
+        // 1.6e-6 of the salt that came in; the bound is 1e-5 (measured 1e-11 to 6e-7;
         // 5.7e-5 while the two-sum's low word was lost, ds.wgsl)
         let salt_tol = if name == "cpu" { tol } else { 1e-5 * b.salt_in };
         let salt_gap = s.salt_volume() + b.held_salt - (b.salt_in - b.salt_out);

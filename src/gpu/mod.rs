@@ -25,9 +25,9 @@ use wgpu::util::DeviceExt;
 pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
 /// Loop iterations in all after which lavapipe (llvmpipe's Vulkan) ends an invocation's
 /// loops, silently (tests/gpu.rs two_float_sums_keep_their_low_word measured it: 65 535).
-/// The sea exchange's single invocation walks every particle, and an insertion walks them
-/// twice per band column; it counts its iterations (S_SEA_LOOPS) so that a CPU adapter
-/// near the limit stops the run instead.
+/// The sea exchange is one invocation; it walks the band (heap-sorted, m log m) and the
+/// particles near the wall, not every particle, and counts its iterations (S_SEA_LOOPS)
+/// so that a CPU adapter near the limit stops the run instead of going on wrong.
 pub const CPU_ADAPTER_LOOPS: u32 = 65_535;
 /// The two-f32 sum of the budgets (part of every stage, after common.wgsl).
 pub const DS: &str = include_str!("../../shaders/ds.wgsl");
@@ -97,6 +97,7 @@ struct Pipelines {
     sink_source: wgpu::ComputePipeline,
     sink_remove: wgpu::ComputePipeline,
     sea_flux: wgpu::ComputePipeline,
+    sea_collect: wgpu::ComputePipeline,
     sea_exchange: wgpu::ComputePipeline,
     heads: wgpu::ComputePipeline,
 }
@@ -219,6 +220,7 @@ impl Pipelines {
             sink_source: mk(&sinks, "source"),
             sink_remove: mk(&sinks, "remove"),
             sea_flux: mk(&sea, "flux"),
+            sea_collect: mk(&sea, "collect"),
             sea_exchange: mk(&sea, "exchange"),
         }
     }
@@ -683,7 +685,7 @@ impl GpuSim {
         let sinks_buf = init("sinks", bytemuck::cast_slice(&sinks));
         let mut sea_words: Vec<u8> = bytemuck::bytes_of(&to_gpu_sea(&scene.sea)).to_vec();
         let sea_len = if scene.case.sea.is_some() {
-            capacity
+            2 * capacity
         } else {
             1
         };
@@ -898,6 +900,7 @@ impl GpuSim {
                     Self::single(&mut pass, &p.sink_remove);
                 }
                 if has_sea {
+                    self.indirect(&mut pass, &p.sea_collect);
                     Self::single(&mut pass, &p.sea_exchange);
                 }
                 self.indirect(&mut pass, &p.boundary);
@@ -975,6 +978,11 @@ impl GpuSim {
     /// neighbour list), over the run.
     pub fn sorts(&self) -> Result<u64> {
         Ok(self.read_state()?[state::SORTS] as u64)
+    }
+
+    /// The most loop iterations one sea exchange made, over the run (CPU_ADAPTER_LOOPS).
+    pub fn sea_loops(&self) -> Result<u32> {
+        Ok(self.read_state()?[state::SEA_LOOPS])
     }
 
     /// Reads each live particle's neighbour list: entries j | image code << 28.
