@@ -1,6 +1,7 @@
 // The sea boundary's exchange (src/cpu/sea.rs). `flux` (after the Jacobi sweeps) books
-// each band particle's volume rate V Gamma from the final pressure; `exchange` (after the
-// correction, dispersion and the sinks; one invocation, as the CPU does it) realises the
+// each band particle's volume rate V Gamma from the final pressure; `collect` gathers the
+// band and the particles near the wall; `exchange` (after the correction, dispersion and
+// the sinks; one invocation over those lists, as the CPU does it) realises the
 // step's exchange: the swap, the band's column shift with upwind salinity, held water, and
 // the particles that leave and enter.
 
