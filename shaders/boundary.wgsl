@@ -56,7 +56,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     var out = (P.walls.x == 2u && q.pos.x < P.domain_min.x) || (P.walls.y == 2u && q.pos.x > P.domain_max.x) || (P.walls.z == 2u && q.pos.y < P.domain_min.y) || (P.walls.w == 2u && q.pos.y > P.domain_max.y);
     for (var k = 0u; k < P.n_deletions; k = k + 1u) {
         let d = deletions[k];
-        if (q.pos.x >= d.x0 && q.pos.x <= d.x1 && q.pos.y > d.above) {
+        if (q.pos.x >= d.x0 && q.pos.x <= d.x1 && q.pos.y > d.above && deletion_open(k)) {
             out = true;
         }
     }
@@ -109,4 +109,16 @@ fn heads() {
         let ht = zn.head_offset + sum / f32(zn.probe_count);
         zones[z].v = zn.n * max(zn.head_coef * (zn.head_b - ht), 0.0);
     }
+}
+
+// whether deletion zone k may remove particles this step: always, or for a zone that holds
+// its volume, when the step began with more than the start's volume plus slack
+fn deletion_open(k: u32) -> bool {
+    let d = deletions[k];
+    if (d.hold == 0u || k >= 8u) {
+        return true;
+    }
+    let lo = atomicLoad(&state[S_DEL_VOLUME + 2u * k]);
+    let hi = atomicLoad(&state[S_DEL_VOLUME + 2u * k + 1u]);
+    return hi > d.t_hi || (hi == d.t_hi && lo > d.t_lo);
 }

@@ -224,7 +224,12 @@ struct Deletion {
     x0: f32,
     x1: f32,
     above: f32,
-    pad: f32,
+    // 1: remove only in a step that begins with more than (t_hi, t_lo) volume units in the
+    // x-range (S_DEL_VOLUME + 2k, + 1; step.wgsl reduce), the start's volume plus slack
+    hold: u32,
+    t_lo: u32,
+    t_hi: u32,
+    pad: vec2<u32>,
 }
 
 const FLUID: u32 = 0u;
@@ -287,6 +292,8 @@ const S_SEA_LOOPS: u32 = 39u;
 // the sea band's and the near list's counts (sea.wgsl collect; the exchange clears them)
 const S_SEA_BAND_N: u32 = 40u;
 const S_SEA_NEAR_N: u32 = 41u;
+// fluid volume (lo, hi words, units of P.vol_unit) in each volume-holding deletion zone
+const S_DEL_VOLUME: u32 = 42u;
 const S_ZONE0: u32 = 64u;
 
 @group(0) @binding(0) var<uniform> P: Params;

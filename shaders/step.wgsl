@@ -37,6 +37,10 @@ fn reduce_clear() {
     atomicStore(&state[S_YMAX], ord(-1e30));
     atomicStore(&state[S_ANY_DEAD], 0u);
     atomicStore(&state[S_INFLOW_COUNT], 0u);
+    for (var k = 0u; k < min(P.n_deletions, 8u); k = k + 1u) {
+        atomicStore(&state[S_DEL_VOLUME + 2u * k], 0u);
+        atomicStore(&state[S_DEL_VOLUME + 2u * k + 1u], 0u);
+    }
 }
 
 // over the (sorted, live) particles of the previous step's end
@@ -55,6 +59,17 @@ fn reduce(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
     }
     if (q.kind != FLUID) {
         return;
+    }
+    // the volume in each volume-holding deletion zone (the CPU's boundary::open_deletions)
+    for (var k = 0u; k < min(P.n_deletions, 8u); k = k + 1u) {
+        let d = deletions[k];
+        if (d.hold != 0u && q.pos.x >= d.x0 && q.pos.x <= d.x1) {
+            let add = u32(round(q.vp / P.vol_unit));
+            let old = atomicAdd(&state[S_DEL_VOLUME + 2u * k], add);
+            if (old + add < old) {
+                atomicAdd(&state[S_DEL_VOLUME + 2u * k + 1u], 1u);
+            }
+        }
     }
     let speed = length(q.vel) / q.eps;
     let finite = speed == speed && abs(q.pos.x) < 1e30 && abs(q.pos.y) < 1e30 && abs(q.p) < 1e30 && speed < 1e30;

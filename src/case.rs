@@ -237,6 +237,13 @@ pub struct Deletion {
     pub x_range_m: [f64; 2],
     /// Particles above this level (m) are removed.
     pub above_y_m: f64,
+    /// Hold the water volume in the x-range at its start: remove the particles above the
+    /// level only in a step that begins with more than that volume (by half the smallest
+    /// particle's). Without it the zone is one-sided: a free sea whose surface waves or
+    /// outflow reach the level loses water that nothing gives back, and its level (and a
+    /// lens's depth, 42 times the head) drifts down.
+    #[serde(default)]
+    pub hold_volume: bool,
 }
 
 /// The side wall a sea lies behind.
@@ -899,6 +906,15 @@ impl Case {
                 );
             }
             finite(&format!("{f}.above_y_m"), &[del.above_y_m])?;
+            if del.hold_volume && k >= crate::params::MAX_HELD_DELETIONS {
+                return bad(
+                    &format!("{f}.hold_volume"),
+                    format!(
+                        "at most the first {} deletion zones can hold their volume (the GPU path keeps two state words for each)",
+                        crate::params::MAX_HELD_DELETIONS
+                    ),
+                );
+            }
         }
         if let Some(sea) = &self.sea {
             let wall = match sea.side {

@@ -201,13 +201,21 @@ pub struct Sink {
     pub pad: [f32; 2],
 }
 
+/// Deletion zones that may hold their volume (the first ones; two state words each).
+pub const MAX_HELD_DELETIONS: usize = 8;
+
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, Default)]
 pub struct Deletion {
     pub x0: f32,
     pub x1: f32,
     pub above: f32,
-    pub pad: f32,
+    /// 1: remove only in a step that begins with more than (t_hi, t_lo) volume units in
+    /// the x-range (state words DEL_VOLUME + 2k, + 2k + 1), the start's volume plus slack.
+    pub hold: u32,
+    pub t_lo: u32,
+    pub t_hi: u32,
+    pub pad: [u32; 2],
 }
 
 /// The prefix sum's per-level uniform (shaders/prefix_sum.wgsl), padded to the 256-byte
@@ -250,6 +258,9 @@ pub mod state {
     pub const MUST_SORT: usize = 33;
     /// The most loop iterations one invocation of the sea exchange made.
     pub const SEA_LOOPS: usize = 39;
+    /// Fluid volume in each volume-holding deletion zone's x-range at the step's start,
+    /// two words (lo, hi) per zone from here (super::MAX_HELD_DELETIONS zones).
+    pub const DEL_VOLUME: usize = 42;
     pub const ZONE0: usize = 64;
     pub const WORDS: usize = 96;
     pub const MAX_ZONES: usize = WORDS - ZONE0;

@@ -234,6 +234,11 @@ pub struct Scene {
     pub converted_count: u64,
     /// Fluid volume at the start (m^2).
     pub initial_volume: f64,
+    /// Per deletion zone that holds its volume (`hold_volume`): the fluid volume in its
+    /// x-range at the start and the slack, half the smallest particle volume (m^2).
+    pub deletion_hold: Vec<Option<(f64, f64)>>,
+    /// Per deletion zone: whether this step may remove particles (set at the step's start).
+    pub deletion_open: Vec<bool>,
     /// Time step of the last step (s).
     pub last_dt: f64,
     /// The point sinks and their budgets, in the order of the case's `sinks`.
@@ -672,6 +677,8 @@ impl Scene {
             deleted_count: 0,
             converted_count: 0,
             initial_volume,
+            deletion_hold: Vec::new(),
+            deletion_open: vec![true; case.deletions.len()],
             last_dt: 0.0,
             sinks: case
                 .sinks
@@ -682,6 +689,16 @@ impl Scene {
             disp_steps: 0,
             disp_dt: 0.0,
         };
+        let slack = 0.5
+            * fluid_idx
+                .iter()
+                .map(|&i| scene.particles.vp[i])
+                .fold(f64::INFINITY, f64::min);
+        scene.deletion_hold = case
+            .deletions
+            .iter()
+            .map(|d| d.hold_volume.then(|| (scene.volume_in(d.x_range_m), slack)))
+            .collect();
         for k in 0..scene.zones.len() {
             if let Some(hd) = scene.zones[k].head.clone() {
                 scene.zones[k].head_offset =
@@ -689,6 +706,15 @@ impl Scene {
             }
         }
         Ok(scene)
+    }
+
+    /// Fluid volume Vp of the particles whose x lies in [x0, x1] (m^2), in f64.
+    pub fn volume_in(&self, [x0, x1]: [f64; 2]) -> f64 {
+        let pt = &self.particles;
+        (0..pt.len())
+            .filter(|&i| pt.kind[i] == FLUID && pt.x[i] >= x0 && pt.x[i] <= x1)
+            .map(|i| pt.vp[i])
+            .sum()
     }
 
     /// Number of fluid particles.

@@ -180,7 +180,12 @@ fn wgsl_structs_match_their_rust_twins() {
             pad
         ]
     );
-    check_twin!(&m, "Deletion", params::Deletion, [x0, x1, above, pad]);
+    check_twin!(
+        &m,
+        "Deletion",
+        params::Deletion,
+        [x0, x1, above, hold, t_lo, t_hi, pad]
+    );
     check_twin!(
         &m,
         "Sink",
@@ -693,6 +698,21 @@ fn inflow_and_deletion_200_steps_agree() {
     two_hundred_steps(
         "recharge_box.json",
         &[("/numerics/dt", json!({ "fixed_s": 0.02 }))],
+        1,
+        1e-3,
+        2e-3,
+    );
+}
+
+#[test]
+fn held_deletion_200_steps_agree() {
+    // a deletion zone that holds its volume opens on the same steps on both paths
+    two_hundred_steps(
+        "recharge_box.json",
+        &[
+            ("/numerics/dt", json!({ "fixed_s": 0.02 })),
+            ("/deletions/0/hold_volume", json!(true)),
+        ],
         1,
         1e-3,
         2e-3,

@@ -557,3 +557,66 @@ fn dam_break_holds_and_loses_energy() {
         worst / released
     );
 }
+
+/// A deletion zone that holds its volume (`hold_volume`) removes particles only in a step
+/// that begins with more water in its x-range than at the start (by half a particle), so a
+/// free sea's level control never takes the sea below where it started: open water at rest
+/// with the zone's level just under its top row loses that row to a plain zone in the first
+/// step and nothing to a holding one; and with rain on a porous box the holding zone still
+/// removes the excess, each time in a step that began with it.
+#[test]
+fn a_deletion_zone_that_holds_its_volume_never_drains_below_it() {
+    // the top row of hydrostatic_free.json is at 0.0975 m: the level 1 mm under it
+    let at_rest = |hold: bool| {
+        let case = case_with(
+            "hydrostatic_free.json",
+            &[(
+                "/deletions",
+                json!([{ "x_range_m": [0.0, 0.1], "above_y_m": 0.0965, "hold_volume": hold }]),
+            )],
+        );
+        let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+        let v0 = sim.scene.volume_in([0.0, 0.1]);
+        sim.advance(1.0, u64::MAX).unwrap();
+        (sim.scene.deleted_count, v0, sim.scene.volume_in([0.0, 0.1]))
+    };
+    let (plain, _, _) = at_rest(false);
+    let (held, v0, v1) = at_rest(true);
+    eprintln!("open water at rest, level under the top row: plain zone deleted {plain}, holding zone {held}");
+    // the plain zone takes the whole top row (20 particles) at once
+    assert!(plain >= 20, "plain zone deleted {plain}");
+    assert_eq!(held, 0);
+    // nothing left the range: the same particles' volumes (a sum in another order at most)
+    assert!((v1 - v0).abs() < 1e-12 * v0, "{v0} -> {v1}");
+
+    // rain on the recharge box: the zone over x 0.07-0.1 above 0.12 m
+    let case = case_with(
+        "recharge_box.json",
+        &[("/deletions/0/hold_volume", json!(true))],
+    );
+    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+    let range = case.deletions[0].x_range_m;
+    let (v0, slack) = sim.scene.deletion_hold[0].expect("a holding zone");
+    let dt = 0.02;
+    let mut steps_that_deleted = 0;
+    for _ in 0..300 {
+        let before = sim.scene.volume_in(range);
+        let n = sim.scene.deleted_count;
+        sim.step_with(dt);
+        if sim.scene.deleted_count > n {
+            steps_that_deleted += 1;
+            assert!(
+                before > v0 + slack,
+                "deleted in a step that began with {before} against {v0} + {slack}"
+            );
+        }
+    }
+    eprintln!(
+        "recharge box, holding zone: {} particles deleted in {steps_that_deleted} steps",
+        sim.scene.deleted_count
+    );
+    assert!(
+        steps_that_deleted > 0,
+        "the holding zone never removed the rain's excess"
+    );
+}

@@ -47,6 +47,18 @@ pub fn heads(scene: &mut Scene) {
     }
 }
 
+/// At the step's start: which deletion zones may remove particles at its end (all but
+/// those holding their volume that hold no more than it, `hold_volume`).
+pub fn open_deletions(scene: &mut Scene) {
+    let open: Vec<bool> = (0..scene.case.deletions.len())
+        .map(|k| match scene.deletion_hold[k] {
+            Some((v0, slack)) => scene.volume_in(scene.case.deletions[k].x_range_m) > v0 + slack,
+            None => true,
+        })
+        .collect();
+    scene.deletion_open = open;
+}
+
 pub fn run(scene: &mut Scene, _dt: f64) {
     let g_abs = scene.params.g_abs;
     let n = scene.particles.len();
@@ -98,7 +110,10 @@ pub fn run(scene: &mut Scene, _dt: f64) {
                 .case
                 .deletions
                 .iter()
-                .any(|d| x >= d.x_range_m[0] && x <= d.x_range_m[1] && y > d.above_y_m)
+                .zip(&scene.deletion_open)
+                .any(|(d, &open)| {
+                    open && x >= d.x_range_m[0] && x <= d.x_range_m[1] && y > d.above_y_m
+                })
         {
             pt.kind[i] = DEAD;
             scene.deleted_volume += pt.vp[i];

@@ -443,6 +443,9 @@ impl CpuSim {
 
     /// One full step with the time step dt.
     pub fn step_with(&mut self, dt: f64) {
+        if self.scene.deletion_hold.iter().any(|h| h.is_some()) {
+            boundary::open_deletions(&mut self.scene);
+        }
         if self.scene.zones.iter().any(|z| z.head.is_some()) {
             timed!(self, "heads", boundary::heads(&mut self.scene));
         }

@@ -669,11 +669,35 @@ impl GpuSim {
             .case
             .deletions
             .iter()
-            .map(|d| Deletion {
-                x0: d.x_range_m[0] as f32,
-                x1: d.x_range_m[1] as f32,
-                above: d.above_y_m as f32,
-                pad: 0.0,
+            .enumerate()
+            .map(|(k, d)| {
+                // the start's volume plus slack in the reduction's units, each particle
+                // rounded as the reduction rounds it (f32 vp over f32 vol_unit)
+                let t = match scene.deletion_hold[k] {
+                    Some((_, slack)) => {
+                        let pt = &scene.particles;
+                        let units = |v: f64| ((v as f32) / (vol_unit as f32)).round() as u64;
+                        let v0: u64 = (0..pt.len())
+                            .filter(|&i| {
+                                pt.kind[i] == crate::scene::FLUID
+                                    && (pt.x[i] as f32) >= d.x_range_m[0] as f32
+                                    && (pt.x[i] as f32) <= d.x_range_m[1] as f32
+                            })
+                            .map(|i| units(pt.vp[i]))
+                            .sum();
+                        v0 + units(slack)
+                    }
+                    None => 0,
+                };
+                Deletion {
+                    x0: d.x_range_m[0] as f32,
+                    x1: d.x_range_m[1] as f32,
+                    above: d.above_y_m as f32,
+                    hold: d.hold_volume as u32,
+                    t_lo: t as u32,
+                    t_hi: (t >> 32) as u32,
+                    pad: [0; 2],
+                }
             })
             .collect();
         let media_buf = init("media", bytemuck::cast_slice(&media));
