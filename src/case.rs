@@ -239,9 +239,8 @@ pub struct Deletion {
     pub above_y_m: f64,
     /// Hold the water volume in the x-range at its start: remove the particles above the
     /// level only in a step that begins with more than that volume (by half the smallest
-    /// particle's). Without it the zone is one-sided: a free sea whose surface waves or
-    /// outflow reach the level loses water that nothing gives back, and its level (and a
-    /// lens's depth, 42 times the head) drifts down.
+    /// particle's). Without it the zone is one-sided: water that waves lift past the level
+    /// goes, and nothing gives it back.
     #[serde(default)]
     pub hold_volume: bool,
 }
