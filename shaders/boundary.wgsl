@@ -115,7 +115,7 @@ fn heads() {
 // its volume, when the step began with more than the start's volume plus slack
 fn deletion_open(k: u32) -> bool {
     let d = deletions[k];
-    if (d.hold == 0u || k >= 8u) {
+    if (d.hold == 0u || k >= MAX_HELD_DELETIONS) {
         return true;
     }
     let lo = atomicLoad(&state[S_DEL_VOLUME + 2u * k]);

@@ -294,6 +294,8 @@ const S_SEA_BAND_N: u32 = 40u;
 const S_SEA_NEAR_N: u32 = 41u;
 // fluid volume (lo, hi words, units of P.vol_unit) in each volume-holding deletion zone
 const S_DEL_VOLUME: u32 = 42u;
+// deletion zones that may hold their volume, two of those words each (params.rs twin)
+const MAX_HELD_DELETIONS: u32 = 8u;
 const S_ZONE0: u32 = 64u;
 
 @group(0) @binding(0) var<uniform> P: Params;

@@ -37,7 +37,7 @@ fn reduce_clear() {
     atomicStore(&state[S_YMAX], ord(-1e30));
     atomicStore(&state[S_ANY_DEAD], 0u);
     atomicStore(&state[S_INFLOW_COUNT], 0u);
-    for (var k = 0u; k < min(P.n_deletions, 8u); k = k + 1u) {
+    for (var k = 0u; k < min(P.n_deletions, MAX_HELD_DELETIONS); k = k + 1u) {
         atomicStore(&state[S_DEL_VOLUME + 2u * k], 0u);
         atomicStore(&state[S_DEL_VOLUME + 2u * k + 1u], 0u);
     }
@@ -61,7 +61,7 @@ fn reduce(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
         return;
     }
     // the volume in each volume-holding deletion zone (the CPU's boundary::open_deletions)
-    for (var k = 0u; k < min(P.n_deletions, 8u); k = k + 1u) {
+    for (var k = 0u; k < min(P.n_deletions, MAX_HELD_DELETIONS); k = k + 1u) {
         let d = deletions[k];
         if (d.hold != 0u && q.pos.x >= d.x0 && q.pos.x <= d.x1) {
             let add = u32(round(q.vp / P.vol_unit));

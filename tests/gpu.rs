@@ -59,6 +59,45 @@ macro_rules! check_twin {
     }};
 }
 
+/// The value of a u32 `const` of a WGSL module.
+fn wgsl_u32_const(module: &naga::Module, name: &str) -> u32 {
+    let c = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("no const {name}"))
+        .1;
+    match module.global_expressions[c.init] {
+        naga::Expression::Literal(naga::Literal::U32(v)) => v,
+        ref e => panic!("const {name} is {e:?}"),
+    }
+}
+
+/// The state words and limits that common.wgsl writes out as constants agree with their
+/// Rust twins (src/params.rs), which the host reads and sizes by.
+#[test]
+fn wgsl_state_words_match_their_rust_twins() {
+    let m = naga_module(&eisph::gpu::stage_source("step").unwrap(), "step");
+    for (name, rust) in [
+        ("S_N_TOTAL", params::state::N_TOTAL),
+        ("S_N_LIVE", params::state::N_LIVE),
+        ("S_OVERFLOW", params::state::OVERFLOW),
+        ("S_UNSTABLE", params::state::UNSTABLE),
+        ("S_UNSTABLE_ID", params::state::UNSTABLE_ID),
+        ("S_NB_OVERFLOW", params::state::NB_OVERFLOW),
+        ("S_SORT", params::state::SORT),
+        ("S_MUST_SORT", params::state::MUST_SORT),
+        ("S_SEA_LOOPS", params::state::SEA_LOOPS),
+        ("S_DEL_VOLUME", params::state::DEL_VOLUME),
+        ("S_ZONE0", params::state::ZONE0),
+        ("MAX_HELD_DELETIONS", params::MAX_HELD_DELETIONS),
+    ] {
+        assert_eq!(wgsl_u32_const(&m, name) as usize, rust, "{name}");
+    }
+    // the held zones' words end before the zones' own
+    assert!(params::state::DEL_VOLUME + 2 * params::MAX_HELD_DELETIONS <= params::state::ZONE0);
+}
+
 #[test]
 fn wgsl_structs_match_their_rust_twins() {
     let m = naga_module(&eisph::gpu::stage_source("predictor").unwrap(), "predictor");
