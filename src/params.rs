@@ -203,6 +203,8 @@ pub struct Sink {
 
 /// Deletion zones that may hold their volume (the first ones; two state words each).
 pub const MAX_HELD_DELETIONS: usize = 8;
+// their words (state::DEL_VOLUME on) end before the inflow zones' (state::ZONE0 on)
+const _: () = assert!(state::DEL_VOLUME + 2 * MAX_HELD_DELETIONS <= state::ZONE0);
 
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, Default)]

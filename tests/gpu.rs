@@ -94,8 +94,6 @@ fn wgsl_state_words_match_their_rust_twins() {
     ] {
         assert_eq!(wgsl_u32_const(&m, name) as usize, rust, "{name}");
     }
-    // the held zones' words end before the zones' own
-    assert!(params::state::DEL_VOLUME + 2 * params::MAX_HELD_DELETIONS <= params::state::ZONE0);
 }
 
 #[test]
