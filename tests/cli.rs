@@ -64,175 +64,174 @@ fn broken_scenes_get_clear_errors() {
     let inflow = json!([{ "segment": [[0.0, 0.12], [0.1, 0.12]], "thickness_m": 0.01,
         "velocity_m_s": [0.0, -1e-3], "pressure": { "fixed": { "pa": 0.0 } } }]);
     let sink = |v: Value| edit(base(), "/sinks", json!([v]));
-    let cases: Vec<(&str, String, Vec<&str>)> =
-        vec![
-            (
-                "sink without a rate",
-                pretty(sink(json!({ "point": [0.05, 0.03], "method": "spr" }))),
-                vec!["sinks[0]", "needs a rate"],
-            ),
-            (
-                "sink in m^3/s without a thickness",
-                pretty(sink(
-                    json!({ "point": [0.05, 0.03], "method": "cmr", "rate_m3_s": 1e-7 }),
-                )),
-                vec!["sinks[0].thickness_m", "rate_m3_s"],
-            ),
-            (
-                "sink outside the domain",
-                pretty(sink(
-                    json!({ "point": [5.0, 0.03], "method": "spr", "rate_m2_s": 1e-6 }),
-                )),
-                vec!["sinks[0].point", "outside the domain"],
-            ),
-            (
-                "sink with an unknown method",
-                pretty(sink(
-                    json!({ "point": [0.05, 0.03], "method": "fast", "rate_m2_s": 1e-6 }),
-                )),
-                vec!["sinks[0].method", "unknown variant"],
-            ),
-            (
-                "sink schedule going back in time",
-                pretty(sink(
-                    json!({ "point": [0.05, 0.03], "method": "spr", "rate_m2_s": 1e-6,
+    // nine deletion zones, the ninth holding its volume
+    let nine_deletions: Value = (0..9)
+        .map(|k| {
+            json!({ "x_range_m": [0.0, 0.1], "above_y_m": 0.1 + 0.001 * k as f64,
+            "hold_volume": k == 8 })
+        })
+        .collect();
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "sink without a rate",
+            pretty(sink(json!({ "point": [0.05, 0.03], "method": "spr" }))),
+            vec!["sinks[0]", "needs a rate"],
+        ),
+        (
+            "sink in m^3/s without a thickness",
+            pretty(sink(
+                json!({ "point": [0.05, 0.03], "method": "cmr", "rate_m3_s": 1e-7 }),
+            )),
+            vec!["sinks[0].thickness_m", "rate_m3_s"],
+        ),
+        (
+            "sink outside the domain",
+            pretty(sink(
+                json!({ "point": [5.0, 0.03], "method": "spr", "rate_m2_s": 1e-6 }),
+            )),
+            vec!["sinks[0].point", "outside the domain"],
+        ),
+        (
+            "sink with an unknown method",
+            pretty(sink(
+                json!({ "point": [0.05, 0.03], "method": "fast", "rate_m2_s": 1e-6 }),
+            )),
+            vec!["sinks[0].method", "unknown variant"],
+        ),
+        (
+            "sink schedule going back in time",
+            pretty(sink(
+                json!({ "point": [0.05, 0.03], "method": "spr", "rate_m2_s": 1e-6,
                 "schedule": [[10.0, 0.0], [5.0, 1e-6]] }),
-                )),
-                vec!["sinks[0].schedule[1]", "does not increase"],
-            ),
-            (
-                "unknown field",
-                pretty(edit(base(), "/domian", json!(1))),
-                vec!["unknown field `domian`", "case.json:"],
-            ),
-            (
-                "a ninth deletion zone that holds its volume",
-                pretty(edit(
-                    base(),
-                    "/deletions",
-                    json!((0..9)
-                    .map(|k| json!({ "x_range_m": [0.0, 0.1], "above_y_m": 0.1 + 0.001 * k as f64,
-                        "hold_volume": k == 8 }))
-                    .collect::<Vec<_>>()),
-                )),
-                vec!["deletions[8].hold_volume", "at most the first 8"],
-            ),
-            (
-                "wrong type",
-                pretty(edit(base(), "/numerics/dx_m", json!("five"))),
-                vec!["field `numerics.dx_m`", "invalid type"],
-            ),
-            (
-                "porosity above 1",
-                pretty(edit(base(), "/media/0/porosity", json!(1.5))),
-                vec!["media[0].porosity", "outside (0, 1]"],
-            ),
-            (
-                "porosity zero",
-                pretty(edit(base(), "/media/0/porosity", json!(0.0))),
-                vec!["media[0].porosity"],
-            ),
-            (
-                "negative permeability",
-                pretty(edit(
-                    edit(base(), "/media/0/conductivity_m_s", Value::Null),
-                    "/media/0/permeability_m2",
-                    json!(-1e-10),
-                )),
-                vec!["media[0].permeability_m2", "positive"],
-            ),
-            (
-                "both K and kappa",
-                pretty(edit(base(), "/media/0/permeability_m2", json!(1e-10))),
-                vec!["media[0]", "not both"],
-            ),
-            (
-                "zero dx",
-                pretty(edit(base(), "/numerics/dx_m", json!(0.0))),
-                vec!["numerics.dx_m", "positive"],
-            ),
-            (
-                "negative dx",
-                pretty(edit(base(), "/numerics/dx_m", json!(-0.01))),
-                vec!["numerics.dx_m"],
-            ),
-            (
-                "zero dt",
-                pretty(edit(base(), "/numerics/dt", json!({ "fixed_s": 0.0 }))),
-                vec!["numerics.dt.fixed_s", "positive"],
-            ),
-            (
-                "polygon outside",
-                pretty(edit(
-                    base(),
-                    "/media/0/polygon",
-                    json!([[0.0, 0.0], [0.3, 0.0], [0.1, 0.15]]),
-                )),
-                vec!["media[0].polygon[1]", "outside the domain"],
-            ),
-            (
-                "self-intersecting polygon",
-                pretty(edit(
-                    base(),
-                    "/media/0/polygon",
-                    json!([[0.0, 0.0], [0.1, 0.15], [0.1, 0.0], [0.0, 0.15]]),
-                )),
-                vec!["media[0].polygon", "self-intersecting"],
-            ),
-            (
-                "inflow thinner than 2h",
-                pretty(edit(base(), "/inflows", inflow)),
-                vec!["inflows[0].thickness_m", "thinner than the kernel support"],
-            ),
-            (
-                "end before start",
-                pretty(edit(base(), "/run/end_time_s", json!(-1.0))),
-                vec!["run.end_time_s", "not after the start"],
-            ),
-            (
-                "salinity above 1",
-                pretty(edit(base(), "/water/0/salinity", json!(2.0))),
-                vec!["water[0].salinity", "outside [0, 1]"],
-            ),
-            (
-                "unknown wall kind",
-                pretty(edit(base(), "/walls/left", json!("sticky"))),
-                vec!["walls.left", "unknown variant `sticky`"],
-            ),
-            (
-                "water outside the domain",
-                pretty(edit(
-                    base(),
-                    "/water/0/box",
-                    json!({ "min": [0.0, 0.0], "max": [0.5, 0.1] }),
-                )),
-                vec!["water[0].box", "outside the domain"],
-            ),
-            (
-                "fixed dt above a limit",
-                pretty(edit(base(), "/numerics/dt", json!({ "fixed_s": 1.0 }))),
-                vec!["numerics.dt.fixed_s", "stability limit"],
-            ),
-            (
-                "syntax error",
-                "{ \"name\": \"x\",\n  \"domain\": { \"min\": [0, 0], }\n}".to_string(),
-                vec!["case.json:2:"],
-            ),
-            (
-                "dx too small for memory",
-                pretty(edit(base(), "/numerics/dx_m", json!(1e-6))),
-                vec!["too large", "particles would need about", "GiB"],
-            ),
-            (
-                "missing field",
-                pretty({
-                    let mut v = base();
-                    v.as_object_mut().unwrap().remove("numerics");
-                    v
-                }),
-                vec!["missing field `numerics`"],
-            ),
-        ];
+            )),
+            vec!["sinks[0].schedule[1]", "does not increase"],
+        ),
+        (
+            "unknown field",
+            pretty(edit(base(), "/domian", json!(1))),
+            vec!["unknown field `domian`", "case.json:"],
+        ),
+        (
+            "a ninth deletion zone that holds its volume",
+            pretty(edit(base(), "/deletions", nine_deletions)),
+            vec!["deletions[8].hold_volume", "at most the first 8"],
+        ),
+        (
+            "wrong type",
+            pretty(edit(base(), "/numerics/dx_m", json!("five"))),
+            vec!["field `numerics.dx_m`", "invalid type"],
+        ),
+        (
+            "porosity above 1",
+            pretty(edit(base(), "/media/0/porosity", json!(1.5))),
+            vec!["media[0].porosity", "outside (0, 1]"],
+        ),
+        (
+            "porosity zero",
+            pretty(edit(base(), "/media/0/porosity", json!(0.0))),
+            vec!["media[0].porosity"],
+        ),
+        (
+            "negative permeability",
+            pretty(edit(
+                edit(base(), "/media/0/conductivity_m_s", Value::Null),
+                "/media/0/permeability_m2",
+                json!(-1e-10),
+            )),
+            vec!["media[0].permeability_m2", "positive"],
+        ),
+        (
+            "both K and kappa",
+            pretty(edit(base(), "/media/0/permeability_m2", json!(1e-10))),
+            vec!["media[0]", "not both"],
+        ),
+        (
+            "zero dx",
+            pretty(edit(base(), "/numerics/dx_m", json!(0.0))),
+            vec!["numerics.dx_m", "positive"],
+        ),
+        (
+            "negative dx",
+            pretty(edit(base(), "/numerics/dx_m", json!(-0.01))),
+            vec!["numerics.dx_m"],
+        ),
+        (
+            "zero dt",
+            pretty(edit(base(), "/numerics/dt", json!({ "fixed_s": 0.0 }))),
+            vec!["numerics.dt.fixed_s", "positive"],
+        ),
+        (
+            "polygon outside",
+            pretty(edit(
+                base(),
+                "/media/0/polygon",
+                json!([[0.0, 0.0], [0.3, 0.0], [0.1, 0.15]]),
+            )),
+            vec!["media[0].polygon[1]", "outside the domain"],
+        ),
+        (
+            "self-intersecting polygon",
+            pretty(edit(
+                base(),
+                "/media/0/polygon",
+                json!([[0.0, 0.0], [0.1, 0.15], [0.1, 0.0], [0.0, 0.15]]),
+            )),
+            vec!["media[0].polygon", "self-intersecting"],
+        ),
+        (
+            "inflow thinner than 2h",
+            pretty(edit(base(), "/inflows", inflow)),
+            vec!["inflows[0].thickness_m", "thinner than the kernel support"],
+        ),
+        (
+            "end before start",
+            pretty(edit(base(), "/run/end_time_s", json!(-1.0))),
+            vec!["run.end_time_s", "not after the start"],
+        ),
+        (
+            "salinity above 1",
+            pretty(edit(base(), "/water/0/salinity", json!(2.0))),
+            vec!["water[0].salinity", "outside [0, 1]"],
+        ),
+        (
+            "unknown wall kind",
+            pretty(edit(base(), "/walls/left", json!("sticky"))),
+            vec!["walls.left", "unknown variant `sticky`"],
+        ),
+        (
+            "water outside the domain",
+            pretty(edit(
+                base(),
+                "/water/0/box",
+                json!({ "min": [0.0, 0.0], "max": [0.5, 0.1] }),
+            )),
+            vec!["water[0].box", "outside the domain"],
+        ),
+        (
+            "fixed dt above a limit",
+            pretty(edit(base(), "/numerics/dt", json!({ "fixed_s": 1.0 }))),
+            vec!["numerics.dt.fixed_s", "stability limit"],
+        ),
+        (
+            "syntax error",
+            "{ \"name\": \"x\",\n  \"domain\": { \"min\": [0, 0], }\n}".to_string(),
+            vec!["case.json:2:"],
+        ),
+        (
+            "dx too small for memory",
+            pretty(edit(base(), "/numerics/dx_m", json!(1e-6))),
+            vec!["too large", "particles would need about", "GiB"],
+        ),
+        (
+            "missing field",
+            pretty({
+                let mut v = base();
+                v.as_object_mut().unwrap().remove("numerics");
+                v
+            }),
+            vec!["missing field `numerics`"],
+        ),
+    ];
     assert!(cases.len() >= 15);
     for (what, text, needles) in &cases {
         let (out, outdir) = run_case(&dir, text, &[]);
