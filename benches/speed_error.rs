@@ -71,11 +71,13 @@ fn main() {
     }
     eisph::cpu::set_threads(1);
     for r in runs {
-        let v = edited(&text, &r, None);
-        let case = match eisph::Case::parse(&v.to_string(), "sea_drainage.json")
-            .and_then(|c| c.validate().map(|_| c))
-        {
-            Ok(c) => c,
+        let Drainage {
+            case,
+            mut sim,
+            porous_s,
+            eta0,
+        } = match drainage(&text, &r, None) {
+            Ok(d) => d,
             Err(e) => {
                 println!(
                     "{:>8} {:>12} {:>7} {:>8}  refused: {e}",
@@ -84,13 +86,7 @@ fn main() {
                 continue;
             }
         };
-        let sea = case.sea.expect("the scene has a sea");
-        let scene = Scene::from_case(&case).expect("scene");
-        let porous_s = scene.particles.vp[0].sqrt() / scene.particles.eps[0].sqrt();
-        let n = scene.fluid_count();
-        let mut sim = CpuSim::new(scene);
-        // the lattice's own starting table, as tests/sea.rs takes it
-        let eta0 = water_table(&sim.scene, 0.02) - sea.level_m;
+        let n = sim.scene.fluid_count();
         let t0 = Instant::now();
         let mut worst: f64 = 0.0;
         let mut steps = 0;
@@ -132,8 +128,18 @@ fn main() {
     equilibrium(&text);
 }
 
-/// The scene's JSON with the run's spacing, sweeps and step, and the sea's lattice factor.
-fn edited(text: &str, r: &Run, c: Option<f64>) -> serde_json::Value {
+/// One drainage run set up: the case, its simulation, the porous lattice spacing, and the
+/// lattice's own starting table above sea level (as tests/sea.rs takes it).
+struct Drainage {
+    case: eisph::Case,
+    sim: CpuSim,
+    porous_s: f64,
+    eta0: f64,
+}
+
+/// The scene with the run's spacing, sweeps and step, and the sea's lattice factor; the
+/// case's refusal if it has one.
+fn drainage(text: &str, r: &Run, c: Option<f64>) -> eisph::Result<Drainage> {
     let mut v: serde_json::Value = serde_json::from_str(text).expect("json");
     v["numerics"]["dx_m"] = r.dx.into();
     v["numerics"]["pressure_sweeps"] = r.sweeps.into();
@@ -141,7 +147,19 @@ fn edited(text: &str, r: &Run, c: Option<f64>) -> serde_json::Value {
     if let Some(c) = c {
         v["sea"]["lattice_factor"] = c.into();
     }
-    v
+    let case = eisph::Case::parse(&v.to_string(), "sea_drainage.json")?;
+    case.validate()?;
+    let sea = case.sea.expect("the scene has a sea");
+    let scene = Scene::from_case(&case)?;
+    let porous_s = scene.particles.vp[0].sqrt() / scene.particles.eps[0].sqrt();
+    let sim = CpuSim::new(scene);
+    let eta0 = water_table(&sim.scene, 0.02) - sea.level_m;
+    Ok(Drainage {
+        case,
+        sim,
+        porous_s,
+        eta0,
+    })
 }
 
 /// The drainage to 200 s, where the box has come to rest, for two lattice factors: the
@@ -163,15 +181,13 @@ fn equilibrium(text: &str) {
                 sweeps: 5,
                 dt: 0.02 * (dx / 0.005) * (dx / 0.005),
             };
-            let v = edited(text, &r, Some(c));
-            let case = eisph::Case::parse(&v.to_string(), "sea_drainage.json")
-                .and_then(|c| c.validate().map(|_| c))
-                .expect("the drainage scene at these spacings");
+            let Drainage {
+                case,
+                mut sim,
+                porous_s,
+                eta0,
+            } = drainage(text, &r, Some(c)).expect("the drainage scene at these spacings");
             let sea = case.sea.expect("the scene has a sea");
-            let scene = Scene::from_case(&case).expect("scene");
-            let porous_s = scene.particles.vp[0].sqrt() / scene.particles.eps[0].sqrt();
-            let mut sim = CpuSim::new(scene);
-            let eta0 = water_table(&sim.scene, 0.02) - sea.level_m;
             let mut got = Vec::new();
             for t in [10.0, 20.0, 40.0, 200.0] {
                 if let Err(e) = sim.advance(t, u64::MAX) {
