@@ -85,7 +85,8 @@ struct Params {
     p_clamp: u32,
     // 1.0, which ds.wgsl multiplies its partial sums by (see there)
     one: f32,
-    pad3: u32,
+    // particle shifting coefficient A (src/cpu/correct.rs, shift; 0: off)
+    shift_a: f32,
 }
 
 struct Particle {
@@ -236,6 +237,9 @@ const FLUID: u32 = 0u;
 const INFLOW: u32 = 1u;
 const DEAD: u32 = 2u;
 const WG: u32 = 64u;
+// kernel sum under which a particle is at the free surface and not shifted
+// (src/cpu/correct.rs)
+const SHIFT_SURFACE: f32 = 0.95;
 
 // state words
 const S_N_TOTAL: u32 = 0u;

@@ -18,6 +18,8 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
     let p_rep = min(pi.p, pi.rho * P.repulsion_cap);
     let capped = P.grad_capped != 0u && !(P.cap_porous_only != 0u && wi.eps_s >= 1.0);
     var grad = vec2<f32>(0.0, 0.0);
+    // grad of the kernel sum, sum_j V_j grad_i W_ij (ghosts included), for the shift
+    var cgrad = vec2<f32>(0.0, 0.0);
     let cnt = nbr_count[i];
     for (var sl = 0u; sl < cnt; sl = sl + 1u) {
         let entry = nb_entry(i, sl);
@@ -36,6 +38,8 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
         let r = pr.r;
         let rho_j = dst[j].rho;
         let p_j = dst[j].p + rho_j * g_off;
+        let f = dw_dr(r, hij) / r;
+        cgrad = cgrad + dst[j].m / (wj.eps_s * rho_j) * f * d;
         var c = 0.0;
         if (capped) {
             c = dst[j].m / (wj.eps_s * rho_j) * (p_j - pi.p + 2.0 * p_rep) / pi.rho * dw_dr(r, hij) / r;
@@ -49,6 +53,18 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
     let u_new = wi.us - dt * wi.s * wi.eps_s * grad;
     work[i].div = u_new.x;
     work[i].a_diag = u_new.y;
+    // the shift goes to work.rhs and work.pad (the sweeps' constant, read no more)
+    var sh = vec2<f32>(0.0, 0.0);
+    if (P.shift_a > 0.0 && wi.ksum >= SHIFT_SURFACE) {
+        sh = -(P.shift_a * wi.h_s * length(u_new) / wi.eps_s * dt) * cgrad;
+        let len = length(sh);
+        let cap = 0.1 * wi.h_s;
+        if (len > cap) {
+            sh = sh * (cap / len);
+        }
+    }
+    work[i].rhs = sh.x;
+    work[i].pad = sh.y;
 }
 
 @compute @workgroup_size(64)
@@ -63,7 +79,7 @@ fn advance(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     let x_old = q.pos;
     if (q.kind == FLUID) {
         let u_new = vec2<f32>(w.div, w.a_diag);
-        q.pos = q.pos + 0.5 * dt * (q.vel / q.eps + u_new / w.eps_s);
+        q.pos = q.pos + 0.5 * dt * (q.vel / q.eps + u_new / w.eps_s) + vec2<f32>(w.rhs, w.pad);
         q.vel = u_new;
     } else if (q.kind == INFLOW) {
         q.pos = w.xs;

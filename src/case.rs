@@ -535,6 +535,14 @@ pub struct Numerics {
     /// `allow` (default, the paper) or `clamp` (p >= 0 after each Jacobi sweep).
     #[serde(default)]
     pub negative_pressure: NegativePressure,
+    /// Fickian particle shifting (a departure from the paper): after the correction each
+    /// fluid particle moves by -A h |u/eps| dt grad(sum_j V_j W_ij), A this coefficient
+    /// (Lind et al. 2012 use 2), towards emptier parts of its support, so that particles do
+    /// not pair or pack over long runs. The shift is proportional to the particle's own
+    /// displacement, so water at rest is untouched; particles whose kernel sum is under
+    /// 0.95 (the free surface) are not shifted. Default 0: off.
+    #[serde(default)]
+    pub shifting: f64,
 }
 
 fn d_hf() -> f64 {
@@ -780,6 +788,12 @@ impl Case {
             return bad(
                 "numerics.pressure_sweeps",
                 format!("{} is outside 1..=1000", n.pressure_sweeps),
+            );
+        }
+        if !(0.0..=10.0).contains(&n.shifting) {
+            return bad(
+                "numerics.shifting",
+                format!("{} is outside 0..=10 (Lind et al. use 2)", n.shifting),
             );
         }
         if n.dispersion_every_steps == 0 || n.dispersion_every_steps > 10000 {

@@ -75,7 +75,8 @@ pub struct Params {
     pub p_clamp: u32,
     /// 1.0, read at run time by ds.wgsl's two-sum so that the compiler cannot fold it.
     pub one: f32,
-    pub pad3: u32,
+    /// Particle shifting coefficient A (numerics.shifting; 0: off).
+    pub shift_a: f32,
 }
 
 #[repr(C)]

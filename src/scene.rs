@@ -175,6 +175,8 @@ pub struct Params {
     pub sweeps: u32,
     /// Salinity transport every this many steps (numerics.dispersion_every_steps).
     pub disp_every: u32,
+    /// Particle shifting coefficient A (numerics.shifting; 0: off).
+    pub shifting: f64,
     pub drag: Drag,
     pub free_surface: FreeSurface,
     /// p = max(p, 0) after each Jacobi sweep (numerics.negative_pressure = clamp).
@@ -640,6 +642,7 @@ impl Scene {
             dt: n.dt,
             sweeps: n.pressure_sweeps,
             disp_every: n.dispersion_every_steps,
+            shifting: n.shifting,
             drag: n.drag,
             free_surface: n.free_surface,
             clamp_negative: n.negative_pressure == crate::case::NegativePressure::Clamp,

@@ -161,6 +161,11 @@ fn broken_scenes_get_clear_errors() {
             vec!["numerics.dt.fixed_s", "positive"],
         ),
         (
+            "negative shifting",
+            pretty(edit(base(), "/numerics/shifting", json!(-1.0))),
+            vec!["numerics.shifting", "outside 0..=10"],
+        ),
+        (
             "polygon outside",
             pretty(edit(
                 base(),

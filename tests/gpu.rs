@@ -60,7 +60,7 @@ macro_rules! check_twin {
 }
 
 /// The value of a u32 `const` of a WGSL module.
-fn wgsl_u32_const(module: &naga::Module, name: &str) -> u32 {
+fn wgsl_const(module: &naga::Module, name: &str) -> naga::Literal {
     let c = module
         .constants
         .iter()
@@ -68,8 +68,15 @@ fn wgsl_u32_const(module: &naga::Module, name: &str) -> u32 {
         .unwrap_or_else(|| panic!("no const {name}"))
         .1;
     match module.global_expressions[c.init] {
-        naga::Expression::Literal(naga::Literal::U32(v)) => v,
+        naga::Expression::Literal(v) => v,
         ref e => panic!("const {name} is {e:?}"),
+    }
+}
+
+fn wgsl_u32_const(module: &naga::Module, name: &str) -> u32 {
+    match wgsl_const(module, name) {
+        naga::Literal::U32(v) => v,
+        v => panic!("const {name} is {v:?}"),
     }
 }
 
@@ -94,6 +101,11 @@ fn wgsl_state_words_match_their_rust_twins() {
     ] {
         assert_eq!(wgsl_u32_const(&m, name) as usize, rust, "{name}");
     }
+    assert_eq!(
+        wgsl_const(&m, "SHIFT_SURFACE"),
+        naga::Literal::F32(eisph::cpu::correct::SHIFT_SURFACE as f32),
+        "SHIFT_SURFACE"
+    );
 }
 
 #[test]
@@ -168,7 +180,7 @@ fn wgsl_structs_match_their_rust_twins() {
             disp_every,
             p_clamp,
             one,
-            pad3,
+            shift_a,
         ]
     );
     check_twin!(
@@ -1257,4 +1269,60 @@ fn sea_exchange_walks_the_band_not_every_particle() {
         loops > 0 && loops < eisph::gpu::CPU_ADAPTER_LOOPS / 2,
         "{loops} iterations"
     );
+}
+
+/// Particle shifting (numerics.shifting) on both paths: the dam break's first 60 steps at a
+/// fixed step, with A = 2. The shift must move the particles by far more than the two paths
+/// differ: the GPU and CPU positions agree within a tenth of the shift's own effect (the
+/// CPU run without shifting against the one with it), and within 2e-3 of a spacing (f32
+/// positions and sums over 60 steps of a fast flow).
+#[test]
+fn shifting_agrees_with_the_cpu() {
+    let Some(ctx) = for_test("shifting_agrees_with_the_cpu") else {
+        return;
+    };
+    let dt = 5e-4;
+    let steps = 60;
+    let edits = [
+        ("/numerics/dt", json!({ "fixed_s": dt })),
+        ("/numerics/shifting", json!(2.0)),
+    ];
+    let case = common::case_with("dam_break.json", &edits);
+    let (mut gpu, mut cpu) = gpu_and_cpu(&case, 2.0 * steps as f64 * dt, ctx);
+    let plain = common::case_with("dam_break.json", &edits[..1]);
+    let mut unshifted = CpuSim::new(Scene::from_case(&plain).unwrap());
+    gpu.step_n(steps).unwrap();
+    gpu.sync().unwrap();
+    for _ in 0..steps {
+        cpu.step_with(dt);
+        unshifted.step_with(dt);
+    }
+    let pos = |s: &Scene| -> HashMap<u32, (f64, f64)> {
+        (0..s.particles.len())
+            .filter(|&i| s.particles.kind[i] == eisph::scene::FLUID)
+            .map(|i| (s.particles.id[i], (s.particles.x[i], s.particles.y[i])))
+            .collect()
+    };
+    let (g, c, u) = (pos(&gpu.scene), pos(&cpu.scene), pos(&unshifted.scene));
+    let worst = |a: &HashMap<u32, (f64, f64)>, b: &HashMap<u32, (f64, f64)>| {
+        a.iter()
+            .map(|(id, p)| {
+                let q = b[id];
+                (p.0 - q.0).hypot(p.1 - q.1)
+            })
+            .fold(0.0, f64::max)
+    };
+    let (paths, effect) = (worst(&g, &c), worst(&c, &u));
+    let dx = cpu.scene.params.dx;
+    eprintln!(
+        "shifting: {steps} steps, the shift's effect {:.3e} of a spacing, gpu against cpu {:.3e}",
+        effect / dx,
+        paths / dx
+    );
+    assert!(effect > 1e-2 * dx, "the shift moved nothing: {effect}");
+    assert!(
+        paths < 0.1 * effect,
+        "gpu {paths} against the effect {effect}"
+    );
+    assert!(paths < 2e-3 * dx, "gpu against cpu {paths}");
 }

@@ -25,17 +25,22 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
         let pr2: Vec<f64> = (0..n).map(|j| pt.p[j] * inv_rho[j] * inv_rho[j]).collect();
         super::par_map(n, |i| {
             if pt.kind[i] != FLUID {
-                return (0.0, 0.0);
+                return (0.0, 0.0, 0.0, 0.0);
             }
             let pi = pr2[i];
             let capped =
                 prm.repulsion_cap.is_finite() && !(prm.cap_porous_only && w.eps_s[i] >= 1.0);
             let p_rep = pt.p[i].min(pt.rho[i] * prm.repulsion_cap);
             let (mut gx, mut gy) = (0.0, 0.0);
+            // grad of the kernel sum, sum_j V_j grad_i W_ij (ghosts included)
+            let (mut cx, mut cy) = (0.0, 0.0);
             let q = pt.p[i] - 2.0 * p_rep;
             for nb in w.pairs_of(i) {
                 let (j, dx, dy, r) = (nb.j as usize, nb.dx, nb.dy, nb.r);
                 let f = nb.dwdr / r;
+                let vf = me[j] * inv_rho[j] * f;
+                cx += vf * dx;
+                cy += vf * dy;
                 let c = if capped {
                     let pj = nb.pressure(pt.p[j], pt.rho[j]);
                     me[j] * inv_rho[j] * (pj - q) * inv_rho[i] * f
@@ -46,16 +51,28 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
                 gy += c * dy;
             }
             let f = dt * w.s[i] * w.eps_s[i];
-            (w.usx[i] - f * gx, w.usy[i] - f * gy)
+            let (ux, uy) = (w.usx[i] - f * gx, w.usy[i] - f * gy);
+            let (sx, sy) = shift(
+                prm.shifting,
+                w.h_s[i],
+                w.ksum[i],
+                ux,
+                uy,
+                w.eps_s[i],
+                dt,
+                cx,
+                cy,
+            );
+            (ux, uy, sx, sy)
         })
     };
     let pt = &mut scene.particles;
     for i in 0..n {
         match pt.kind[i] {
             FLUID => {
-                let (ux, uy) = new_u[i];
-                pt.x[i] += 0.5 * dt * (pt.ux[i] / pt.eps[i] + ux / w.eps_s[i]);
-                pt.y[i] += 0.5 * dt * (pt.uy[i] / pt.eps[i] + uy / w.eps_s[i]);
+                let (ux, uy, sx, sy) = new_u[i];
+                pt.x[i] += 0.5 * dt * (pt.ux[i] / pt.eps[i] + ux / w.eps_s[i]) + sx;
+                pt.y[i] += 0.5 * dt * (pt.uy[i] / pt.eps[i] + uy / w.eps_s[i]) + sy;
                 pt.ux[i] = ux;
                 pt.uy[i] = uy;
             }
@@ -69,5 +86,38 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
         pt.eps[i] = loc.eps;
         pt.inv_kappa[i] = loc.inv_kappa;
         pt.h[i] = scene.materials.h(loc.eps);
+    }
+}
+
+/// Kernel sum under which a particle counts as at the free surface and is not shifted.
+pub const SHIFT_SURFACE: f64 = 0.95;
+
+/// The particle shift -A h |u/eps| dt grad C (numerics.shifting), grad C = sum_j V_j
+/// grad_i W_ij at x*, capped at 0.1 h; none at the free surface (kernel sum under
+/// SHIFT_SURFACE), where grad C is the surface's normal and would pull the water apart.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn shift(
+    a: f64,
+    h: f64,
+    ksum: f64,
+    ux: f64,
+    uy: f64,
+    eps: f64,
+    dt: f64,
+    cx: f64,
+    cy: f64,
+) -> (f64, f64) {
+    if a <= 0.0 || ksum < SHIFT_SURFACE {
+        return (0.0, 0.0);
+    }
+    let d = a * h * (ux * ux + uy * uy).sqrt() / eps * dt;
+    let (sx, sy) = (-d * cx, -d * cy);
+    let len = (sx * sx + sy * sy).sqrt();
+    let cap = 0.1 * h;
+    if len > cap {
+        (sx * cap / len, sy * cap / len)
+    } else {
+        (sx, sy)
     }
 }
