@@ -87,6 +87,11 @@ struct Params {
     one: f32,
     // particle shifting coefficient A (src/cpu/correct.rs, shift; 0: off)
     shift_a: f32,
+    // density relaxation beta (src/cpu/divergence.rs; 0: off)
+    density_relaxation: f32,
+    pad4: u32,
+    pad5: u32,
+    pad6: u32,
 }
 
 struct Particle {

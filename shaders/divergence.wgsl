@@ -87,6 +87,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     }
     work[i].sea_alpha = sea_alpha;
     work[i].sea_p = sea_p;
+    // density relaxation, in porous media: expand where packed denser than the lattice
+    if (wi.eps_s < 1.0) {
+        div = div - P.density_relaxation * max(ksum - 1.0, 0.0) / dt;
+    }
     // field stores only: the neighbours read this particle's predicted fields meanwhile
     work[i].div = div;
     work[i].a_diag = a;

@@ -543,6 +543,13 @@ pub struct Numerics {
     /// 0.95 (the free surface) are not shifted. Default 0: off.
     #[serde(default)]
     pub shifting: f64,
+    /// Density relaxation (a departure from the paper): the pressure equation's target
+    /// divergence is beta max(C_i - 1, 0) / dt instead of 0, C_i = sum_j V_j W_ij the
+    /// kernel sum at x* (1 on the seeding lattice) and beta this coefficient, so that a
+    /// particle packed denser than the lattice is pushed apart by a fraction beta of its
+    /// excess per step. The divergence form alone lets compression accumulate. Default 0.
+    #[serde(default)]
+    pub density_relaxation: f64,
 }
 
 fn d_hf() -> f64 {
@@ -788,6 +795,15 @@ impl Case {
             return bad(
                 "numerics.pressure_sweeps",
                 format!("{} is outside 1..=1000", n.pressure_sweeps),
+            );
+        }
+        if !(0.0..=1.0).contains(&n.density_relaxation) {
+            return bad(
+                "numerics.density_relaxation",
+                format!(
+                    "{} is outside 0..=1 (a fraction per step)",
+                    n.density_relaxation
+                ),
             );
         }
         if !(0.0..=10.0).contains(&n.shifting) {

@@ -77,6 +77,11 @@ pub struct Params {
     pub one: f32,
     /// Particle shifting coefficient A (numerics.shifting; 0: off).
     pub shift_a: f32,
+    /// Density relaxation beta (numerics.density_relaxation; 0: off).
+    pub density_relaxation: f32,
+    pub pad4: u32,
+    pub pad5: u32,
+    pub pad6: u32,
 }
 
 #[repr(C)]

@@ -177,6 +177,8 @@ pub struct Params {
     pub disp_every: u32,
     /// Particle shifting coefficient A (numerics.shifting; 0: off).
     pub shifting: f64,
+    /// Density relaxation beta (numerics.density_relaxation; 0: off).
+    pub density_relaxation: f64,
     pub drag: Drag,
     pub free_surface: FreeSurface,
     /// p = max(p, 0) after each Jacobi sweep (numerics.negative_pressure = clamp).
@@ -643,6 +645,7 @@ impl Scene {
             sweeps: n.pressure_sweeps,
             disp_every: n.dispersion_every_steps,
             shifting: n.shifting,
+            density_relaxation: n.density_relaxation,
             drag: n.drag,
             free_surface: n.free_surface,
             clamp_negative: n.negative_pressure == crate::case::NegativePressure::Clamp,

@@ -166,6 +166,11 @@ fn broken_scenes_get_clear_errors() {
             vec!["numerics.shifting", "outside 0..=10"],
         ),
         (
+            "density relaxation above 1",
+            pretty(edit(base(), "/numerics/density_relaxation", json!(2.0))),
+            vec!["numerics.density_relaxation", "outside 0..=1"],
+        ),
+        (
             "polygon outside",
             pretty(edit(
                 base(),

@@ -181,6 +181,10 @@ fn wgsl_structs_match_their_rust_twins() {
             p_clamp,
             one,
             shift_a,
+            density_relaxation,
+            pad4,
+            pad5,
+            pad6,
         ]
     );
     check_twin!(
@@ -1271,6 +1275,49 @@ fn sea_exchange_walks_the_band_not_every_particle() {
     );
 }
 
+/// Runs `steps` steps of `name` at the fixed step dt with `edits` on the GPU and the CPU,
+/// and on the CPU without the last edit (the option under test): the largest position
+/// difference between the two paths, and the option's own effect, in spacings.
+fn option_on_both_paths(
+    ctx: eisph::gpu::GpuContext,
+    name: &str,
+    edits: &[(&str, serde_json::Value)],
+    dt: f64,
+    steps: u64,
+) -> (f64, f64) {
+    let case = common::case_with(name, edits);
+    let (mut gpu, mut cpu) = gpu_and_cpu(&case, 2.0 * steps as f64 * dt, ctx);
+    let plain = common::case_with(name, &edits[..edits.len() - 1]);
+    let mut without = CpuSim::new(Scene::from_case(&plain).unwrap());
+    gpu.step_n(steps).unwrap();
+    gpu.sync().unwrap();
+    for _ in 0..steps {
+        cpu.step_with(dt);
+        without.step_with(dt);
+    }
+    let pos = |s: &Scene| -> HashMap<u32, (f64, f64)> {
+        (0..s.particles.len())
+            .filter(|&i| s.particles.kind[i] == eisph::scene::FLUID)
+            .map(|i| (s.particles.id[i], (s.particles.x[i], s.particles.y[i])))
+            .collect()
+    };
+    let (g, c, u) = (pos(&gpu.scene), pos(&cpu.scene), pos(&without.scene));
+    let worst = |a: &HashMap<u32, (f64, f64)>, b: &HashMap<u32, (f64, f64)>| {
+        a.iter()
+            .filter_map(|(id, p)| b.get(id).map(|q| (p.0 - q.0).hypot(p.1 - q.1)))
+            .fold(0.0, f64::max)
+    };
+    assert_eq!(
+        g.len(),
+        c.len(),
+        "{name}: the paths hold different particles"
+    );
+    let dx = cpu.scene.params.dx;
+    let (paths, effect) = (worst(&g, &c) / dx, worst(&c, &u) / dx);
+    eprintln!("{name}: {steps} steps, the option's effect {effect:.3e} of a spacing, gpu against cpu {paths:.3e}");
+    (paths, effect)
+}
+
 /// Particle shifting (numerics.shifting) on both paths: the dam break's first 60 steps at a
 /// fixed step, with A = 2. The shift must move the particles by far more than the two paths
 /// differ: the GPU and CPU positions agree within a tenth of the shift's own effect (the
@@ -1281,48 +1328,38 @@ fn shifting_agrees_with_the_cpu() {
     let Some(ctx) = for_test("shifting_agrees_with_the_cpu") else {
         return;
     };
-    let dt = 5e-4;
-    let steps = 60;
     let edits = [
-        ("/numerics/dt", json!({ "fixed_s": dt })),
+        ("/numerics/dt", json!({ "fixed_s": 5e-4 })),
         ("/numerics/shifting", json!(2.0)),
     ];
-    let case = common::case_with("dam_break.json", &edits);
-    let (mut gpu, mut cpu) = gpu_and_cpu(&case, 2.0 * steps as f64 * dt, ctx);
-    let plain = common::case_with("dam_break.json", &edits[..1]);
-    let mut unshifted = CpuSim::new(Scene::from_case(&plain).unwrap());
-    gpu.step_n(steps).unwrap();
-    gpu.sync().unwrap();
-    for _ in 0..steps {
-        cpu.step_with(dt);
-        unshifted.step_with(dt);
-    }
-    let pos = |s: &Scene| -> HashMap<u32, (f64, f64)> {
-        (0..s.particles.len())
-            .filter(|&i| s.particles.kind[i] == eisph::scene::FLUID)
-            .map(|i| (s.particles.id[i], (s.particles.x[i], s.particles.y[i])))
-            .collect()
-    };
-    let (g, c, u) = (pos(&gpu.scene), pos(&cpu.scene), pos(&unshifted.scene));
-    let worst = |a: &HashMap<u32, (f64, f64)>, b: &HashMap<u32, (f64, f64)>| {
-        a.iter()
-            .map(|(id, p)| {
-                let q = b[id];
-                (p.0 - q.0).hypot(p.1 - q.1)
-            })
-            .fold(0.0, f64::max)
-    };
-    let (paths, effect) = (worst(&g, &c), worst(&c, &u));
-    let dx = cpu.scene.params.dx;
-    eprintln!(
-        "shifting: {steps} steps, the shift's effect {:.3e} of a spacing, gpu against cpu {:.3e}",
-        effect / dx,
-        paths / dx
-    );
-    assert!(effect > 1e-2 * dx, "the shift moved nothing: {effect}");
+    let (paths, effect) = option_on_both_paths(ctx, "dam_break.json", &edits, 5e-4, 60);
+    assert!(effect > 1e-2, "the shift moved nothing: {effect}");
     assert!(
         paths < 0.1 * effect,
         "gpu {paths} against the effect {effect}"
     );
-    assert!(paths < 2e-3 * dx, "gpu against cpu {paths}");
+    assert!(paths < 2e-3, "gpu against cpu {paths}");
+}
+
+/// Density relaxation (numerics.density_relaxation) on both paths: the sea-boundary lens at
+/// 15 mm, 200 steps of 0.02 s with beta = 0.1, in which the island (left alone) packs
+/// denser under its recharge. The GPU and CPU agree within a tenth of the relaxation's own
+/// effect, and within 2e-3 of a spacing.
+#[test]
+fn density_relaxation_agrees_with_the_cpu() {
+    let Some(ctx) = for_test("density_relaxation_agrees_with_the_cpu") else {
+        return;
+    };
+    let edits = [
+        ("/numerics/dt", json!({ "fixed_s": 0.02 })),
+        ("/numerics/density_relaxation", json!(0.1)),
+    ];
+    let name = "lens_stoeckl2012_sea_boundary_dx15mm.json";
+    let (paths, effect) = option_on_both_paths(ctx, name, &edits, 0.02, 200);
+    assert!(effect > 1e-3, "the relaxation moved nothing: {effect}");
+    assert!(
+        paths < 0.1 * effect,
+        "gpu {paths} against the effect {effect}"
+    );
+    assert!(paths < 2e-3, "gpu against cpu {paths}");
 }

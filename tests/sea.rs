@@ -13,6 +13,7 @@ use eisph::diagnostics::{particles_outside, water_table};
 use eisph::gpu::{context::for_test, GpuSim};
 use eisph::run::Backend;
 use eisph::Scene;
+use serde_json::json;
 
 /// The exchange's balances close to f64 round-off on the CPU. On the GPU each step's
 /// fluxes are f32, but every budget sums the same f32 numbers in two-f32 words (about 48
@@ -180,4 +181,38 @@ fn salt_wedge_enters_a_fresh_box() {
         assert!(gap.abs() < tol, "{name}: exchange balance off by {gap}");
         assert_eq!(particles_outside(s), 0);
     }
+}
+
+/// Density relaxation (numerics.density_relaxation). Under its recharge the 5 mm sea-boundary
+/// lens packs its island denser than the lattice: the divergence form of the pressure
+/// equation does not see what the sweeps leave unconverged, and it accumulates (measured:
+/// the island's mean kernel sum 1.008 at 20 s, 1.065 at 10 min, and its salt water's
+/// pressure 2 % under hydrostatic). With beta = 0.01 it stays within 1e-3 of the lattice's 1.
+#[test]
+fn density_relaxation_keeps_the_island_at_lattice_density() {
+    let packing = |beta: f64| {
+        let case = case_with(
+            "lens_stoeckl2012_sea_boundary.json",
+            &[("/numerics/density_relaxation", json!(beta))],
+        );
+        let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+        sim.advance(20.0, u64::MAX).unwrap();
+        let pt = &sim.scene.particles;
+        // the island's interior: clear of the sea face, the centre wall, the floor and
+        // the water table
+        let inside: Vec<f64> = (0..pt.len())
+            .filter(|&i| {
+                pt.kind[i] == eisph::scene::FLUID
+                    && (0.6..0.95).contains(&pt.x[i])
+                    && (0.03..0.2).contains(&pt.y[i])
+            })
+            .map(|i| sim.work.ksum[i])
+            .collect();
+        inside.iter().sum::<f64>() / inside.len() as f64
+    };
+    let (plain, relaxed) = (packing(0.0), packing(0.01));
+    eprintln!("island's mean kernel sum at 20 s: {plain:.5} without density relaxation, {relaxed:.5} with beta = 0.01");
+    // without it the island packs (the measured 1.008); with it, within 1e-3 of 1
+    assert!(plain > 1.004, "the island did not pack: {plain}");
+    assert!((relaxed - 1.0).abs() < 1e-3, "relaxed island: {relaxed}");
 }

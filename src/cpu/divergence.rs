@@ -131,5 +131,9 @@ fn particle(
         Some(sea) => crate::cpu::sea::coefficients(scene, sea, w, i, ksum, dt),
         None => (0.0, 0.0),
     };
+    // density relaxation, in porous media: expand where packed denser than the lattice
+    if w.eps_s[i] < 1.0 {
+        div -= prm.density_relaxation * (ksum - 1.0).max(0.0) / dt;
+    }
     (div, a, ksum, sea)
 }
