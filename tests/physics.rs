@@ -230,8 +230,8 @@ fn inflow_adds_its_rate_and_deletion_removes_what_it_counts() {
 }
 
 /// Largest displacement (m) of any particle from where it started.
-fn max_displacement(sim: &CpuSim, start: &std::collections::HashMap<u32, (f64, f64)>) -> f64 {
-    let pt = &sim.scene.particles;
+fn max_displacement(scene: &Scene, start: &std::collections::HashMap<u32, (f64, f64)>) -> f64 {
+    let pt = &scene.particles;
     (0..pt.len())
         .filter_map(|i| {
             start
@@ -267,35 +267,38 @@ fn pressure_bias_near(scene: &Scene, near: impl Fn(f64, f64) -> bool) -> f64 {
 }
 
 /// Water at rest across a porosity jump (eps 0.39 to open water, ramped over 2 cm outside
-/// the medium, each lattice fitted to its own region). The bounds: displacement
-/// under 3 mm and pressure bias under 2 % near the jump over 2 s. Measured: horizontal jump
-/// 2.1 mm and -1.6 %; vertical jump 3.01 mm (the top row in the ramp drifts towards the
-/// open water at 0.8-1.2 mm/s, steadily: 4.4 mm at 4 s; README) and -0.6 %. The vertical displacement is held at 3.5 mm
-/// while that gap is open; with the ramp inside the medium it moved 110 mm, with lattices
-/// fitted to the domain 5 mm, with the porous lattice fitted to the medium's top instead of
-/// the fill level (its column 2.6 mm above the open water's) 3.4 mm.
+/// the medium, each lattice fitted to its own region, density relaxation 0.01 in the
+/// medium), on both paths. The bounds: displacement under 3 mm and pressure bias
+/// under 2 % near the jump over 2 s. Measured (CPU; the GPU within 0.06 mm): horizontal
+/// jump 1.98 mm, vertical jump 2.93 mm (the top row in the ramp drifts towards the open
+/// water; without the density relaxation 3.01 mm at 2 s, 10.6 mm at 4 s; with it 5.2 mm at
+/// 4 s: README). With the ramp inside the medium it moved 110 mm, with lattices fitted to
+/// the domain 5 mm.
 #[test]
 fn porosity_jumps_stay_at_rest() {
     type Near = fn(f64, f64) -> bool;
-    let cases: [(&str, f64, Near); 2] = [
-        ("jump_vertical.json", 3.5e-3, |x, _| (x - 0.1).abs() < 0.02),
-        ("jump_horizontal.json", 3e-3, |_, y| (y - 0.05).abs() < 0.02),
+    let cases: [(&str, Near); 2] = [
+        ("jump_vertical.json", |x, _| (x - 0.1).abs() < 0.02),
+        ("jump_horizontal.json", |_, y| (y - 0.05).abs() < 0.02),
     ];
-    for (name, bound, near) in cases {
+    for (name, near) in cases {
         let case = case_with(name, &[]);
-        let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
-        let pt = &sim.scene.particles;
-        let start: std::collections::HashMap<u32, (f64, f64)> = (0..pt.len())
-            .map(|i| (pt.id[i], (pt.x[i], pt.y[i])))
-            .collect();
-        sim.advance(2.0, u64::MAX).unwrap();
-        let d = max_displacement(&sim, &start);
-        let bias = pressure_bias_near(&sim.scene, near);
-        let u = max_speed(&sim.scene);
-        eprintln!("{name}: largest displacement {:.2} mm, pressure bias near the jump {:+.2} %, max speed {u:.2e} m/s after 2 s", d * 1e3, bias * 100.0);
-        assert!(d < bound, "{name}: displacement {d}");
-        assert!(bias.abs() < 0.02, "{name}: pressure bias {bias}");
-        assert_eq!(particles_outside(&sim.scene), 0);
+        for mut sim in common::backends("porosity_jumps_stay_at_rest", &case, 2.0) {
+            let pt = &sim.scene().unwrap().particles;
+            let start: std::collections::HashMap<u32, (f64, f64)> = (0..pt.len())
+                .map(|i| (pt.id[i], (pt.x[i], pt.y[i])))
+                .collect();
+            sim.advance(2.0, u64::MAX).unwrap();
+            let path = sim.name();
+            let s = sim.scene().unwrap();
+            let d = max_displacement(s, &start);
+            let bias = pressure_bias_near(s, near);
+            let u = max_speed(s);
+            eprintln!("{name}, {path}: largest displacement {:.2} mm, pressure bias near the jump {:+.2} %, max speed {u:.2e} m/s after 2 s", d * 1e3, bias * 100.0);
+            assert!(d < 3e-3, "{name}, {path}: displacement {d}");
+            assert!(bias.abs() < 0.02, "{name}, {path}: pressure bias {bias}");
+            assert_eq!(particles_outside(s), 0);
+        }
     }
 }
 

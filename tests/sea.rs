@@ -6,11 +6,9 @@
 
 mod common;
 
-use common::{case_with, hydrostatic_error};
-use eisph::case::Case;
+use common::{backends, case_with, hydrostatic_error};
 use eisph::cpu::CpuSim;
 use eisph::diagnostics::{particles_outside, water_table};
-use eisph::gpu::{context::for_test, GpuSim};
 use eisph::run::Backend;
 use eisph::Scene;
 use serde_json::json;
@@ -26,16 +24,6 @@ fn balance_tolerance(name: &str, b: &eisph::scene::SeaBudget) -> f64 {
     } else {
         1e-10 * (b.int_in + b.int_out)
     }
-}
-
-/// The scene on the CPU path, and on the GPU path when there is an adapter.
-fn backends(test: &str, case: &Case, end: f64) -> Vec<Box<dyn Backend>> {
-    let scene = Scene::from_case(case).unwrap();
-    let mut out: Vec<Box<dyn Backend>> = vec![Box::new(CpuSim::new(scene.clone()))];
-    if let Some(ctx) = for_test(test) {
-        out.push(Box::new(GpuSim::new(ctx, scene, end).unwrap()));
-    }
-    out
 }
 
 #[test]

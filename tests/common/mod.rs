@@ -2,6 +2,10 @@
 #![allow(dead_code)]
 
 use eisph::case::Case;
+use eisph::cpu::CpuSim;
+use eisph::gpu::{context::for_test, GpuSim};
+use eisph::run::Backend;
+use eisph::Scene;
 use serde_json::Value;
 use std::path::PathBuf;
 
@@ -59,4 +63,15 @@ pub fn hydrostatic_error(scene: &eisph::Scene) -> f64 {
         den += expect * expect;
     }
     (num / den).sqrt()
+}
+
+/// The scene on the CPU path, and on the GPU path when there is an adapter (sized for a run
+/// to `end` s).
+pub fn backends(test: &str, case: &Case, end: f64) -> Vec<Box<dyn Backend>> {
+    let scene = Scene::from_case(case).unwrap();
+    let mut out: Vec<Box<dyn Backend>> = vec![Box::new(CpuSim::new(scene.clone()))];
+    if let Some(ctx) = for_test(test) {
+        out.push(Box::new(GpuSim::new(ctx, scene, end).unwrap()));
+    }
+    out
 }
