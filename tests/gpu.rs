@@ -1069,7 +1069,8 @@ fn wide_kernel_200_steps_agree() {
     eprintln!("h_factor 2: at most {most} candidates, {slots} slots");
     assert!(most > eisph::gpu::NB_MIN && slots >= most * 3 / 2);
     // positions within 2e-3 of a spacing, twice porosity_jump_200_steps_agree's: a
-    // particle sums about 2.5 times the pairs in f32 (measured 7.8e-4)
+    // particle sums about 2.5 times the pairs in f32 (measured 1.5e-3 with the density
+    // relaxation the case uses, 7.8e-4 without)
     two_hundred_steps("jump_vertical.json", &edits, 50, 2e-3, 2e-3);
 }
 
