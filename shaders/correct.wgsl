@@ -19,6 +19,7 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
     let capped = P.grad_capped != 0u && !(P.cap_porous_only != 0u && wi.eps_s >= 1.0);
     var grad = vec2<f32>(0.0, 0.0);
     // grad of the kernel sum, sum_j V_j grad_i W_ij (ghosts included), for the shift
+    let shifting = P.shift_a > 0.0 && wi.ksum >= SHIFT_SURFACE;
     var cgrad = vec2<f32>(0.0, 0.0);
     let cnt = nbr_count[i];
     for (var sl = 0u; sl < cnt; sl = sl + 1u) {
@@ -39,12 +40,15 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
         let rho_j = dst[j].rho;
         let p_j = dst[j].p + rho_j * g_off;
         let f = dw_dr(r, hij) / r;
-        cgrad = cgrad + dst[j].m / (wj.eps_s * rho_j) * f * d;
+        let vj = dst[j].m / (wj.eps_s * rho_j);
+        if (shifting) {
+            cgrad = cgrad + vj * f * d;
+        }
         var c = 0.0;
         if (capped) {
-            c = dst[j].m / (wj.eps_s * rho_j) * (p_j - pi.p + 2.0 * p_rep) / pi.rho * dw_dr(r, hij) / r;
+            c = vj * (p_j - pi.p + 2.0 * p_rep) / pi.rho * f;
         } else {
-            c = dst[j].m / wj.eps_s * (pri + p_j / (rho_j * rho_j)) * dw_dr(r, hij) / r;
+            c = dst[j].m / wj.eps_s * (pri + p_j / (rho_j * rho_j)) * f;
         }
         grad = grad + c * d;
     }
@@ -55,7 +59,7 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
     work[i].a_diag = u_new.y;
     // the shift goes to work.rhs and work.pad (the sweeps' constant, read no more)
     var sh = vec2<f32>(0.0, 0.0);
-    if (P.shift_a > 0.0 && wi.ksum >= SHIFT_SURFACE) {
+    if (shifting) {
         sh = -(P.shift_a * wi.h_s * length(u_new) / wi.eps_s * dt) * cgrad;
         let len = length(sh);
         let cap = 0.1 * wi.h_s;

@@ -32,15 +32,18 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
                 prm.repulsion_cap.is_finite() && !(prm.cap_porous_only && w.eps_s[i] >= 1.0);
             let p_rep = pt.p[i].min(pt.rho[i] * prm.repulsion_cap);
             let (mut gx, mut gy) = (0.0, 0.0);
-            // grad of the kernel sum, sum_j V_j grad_i W_ij (ghosts included)
+            // grad of the kernel sum, sum_j V_j grad_i W_ij (ghosts included), for the shift
+            let shifting = shifts(prm.shifting, w.ksum[i]);
             let (mut cx, mut cy) = (0.0, 0.0);
             let q = pt.p[i] - 2.0 * p_rep;
             for nb in w.pairs_of(i) {
                 let (j, dx, dy, r) = (nb.j as usize, nb.dx, nb.dy, nb.r);
                 let f = nb.dwdr / r;
-                let vf = me[j] * inv_rho[j] * f;
-                cx += vf * dx;
-                cy += vf * dy;
+                if shifting {
+                    let vf = me[j] * inv_rho[j] * f;
+                    cx += vf * dx;
+                    cy += vf * dy;
+                }
                 let c = if capped {
                     let pj = nb.pressure(pt.p[j], pt.rho[j]);
                     me[j] * inv_rho[j] * (pj - q) * inv_rho[i] * f
@@ -52,17 +55,11 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
             }
             let f = dt * w.s[i] * w.eps_s[i];
             let (ux, uy) = (w.usx[i] - f * gx, w.usy[i] - f * gy);
-            let (sx, sy) = shift(
-                prm.shifting,
-                w.h_s[i],
-                w.ksum[i],
-                ux,
-                uy,
-                w.eps_s[i],
-                dt,
-                cx,
-                cy,
-            );
+            let (sx, sy) = if shifting {
+                shift(prm.shifting, w.h_s[i], [ux, uy], w.eps_s[i], dt, [cx, cy])
+            } else {
+                (0.0, 0.0)
+            };
             (ux, uy, sx, sy)
         })
     };
@@ -92,27 +89,20 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
 /// Kernel sum under which a particle counts as at the free surface and is not shifted.
 pub const SHIFT_SURFACE: f64 = 0.95;
 
-/// The particle shift -A h |u/eps| dt grad C (numerics.shifting), grad C = sum_j V_j
-/// grad_i W_ij at x*, capped at 0.1 h; none at the free surface (kernel sum under
-/// SHIFT_SURFACE), where grad C is the surface's normal and would pull the water apart.
-#[allow(clippy::too_many_arguments)]
+/// Whether a particle with kernel sum `ksum` is shifted at coefficient `a`: shifting is on
+/// and the particle is not at the free surface (kernel sum under SHIFT_SURFACE), where
+/// grad C is the surface's normal and would pull the water apart.
 #[inline]
-pub fn shift(
-    a: f64,
-    h: f64,
-    ksum: f64,
-    ux: f64,
-    uy: f64,
-    eps: f64,
-    dt: f64,
-    cx: f64,
-    cy: f64,
-) -> (f64, f64) {
-    if a <= 0.0 || ksum < SHIFT_SURFACE {
-        return (0.0, 0.0);
-    }
-    let d = a * h * (ux * ux + uy * uy).sqrt() / eps * dt;
-    let (sx, sy) = (-d * cx, -d * cy);
+pub fn shifts(a: f64, ksum: f64) -> bool {
+    a > 0.0 && ksum >= SHIFT_SURFACE
+}
+
+/// The particle shift -A h |u/eps| dt grad C (numerics.shifting), grad C = sum_j V_j
+/// grad_i W_ij at x*, capped at 0.1 h, for a particle that `shifts`.
+#[inline]
+pub fn shift(a: f64, h: f64, u: [f64; 2], eps: f64, dt: f64, grad_c: [f64; 2]) -> (f64, f64) {
+    let d = a * h * (u[0] * u[0] + u[1] * u[1]).sqrt() / eps * dt;
+    let (sx, sy) = (-d * grad_c[0], -d * grad_c[1]);
     let len = (sx * sx + sy * sy).sqrt();
     let cap = 0.1 * h;
     if len > cap {
