@@ -39,16 +39,16 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
         let r = pr.r;
         let rho_j = dst[j].rho;
         let p_j = dst[j].p + rho_j * g_off;
-        let f = dw_dr(r, hij) / r;
+        let dwdr = dw_dr(r, hij);
         let vj = dst[j].m / (wj.eps_s * rho_j);
         if (shifting) {
-            cgrad = cgrad + vj * f * d;
+            cgrad = cgrad + vj * (dwdr / r) * d;
         }
         var c = 0.0;
         if (capped) {
-            c = vj * (p_j - pi.p + 2.0 * p_rep) / pi.rho * f;
+            c = vj * (p_j - pi.p + 2.0 * p_rep) / pi.rho * dwdr / r;
         } else {
-            c = dst[j].m / wj.eps_s * (pri + p_j / (rho_j * rho_j)) * f;
+            c = dst[j].m / wj.eps_s * (pri + p_j / (rho_j * rho_j)) * dwdr / r;
         }
         grad = grad + c * d;
     }
