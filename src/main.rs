@@ -240,6 +240,9 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                     dx_m: dx,
                 },
             )?;
+            for note in scene.notes() {
+                println!("{note}");
+            }
             println!(
                 "{}: valid ({} fluid particles, {} inflow particles, dx = {} m)",
                 c.name,
@@ -266,6 +269,9 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                 },
             )?;
             let n = scene.particles.len();
+            for note in scene.notes() {
+                eprintln!("{note}");
+            }
             let mut backend = make_backend(backend, scene, c.run.end_time_s)?;
             eprintln!(
                 "{}: {} particles on the {} backend",

@@ -157,6 +157,19 @@ impl InflowZone {
     }
 }
 
+/// The seeding lattice's spacings along a zone's segment (tangent `t`) and across it: the
+/// lattice's own spacings for a segment along an axis, their geometric mean otherwise.
+fn zone_spacings([sx, sy]: [f64; 2], t: [f64; 2]) -> (f64, f64) {
+    if t[1].abs() < 1e-9 {
+        (sx, sy)
+    } else if t[0].abs() < 1e-9 {
+        (sy, sx)
+    } else {
+        let s = (sx * sy).sqrt();
+        (s, s)
+    }
+}
+
 /// Constants of a scene that every stage reads.
 #[derive(Debug, Clone)]
 pub struct Params {
@@ -419,22 +432,28 @@ impl Scene {
                 (a[1] + b[1]) / 2.0 - nrm[1] * z.thickness_m / 2.0,
             ];
             let eps = materials.at(mid).eps;
-            let s = dx / eps.sqrt();
-            let cols = ((len / s).round() as usize).max(1);
-            let rows = ((z.thickness_m / s).round() as usize).max(2);
+            let (st, sn) = zone_spacings(materials.lattice_at(mid), t);
+            let cols = ((len / st).round() as usize).max(1);
+            // the columns fit the segment; the rows take the rest of the lattice's area
+            let sn = st * sn / (len / cols as f64);
+            // whole rows of the medium's lattice, at least the thickness asked for (up to 5 %
+            // of a row less): a particle that leaves the zone then has the volume of the
+            // fluid particles around it (2.5 rows rounded to 2 made them 25 % larger, and
+            // the recharged water packed 5-6 % denser than the lattice, README)
+            let rows = ((z.thickness_m / sn - 0.05).ceil() as usize).max(2);
             let vn = z.velocity_m_s[0] * nrm[0] + z.velocity_m_s[1] * nrm[1];
             zones.push(InflowZone {
                 a,
                 b,
                 n: nrm,
-                thickness: z.thickness_m,
+                thickness: rows as f64 * sn,
                 v: z.velocity_m_s,
                 salinity: z.salinity,
                 rho: density(z.salinity),
                 pressure: z.pressure,
                 cols,
                 rows,
-                vp: (len / cols as f64) * (z.thickness_m / rows as f64) * eps,
+                vp: (len / cols as f64) * sn * eps,
                 rate: vn * len,
                 head: z.head_dependent.clone(),
                 head_offset: 0.0,
@@ -721,6 +740,29 @@ impl Scene {
             .filter(|&i| pt.kind[i] == FLUID && pt.x[i] >= x0 && pt.x[i] <= x1)
             .map(|i| pt.vp[i])
             .sum()
+    }
+
+    /// What the seeding changed from the case, one line each: inflow zones whose thickness
+    /// was rounded up to whole rows of the medium's lattice.
+    pub fn notes(&self) -> Vec<String> {
+        self.case
+            .inflows
+            .iter()
+            .zip(&self.zones)
+            .filter(|(c, z)| (z.thickness - c.thickness_m).abs() > 1e-3 * c.thickness_m)
+            .map(|(c, z)| {
+                format!(
+                    "note: inflow zone '{}' is {} rows of {:.2} mm, {:.2} mm thick where the case \
+                     asks {:.2} mm: whole rows of the medium's lattice, so that its particles \
+                     have the volume of the fluid particles around them",
+                    c.name,
+                    z.rows,
+                    1e3 * z.thickness / z.rows as f64,
+                    1e3 * z.thickness,
+                    1e3 * c.thickness_m
+                )
+            })
+            .collect()
     }
 
     /// Number of fluid particles.

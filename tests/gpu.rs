@@ -747,10 +747,13 @@ fn darcy_200_steps_agree() {
 
 #[test]
 fn inflow_and_deletion_200_steps_agree() {
-    // compared after every step: refills and deletions at the same steps
+    // compared after every step: refills and deletions at the same steps. At dt = 0.02 s
+    // the zone's first row (half an 8 mm row above its face, moving 2e-3 / 0.39 m/s)
+    // reached the face exactly at step 39, where f32 and f64 round the tie apart; 0.021 s
+    // puts every row's crossing mid-step (37.1 steps, then every 74.3)
     two_hundred_steps(
         "recharge_box.json",
-        &[("/numerics/dt", json!({ "fixed_s": 0.02 }))],
+        &[("/numerics/dt", json!({ "fixed_s": 0.021 }))],
         1,
         1e-3,
         2e-3,
@@ -763,7 +766,8 @@ fn held_deletion_200_steps_agree() {
     two_hundred_steps(
         "recharge_box.json",
         &[
-            ("/numerics/dt", json!({ "fixed_s": 0.02 })),
+            // 0.021 s: no crossing tie (inflow_and_deletion_200_steps_agree)
+            ("/numerics/dt", json!({ "fixed_s": 0.021 })),
             ("/deletions/0/hold_volume", json!(true)),
         ],
         1,

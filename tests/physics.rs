@@ -188,6 +188,50 @@ fn stability_limits_are_where_the_runs_fail() {
 }
 
 #[test]
+fn inflow_particles_have_the_volume_of_the_fluid_particles_they_join() {
+    // each case's zone is 2.5 rows of its medium's lattice thick (2 cm at dx/sqrt(eps) = 8
+    // mm): rounded to 2 rows its particles were 25 % larger than the fluid particles below
+    for name in [
+        "recharge_box.json",
+        "lens_stoeckl2012_sea_boundary.json",
+        "lens_stoeckl2012_sea_boundary_dx15mm.json",
+    ] {
+        let case = case_with(name, &[]);
+        let scene = Scene::from_case(&case).unwrap();
+        let pt = &scene.particles;
+        for (z, asked) in scene.zones.iter().zip(&case.inflows) {
+            // the fluid particle nearest the zone's middle, on the medium's lattice
+            let mid = [(z.a[0] + z.b[0]) / 2.0, (z.a[1] + z.b[1]) / 2.0];
+            let nearest = (0..pt.len())
+                .filter(|&i| pt.kind[i] == eisph::scene::FLUID)
+                .min_by(|&a, &b| {
+                    let d = |i: usize| (pt.x[i] - mid[0]).hypot(pt.y[i] - mid[1]);
+                    d(a).total_cmp(&d(b))
+                })
+                .unwrap();
+            // the zone's columns are fitted to its segment and the medium's lattice to its
+            // box: the two spacings along the segment differ by up to half a column over
+            // the segment's length (0.46 m / 57 columns: 0.1 %); 1 % allows for that
+            let ratio = z.vp / pt.vp[nearest];
+            eprintln!("{name}: zone '{}' particle volume / fluid particle volume {ratio:.4}, {} rows, {:.2} mm thick (asked {:.2})", asked.name, z.rows, 1e3 * z.thickness, 1e3 * asked.thickness_m);
+            assert!((ratio - 1.0).abs() < 0.01, "{name}: ratio {ratio}");
+            // at least as thick as asked, less at most 5 % of a row (the rounding's slack)
+            let row = z.thickness / z.rows as f64;
+            assert!(
+                z.thickness >= asked.thickness_m - 0.05 * row,
+                "{name}: {} m",
+                z.thickness
+            );
+            assert!(
+                z.thickness < asked.thickness_m + row,
+                "{name}: {} m",
+                z.thickness
+            );
+        }
+    }
+}
+
+#[test]
 fn inflow_adds_its_rate_and_deletion_removes_what_it_counts() {
     let case = case_with("recharge_box.json", &[]);
     let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());

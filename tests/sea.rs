@@ -204,3 +204,36 @@ fn density_relaxation_keeps_the_island_at_lattice_density() {
     assert!(plain > 1.004, "the island did not pack: {plain}");
     assert!((relaxed - 1.0).abs() < 1e-3, "relaxed island: {relaxed}");
 }
+
+#[test]
+fn recharge_does_not_pack_the_island() {
+    // the 15 mm sea-boundary lens for 40 minutes, its recharge zone's particles on the
+    // island's lattice: with the zone's 2.5 rows rounded to 2 (particles 25 % larger than
+    // the island's) the interior's mean kernel sum went from 1.004 at 20 min to 1.053 at
+    // 40 min, and stayed there for hours; with whole rows it reads 0.991-0.997 throughout
+    let case = case_with(
+        "lens_stoeckl2012_sea_boundary_dx15mm.json",
+        &[("/run/end_time_s", json!(2400.0))],
+    );
+    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+    sim.advance(2400.0, u64::MAX).unwrap();
+    let pt = &sim.scene.particles;
+    // the island's interior: clear of the sea face (two band widths), the centre wall,
+    // the floor and the water table
+    let inside: Vec<f64> = (0..pt.len())
+        .filter(|&i| {
+            pt.kind[i] == eisph::scene::FLUID
+                && (0.6..0.95).contains(&pt.x[i])
+                && (0.03..0.24).contains(&pt.y[i])
+        })
+        .map(|i| sim.work.ksum[i])
+        .collect();
+    let mean = inside.iter().sum::<f64>() / inside.len() as f64;
+    eprintln!(
+        "island's mean kernel sum at 40 min: {mean:.4} over {} particles",
+        inside.len()
+    );
+    // 1.5 % is a third of the packing the mismatched zone made and three times the
+    // lattice's own 0.5 % deficit under the free surface's influence (0.995 at 5 mm)
+    assert!((mean - 1.0).abs() < 0.015, "island kernel sum {mean}");
+}
