@@ -171,11 +171,29 @@ fn salt_wedge_enters_a_fresh_box() {
     }
 }
 
-/// Density relaxation (numerics.density_relaxation). Under its recharge the 5 mm sea-boundary
-/// lens packs its island denser than the lattice: the divergence form of the pressure
-/// equation does not see what the sweeps leave unconverged, and it accumulates (measured:
-/// the island's mean kernel sum 1.008 at 20 s, 1.065 at 10 min, and its salt water's
-/// pressure 2 % under hydrostatic). With beta = 0.01 it stays within 1e-3 of the lattice's 1.
+/// The mean kernel sum of the sea-boundary lens island's interior, clear of the sea face
+/// (two band widths at 15 mm), the centre wall, the floor and, below `top` (m), the water
+/// table; and how many particles it averages.
+fn island_kernel_sum(sim: &CpuSim, top: f64) -> (f64, usize) {
+    let pt = &sim.scene.particles;
+    let inside: Vec<f64> = (0..pt.len())
+        .filter(|&i| {
+            pt.kind[i] == eisph::scene::FLUID
+                && (0.6..0.95).contains(&pt.x[i])
+                && (0.03..top).contains(&pt.y[i])
+        })
+        .map(|i| sim.work.ksum[i])
+        .collect();
+    (
+        inside.iter().sum::<f64>() / inside.len() as f64,
+        inside.len(),
+    )
+}
+
+/// Density relaxation (numerics.density_relaxation). The 5 mm sea-boundary lens's island
+/// settles denser than its lattice in its first 20 s, before the recharge zone has released
+/// a row (mean kernel sum 1.008), and the divergence form of the pressure equation does
+/// not see a packing once formed. With beta = 0.01 it stays within 1e-3 of the lattice's 1.
 #[test]
 fn density_relaxation_keeps_the_island_at_lattice_density() {
     let packing = |beta: f64| {
@@ -185,18 +203,7 @@ fn density_relaxation_keeps_the_island_at_lattice_density() {
         );
         let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
         sim.advance(20.0, u64::MAX).unwrap();
-        let pt = &sim.scene.particles;
-        // the island's interior: clear of the sea face, the centre wall, the floor and
-        // the water table
-        let inside: Vec<f64> = (0..pt.len())
-            .filter(|&i| {
-                pt.kind[i] == eisph::scene::FLUID
-                    && (0.6..0.95).contains(&pt.x[i])
-                    && (0.03..0.2).contains(&pt.y[i])
-            })
-            .map(|i| sim.work.ksum[i])
-            .collect();
-        inside.iter().sum::<f64>() / inside.len() as f64
+        island_kernel_sum(&sim, 0.2).0
     };
     let (plain, relaxed) = (packing(0.0), packing(0.01));
     eprintln!("island's mean kernel sum at 20 s: {plain:.5} without density relaxation, {relaxed:.5} with beta = 0.01");
@@ -209,30 +216,16 @@ fn density_relaxation_keeps_the_island_at_lattice_density() {
 fn recharge_does_not_pack_the_island() {
     // the 15 mm sea-boundary lens for 40 minutes, its recharge zone's particles on the
     // island's lattice: with the zone's 2.5 rows rounded to 2 (particles 25 % larger than
-    // the island's) the interior's mean kernel sum went from 1.004 at 20 min to 1.053 at
-    // 40 min, and stayed there for hours; with whole rows it reads 0.991-0.997 throughout
+    // the island's) the interior's mean kernel sum read 1.058 at 40 min (about 1.004 at
+    // 20 min, 1.05-1.06 for hours after); with whole rows 1.0005
     let case = case_with(
         "lens_stoeckl2012_sea_boundary_dx15mm.json",
         &[("/run/end_time_s", json!(2400.0))],
     );
     let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
     sim.advance(2400.0, u64::MAX).unwrap();
-    let pt = &sim.scene.particles;
-    // the island's interior: clear of the sea face (two band widths), the centre wall,
-    // the floor and the water table
-    let inside: Vec<f64> = (0..pt.len())
-        .filter(|&i| {
-            pt.kind[i] == eisph::scene::FLUID
-                && (0.6..0.95).contains(&pt.x[i])
-                && (0.03..0.24).contains(&pt.y[i])
-        })
-        .map(|i| sim.work.ksum[i])
-        .collect();
-    let mean = inside.iter().sum::<f64>() / inside.len() as f64;
-    eprintln!(
-        "island's mean kernel sum at 40 min: {mean:.4} over {} particles",
-        inside.len()
-    );
+    let (mean, n) = island_kernel_sum(&sim, 0.24);
+    eprintln!("island's mean kernel sum at 40 min: {mean:.4} over {n} particles");
     // 1.5 % is a third of the packing the mismatched zone made and three times the
     // lattice's own 0.5 % deficit under the free surface's influence (0.995 at 5 mm)
     assert!((mean - 1.0).abs() < 0.015, "island kernel sum {mean}");
