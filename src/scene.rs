@@ -419,7 +419,7 @@ impl Scene {
 
         // Inflow zones first, so that water regions leave their strips empty.
         let mut zones = Vec::new();
-        for z in &case.inflows {
+        for (k, z) in case.inflows.iter().enumerate() {
             let [a, b] = z.segment;
             let len = (b[0] - a[0]).hypot(b[1] - a[1]);
             let t = [(b[0] - a[0]) / len, (b[1] - a[1]) / len];
@@ -441,6 +441,25 @@ impl Scene {
             // fluid particles around it (2.5 rows rounded to 2 made them 25 % larger, and
             // the recharged water packed 5-6 % denser than the lattice, README)
             let rows = ((z.thickness_m / sn - 0.05).ceil() as usize).max(2);
+            // a hundredth of a row past the domain's edge is the case's rounding (the
+            // upconing tank's zones ask 49.859 mm of 3 rows of 16.6197 mm)
+            let tol = 0.01 * sn;
+            let seeded = rows as f64 * sn;
+            let inside = |p: [f64; 2]| {
+                let q = [p[0] - nrm[0] * seeded, p[1] - nrm[1] * seeded];
+                (d.min[0] - tol..=d.max[0] + tol).contains(&q[0])
+                    && (d.min[1] - tol..=d.max[1] + tol).contains(&q[1])
+            };
+            if !inside(a) || !inside(b) {
+                return Err(Error::Invalid {
+                    field: format!("inflows[{k}].thickness_m"),
+                    reason: format!(
+                        "is seeded as {rows} whole rows of the medium's {:.2} mm lattice, {:.2} mm, and that zone reaches outside the domain: move the segment or give a thickness that fits",
+                        1e3 * sn,
+                        1e3 * seeded
+                    ),
+                });
+            }
             let vn = z.velocity_m_s[0] * nrm[0] + z.velocity_m_s[1] * nrm[1];
             zones.push(InflowZone {
                 a,

@@ -194,6 +194,17 @@ fn broken_scenes_get_clear_errors() {
             vec!["inflows[0].thickness_m", "thinner than the kernel support"],
         ),
         (
+            "inflow whose whole rows leave the domain",
+            // asked 2 cm up to the domain's top: seeded as 3 rows of about 8 mm
+            pretty(edit(
+                base(),
+                "/inflows",
+                json!([{ "segment": [[0.0, 0.13], [0.1, 0.13]], "thickness_m": 0.02,
+                    "velocity_m_s": [0.0, -1e-3], "pressure": { "fixed": { "pa": 0.0 } } }]),
+            )),
+            vec!["inflows[0].thickness_m", "reaches outside the domain"],
+        ),
+        (
             "end before start",
             pretty(edit(base(), "/run/end_time_s", json!(-1.0))),
             vec!["run.end_time_s", "not after the start"],
