@@ -445,11 +445,8 @@ impl Scene {
             // upconing tank's zones ask 49.859 mm of 3 rows of 16.6197 mm)
             let tol = 0.01 * sn;
             let seeded = rows as f64 * sn;
-            let inside = |p: [f64; 2]| {
-                let q = [p[0] - nrm[0] * seeded, p[1] - nrm[1] * seeded];
-                (d.min[0] - tol..=d.max[0] + tol).contains(&q[0])
-                    && (d.min[1] - tol..=d.max[1] + tol).contains(&q[1])
-            };
+            let inside =
+                |p: [f64; 2]| d.contains([p[0] - nrm[0] * seeded, p[1] - nrm[1] * seeded], tol);
             if !inside(a) || !inside(b) {
                 return Err(Error::Invalid {
                     field: format!("inflows[{k}].thickness_m"),
@@ -465,7 +462,7 @@ impl Scene {
                 a,
                 b,
                 n: nrm,
-                thickness: rows as f64 * sn,
+                thickness: seeded,
                 v: z.velocity_m_s,
                 salinity: z.salinity,
                 rho: density(z.salinity),
