@@ -262,9 +262,6 @@ fn d_two() -> f64 {
 fn d_exchange_length() -> f64 {
     4.0
 }
-fn d_lattice_factor() -> f64 {
-    1.008
-}
 
 /// A sea boundary: the side is an ordinary wall, and the fluid particles of a band along
 /// it exchange water with a sea at rest through a head-dependent source term of the
@@ -278,9 +275,10 @@ pub struct Sea {
     /// Salinity C of the sea water, in [0, 1]; default 1.
     #[serde(default = "d_one")]
     pub salinity: f64,
-    /// c, the factor by which the SPH gradient reads a hydrostatic pressure; default 1.008.
-    #[serde(default = "d_lattice_factor")]
-    pub lattice_factor: f64,
+    /// c, the factor by which the SPH pressure at rest stands above hydrostatic; by default
+    /// the one measured for the pressure gradient the band's medium takes (`sea::lattice_factor`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lattice_factor: Option<f64>,
     /// L_c of q = K (h - h_sea) / L_c, in lattice spacings; default 4.
     #[serde(default = "d_exchange_length")]
     pub exchange_length_spacings: f64,
@@ -963,7 +961,9 @@ impl Case {
                 );
             }
             unit_interval("sea.salinity", sea.salinity)?;
-            positive("sea.lattice_factor", sea.lattice_factor)?;
+            if let Some(c) = sea.lattice_factor {
+                positive("sea.lattice_factor", c)?;
+            }
             positive("sea.exchange_length_spacings", sea.exchange_length_spacings)?;
             positive("sea.band_width_h", sea.band_width_h)?;
         }

@@ -194,12 +194,19 @@ fn island_kernel_sum(sim: &CpuSim, top: f64) -> (f64, usize) {
 /// settles denser than its lattice in its first 20 s, before the recharge zone has released
 /// a row (mean kernel sum 1.008), and the divergence form of the pressure equation does
 /// not see a packing once formed. With beta = 0.01 it stays within 1e-3 of the lattice's 1.
+/// The sea's lattice factor is held at 1.008, at which this was measured: the relaxation's
+/// expansion leaves through the band in these 20 s (5e-4 m^2 booked out, particles
+/// deleted), and with the capped gradient's default 1.002 the band drains it at another
+/// pace (a particle inserted just before 20 s) and the relaxed island reads 1.0037 then.
 #[test]
 fn density_relaxation_keeps_the_island_at_lattice_density() {
     let packing = |beta: f64| {
         let case = case_with(
             "lens_stoeckl2012_sea_boundary.json",
-            &[("/numerics/density_relaxation", json!(beta))],
+            &[
+                ("/numerics/density_relaxation", json!(beta)),
+                ("/sea/lattice_factor", json!(1.008)),
+            ],
         );
         let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
         sim.advance(20.0, u64::MAX).unwrap();
@@ -229,4 +236,53 @@ fn recharge_does_not_pack_the_island() {
     // 1.5 % is a third of the packing the mismatched zone made and three times the
     // lattice's own 0.5 % deficit under the free surface's influence (0.995 at 5 mm)
     assert!((mean - 1.0).abs() < 0.015, "island kernel sum {mean}");
+}
+
+/// The band's default lattice factor where the capped repulsion applies
+/// (`sea::LATTICE_FACTOR_CAPPED`): the 5 mm sea-boundary island with its recharge off and
+/// the capped repulsion's gradient (the one the lens's salt takes) stays at rest, and the
+/// band books little exchange. The band's head compares the SPH pressure with c rho_s g
+/// (sl - y): with c = 1.008 (the symmetric gradient's factor) the deep rows read 1.8 mm
+/// under the sea's head at the floor and the band booked 1.0e-3 m^2 of inflow in 120 s,
+/// 1.38 times the lens's recharge over that time; with 1.002, 1.7e-4 (0.23 times).
+#[test]
+fn salt_island_band_books_little_exchange_at_rest() {
+    let case = case_with(
+        "lens_stoeckl2012_sea_boundary.json",
+        &[
+            ("/inflows", json!([])),
+            (
+                "/numerics/pressure_gradient",
+                json!({ "capped_repulsion": 1.0 }),
+            ),
+            // the island's whole top is now a free water table: the porous limit's 0.72
+            ("/numerics/dt", json!({ "adaptive": { "porous": 0.72 } })),
+        ],
+    );
+    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+    let n0 = sim.scene.fluid_count() as f64;
+    sim.advance(120.0, u64::MAX).unwrap();
+    let s = &sim.scene;
+    let n = s.fluid_count() as f64;
+    let c = eisph::cpu::sea::lattice_factor(s, &case.sea.unwrap());
+    // the lens's recharge over the same 120 s: 1.33e-5 m/s over the 0.46 m zone
+    let recharge = 1.33e-5 * 0.46 * 120.0;
+    eprintln!(
+        "salt island at rest, c = {c}: booked in {:.2e}, out {:.2e} m^2 ({:.2} and {:.2} of the lens's recharge), particles {n0} -> {n}, max speed {:.2e} m/s",
+        s.sea.int_in,
+        s.sea.int_out,
+        s.sea.int_in / recharge,
+        s.sea.int_out / recharge,
+        eisph::cpu::timestep::max_speed(s)
+    );
+    assert_eq!(c, eisph::cpu::sea::LATTICE_FACTOR_CAPPED);
+    // half the recharge: the measured 0.23 with room for the band's noise, and far under
+    // the 1.38 that 1.008 books
+    assert!(
+        s.sea.int_in < 0.5 * recharge,
+        "the band booked {} m^2 of inflow at rest",
+        s.sea.int_in
+    );
+    assert!((n - n0).abs() <= 0.01 * n0, "particles {n0} -> {n}");
+    assert_eq!(particles_outside(s), 0);
 }

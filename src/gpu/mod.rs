@@ -435,7 +435,7 @@ fn sea_params(scene: &Scene) -> params::Params {
         sea_level: sea.level_m as f32,
         sea_salinity: sea.salinity as f32,
         sea_rho: scene.params.density(sea.salinity) as f32,
-        sea_c: sea.lattice_factor as f32,
+        sea_c: crate::cpu::sea::lattice_factor(scene, &sea) as f32,
         sea_lc: sea.exchange_length_spacings as f32,
         sea_band_h: sea.band_width_h as f32,
         sea_surface_ksum: crate::cpu::sea::SURFACE_KSUM as f32,
