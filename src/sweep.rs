@@ -1,7 +1,8 @@
 //! `eisph sweep`: the lens at several recharge rates, its maximum depth against recharge,
 //! beside the Dupuit-Ghyben-Herzberg strip-island curve z0 = alpha L sqrt(W / (K (1 + alpha)))
 //! (NUMERICS.md), alpha = rho_f / (rho_s - rho_f), L the recharged half-width (the inflow
-//! zone's length, the island centre being a symmetry wall).
+//! zone's length, the island centre being a symmetry wall), and the same island with the
+//! recharge crossing the unrecharged beach between the zone and the shoreline.
 
 use crate::case::{Case, Diagnostic};
 use crate::error::{Error, Result};
@@ -14,8 +15,17 @@ use std::path::Path;
 pub const PAPER_RECHARGE: f64 = 1.33e-5;
 pub const FACTORS: [f64; 5] = [0.25, 0.5, 1.0, 1.5, 2.0];
 
-/// The strip-island depth (m) for recharge w, from the case's first medium and first inflow.
-pub fn dupuit_depth(case: &Case, w: f64) -> Result<(f64, f64)> {
+/// What the strip-island curves need from the case: alpha = rho_f / (rho_s - rho_f), K of
+/// the island (its first medium), L the recharged half-width (the first inflow zone's
+/// length) and the unrecharged beach b between the zone's seaward end and the shoreline.
+struct Strip {
+    alpha: f64,
+    k: f64,
+    l: f64,
+    beach: f64,
+}
+
+fn strip(case: &Case) -> Result<Strip> {
     let m = case.media.first().ok_or_else(|| Error::Invalid {
         field: "media".into(),
         reason: "the sweep needs the island as the first medium".into(),
@@ -37,10 +47,53 @@ pub fn dupuit_depth(case: &Case, w: f64) -> Result<(f64, f64)> {
             reason: "a lens needs salt water denser than fresh".into(),
         });
     }
-    let alpha = rf / (rs - rf);
     let [a, b] = z.segment;
     let l = (b[0] - a[0]).hypot(b[1] - a[1]);
-    Ok((alpha * l * (w / (k * (1.0 + alpha))).sqrt(), l))
+    // the shoreline: where the island's outline crosses sea level seaward of the zone (the
+    // lens diagnostic has the island centre at the right end of its range, so the sea is
+    // on the left)
+    let sea_level = case.sea.map(|s| s.level_m).or_else(|| {
+        case.diagnostics.iter().find_map(|d| match d {
+            Diagnostic::LensDepth { sea_level_m, .. } => Some(*sea_level_m),
+            _ => None,
+        })
+    });
+    let seaward = a[0].min(b[0]);
+    let shore = sea_level.and_then(|sl| {
+        let poly = &m.polygon;
+        (0..poly.len())
+            .filter_map(|i| {
+                let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
+                let crosses = (p[1] - sl) * (q[1] - sl) <= 0.0 && p[1] != q[1];
+                crosses.then(|| p[0] + (q[0] - p[0]) * (sl - p[1]) / (q[1] - p[1]))
+            })
+            .filter(|&x| x <= seaward)
+            .max_by(f64::total_cmp)
+    });
+    let beach = shore.map(|x| seaward - x).unwrap_or(0.0);
+    Ok(Strip {
+        alpha: rf / (rs - rf),
+        k,
+        l,
+        beach,
+    })
+}
+
+/// The strip-island depth (m) for recharge w, from the case's first medium and first inflow,
+/// and the half-width L used: z0 = alpha L sqrt(W / (K (1 + alpha))).
+pub fn dupuit_depth(case: &Case, w: f64) -> Result<(f64, f64)> {
+    let s = strip(case)?;
+    Ok((s.alpha * s.l * (w / (s.k * (1.0 + s.alpha))).sqrt(), s.l))
+}
+
+/// The same island with the water of the recharged half-width L crossing an unrecharged
+/// beach of width b to the shoreline (the island's outline at sea level), and b: under the
+/// same Dupuit and Ghyben-Herzberg assumptions the discharge W L is constant over the beach,
+/// so h(0)^2 = W (L^2 + 2 L b) / (K (1 + alpha)) and z0 = alpha h(0).
+pub fn dupuit_depth_with_beach(case: &Case, w: f64) -> Result<(f64, f64)> {
+    let s = strip(case)?;
+    let h2 = w * (s.l * s.l + 2.0 * s.l * s.beach) / (s.k * (1.0 + s.alpha));
+    Ok((s.alpha * h2.sqrt(), s.beach))
 }
 
 /// The given rates, or the paper's recharge times FACTORS.
@@ -69,7 +122,7 @@ pub fn run(
     make_backend: &mut dyn FnMut(Scene, f64) -> Result<Box<dyn Backend>>,
     progress: &mut dyn FnMut(crate::run::Progress),
     announce: &mut dyn FnMut(&str),
-) -> Result<Vec<(f64, f64, f64)>> {
+) -> Result<Vec<(f64, f64, f64, f64)>> {
     let (base, _) = crate::run::prepare(path, ov)?;
     if !base
         .diagnostics
@@ -128,24 +181,28 @@ pub fn run(
             .expect("the lens diagnostic is there");
         let depth = rows.last().map(|r| r[col]).unwrap_or(f64::NAN);
         let (analytic, _) = dupuit_depth(&case, w)?;
-        out.push((w, depth, analytic));
+        let (with_beach, _) = dupuit_depth_with_beach(&case, w)?;
+        out.push((w, depth, analytic, with_beach));
     }
     if !summary {
         return Ok(out);
     }
     let (_, half_width) = dupuit_depth(&base, PAPER_RECHARGE)?;
-    let mut csv = format!("# Dupuit-Ghyben-Herzberg strip island with half-width L = {half_width:.3} m (the recharge zone's length)\nrecharge_m_s,lens_depth_max_m,dupuit_ghyben_herzberg_m\n");
-    for (w, d, a) in &out {
-        csv.push_str(&format!("{w:.6e},{d:.6e},{a:.6e}\n"));
+    let (_, beach) = dupuit_depth_with_beach(&base, PAPER_RECHARGE)?;
+    let mut csv = format!("# Dupuit-Ghyben-Herzberg strip island with half-width L = {half_width:.3} m (the recharge zone's length); the _beach column adds the unrecharged {beach:.3} m between the zone and the shoreline\nrecharge_m_s,lens_depth_max_m,dupuit_ghyben_herzberg_m,dupuit_ghyben_herzberg_beach_m\n");
+    for (w, d, a, b) in &out {
+        csv.push_str(&format!("{w:.6e},{d:.6e},{a:.6e},{b:.6e}\n"));
     }
     write_atomic(&dir.join("sweep.csv"), csv.as_bytes())?;
     let wmax = rates.iter().cloned().fold(0.0, f64::max);
-    let curve: Vec<(f64, f64)> = (0..=40)
-        .map(|k| {
-            let w = wmax * k as f64 / 40.0;
-            (w, dupuit_depth(&base, w).map(|r| r.0).unwrap_or(f64::NAN))
-        })
-        .collect();
+    let curve = |f: fn(&Case, f64) -> Result<(f64, f64)>| -> Vec<(f64, f64)> {
+        (0..=40)
+            .map(|k| {
+                let w = wmax * k as f64 / 40.0;
+                (w, f(&base, w).map(|r| r.0).unwrap_or(f64::NAN))
+            })
+            .collect()
+    };
     png::write_plot(
         &dir.join("sweep.png"),
         "lens depth against recharge",
@@ -160,8 +217,14 @@ pub fn run(
             },
             png::Series {
                 label: &format!("dupuit-ghyben-herzberg l = {half_width:.2} m"),
-                points: curve,
+                points: curve(dupuit_depth),
                 colour: [30, 30, 200],
+                markers: false,
+            },
+            png::Series {
+                label: &format!("the same with the {beach:.2} m beach"),
+                points: curve(dupuit_depth_with_beach),
+                colour: [30, 150, 30],
                 markers: false,
             },
         ],

@@ -237,6 +237,35 @@ fn dupuit_ghyben_herzberg_depth_matches_the_numerics_check() {
     assert!((z0 - 0.17).abs() < 0.005, "z0 {z0}");
 }
 
+/// The strip island with its unrecharged beach: both lens cases put the shoreline (the
+/// island's outline at sea level) at x = 0.5 m, the free sea on the sloped flank and the sea
+/// boundary at its wall, 0.04 m seaward of the recharge zone; with no beach the two curves
+/// are the same.
+#[test]
+fn dupuit_ghyben_herzberg_with_beach_finds_the_shoreline() {
+    for name in [
+        "lens_stoeckl2012.json",
+        "lens_stoeckl2012_sea_boundary.json",
+    ] {
+        let c = case_with(name, &[]);
+        let (z0, l) = eisph::sweep::dupuit_depth(&c, 1.33e-5).unwrap();
+        let (zb, b) = eisph::sweep::dupuit_depth_with_beach(&c, 1.33e-5).unwrap();
+        assert!((b - 0.04).abs() < 1e-9, "{name}: beach {b}");
+        // z scales with the effective half-width sqrt(L^2 + 2 L b)
+        let ratio = ((l * l + 2.0 * l * b).sqrt() / l, zb / z0);
+        assert!((ratio.0 - ratio.1).abs() < 1e-12, "{name}: {ratio:?}");
+        eprintln!("{name}: strip island {z0:.4} m, with the beach {zb:.4} m");
+        let mut c = c.clone();
+        c.inflows[0].segment[0][0] = 0.5;
+        let (z0, _) = eisph::sweep::dupuit_depth(&c, 1.33e-5).unwrap();
+        let (zb, b) = eisph::sweep::dupuit_depth_with_beach(&c, 1.33e-5).unwrap();
+        assert!(
+            b.abs() < 1e-12 && (zb - z0).abs() < 1e-15,
+            "{name}: {b} {zb} {z0}"
+        );
+    }
+}
+
 /// A run's manifest holds its case as JSON, and a later run (or the sweep) compares that
 /// with its own case to decide whether the earlier run is of the same case: every number
 /// must read back to the bits it was written from, including long ones like the products
@@ -299,7 +328,7 @@ fn sweep_writes_runs_csv_and_plot() {
     let rows: Vec<&str> = csv.lines().filter(|l| !l.starts_with('#')).collect();
     assert_eq!(
         rows[0],
-        "recharge_m_s,lens_depth_max_m,dupuit_ghyben_herzberg_m"
+        "recharge_m_s,lens_depth_max_m,dupuit_ghyben_herzberg_m,dupuit_ghyben_herzberg_beach_m"
     );
     assert_eq!(rows.len(), 3);
     // the analytic column grows as sqrt(W): doubling W multiplies it by sqrt(2)
@@ -308,6 +337,13 @@ fn sweep_writes_runs_csv_and_plot() {
         .map(|r| r.split(',').nth(2).unwrap().parse().unwrap())
         .collect();
     assert!((a[1] / a[0] - 2f64.sqrt()).abs() < 1e-6);
+    // the beach column: the lens case's 0.04 m beach (shoreline 0.5 m, zone from 0.54 m)
+    // lengthens the effective half-width to sqrt(0.46^2 + 2 0.46 0.04) = 0.4984 m
+    let b: Vec<f64> = rows[1..]
+        .iter()
+        .map(|r| r.split(',').nth(3).unwrap().parse().unwrap())
+        .collect();
+    assert!((b[1] / a[1] - 0.4984f64 / 0.46).abs() < 1e-3, "{b:?} {a:?}");
     assert_eq!(&std::fs::read(dir.join("sweep.png")).unwrap()[1..4], b"PNG");
     assert!(dir
         .join("recharge_1.330e-5")
