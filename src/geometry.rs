@@ -68,6 +68,17 @@ pub fn polygon_self_intersects(poly: &[[f64; 2]]) -> Option<(usize, usize)> {
     None
 }
 
+/// The x of every point where the polygon's outline meets the line y = level (edges lying
+/// on the line left out; a vertex on it counts for both its edges).
+pub fn crossings_at_level(poly: &[[f64; 2]], level: f64) -> impl Iterator<Item = f64> + '_ {
+    let n = poly.len();
+    (0..n).filter_map(move |i| {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let meets = (a[1] - level) * (b[1] - level) <= 0.0 && a[1] != b[1];
+        meets.then(|| a[0] + (b[0] - a[0]) * (level - a[1]) / (b[1] - a[1]))
+    })
+}
+
 /// Distance from p to the segment ab.
 pub fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (vx, vy) = (b[0] - a[0], b[1] - a[1]);
@@ -92,6 +103,11 @@ mod tests {
         assert!(!point_in_polygon([1.5, 0.5], &sq));
         assert_eq!(polygon_area(&sq), 1.0);
         assert!(polygon_self_intersects(&sq).is_none());
+        let mut x: Vec<f64> = crossings_at_level(&sq, 0.25).collect();
+        x.sort_by(f64::total_cmp);
+        assert_eq!(x, [0.0, 1.0]);
+        // the bottom edge lies on the line: only its two vertical neighbours meet it
+        assert_eq!(crossings_at_level(&sq, 0.0).count(), 2);
     }
 
     #[test]

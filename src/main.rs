@@ -360,7 +360,9 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
             );
             bar.finish_and_clear();
             let rows = rows?;
-            println!("recharge_m_s  lens_depth_max_m  dupuit_ghyben_herzberg_m  with_beach_m");
+            println!(
+                "recharge_m_s  lens_depth_max_m  dupuit_ghyben_herzberg_m  dupuit_ghyben_herzberg_beach_m"
+            );
             for (w, d, a, b) in rows {
                 println!("{w:.3e}  {d:.4}  {a:.4}  {b:.4}");
             }

@@ -60,13 +60,7 @@ fn strip(case: &Case) -> Result<Strip> {
     });
     let seaward = a[0].min(b[0]);
     let shore = sea_level.and_then(|sl| {
-        let poly = &m.polygon;
-        (0..poly.len())
-            .filter_map(|i| {
-                let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
-                let crosses = (p[1] - sl) * (q[1] - sl) <= 0.0 && p[1] != q[1];
-                crosses.then(|| p[0] + (q[0] - p[0]) * (sl - p[1]) / (q[1] - p[1]))
-            })
+        crate::geometry::crossings_at_level(&m.polygon, sl)
             .filter(|&x| x <= seaward)
             .max_by(f64::total_cmp)
     });
@@ -79,21 +73,28 @@ fn strip(case: &Case) -> Result<Strip> {
     })
 }
 
+impl Strip {
+    /// The depth z0 = alpha h(0) for recharge w on the half-width L, its water crossing an
+    /// unrecharged beach b to the shoreline: the discharge W L is constant over the beach, so
+    /// h(0)^2 = W (L^2 + 2 L b) / (K (1 + alpha)); b = 0 is Fetter's strip island.
+    fn depth(&self, w: f64, beach: f64) -> f64 {
+        let l = self.l;
+        self.alpha * (w * (l * l + 2.0 * l * beach) / (self.k * (1.0 + self.alpha))).sqrt()
+    }
+}
+
 /// The strip-island depth (m) for recharge w, from the case's first medium and first inflow,
 /// and the half-width L used: z0 = alpha L sqrt(W / (K (1 + alpha))).
 pub fn dupuit_depth(case: &Case, w: f64) -> Result<(f64, f64)> {
     let s = strip(case)?;
-    Ok((s.alpha * s.l * (w / (s.k * (1.0 + s.alpha))).sqrt(), s.l))
+    Ok((s.depth(w, 0.0), s.l))
 }
 
-/// The same island with the water of the recharged half-width L crossing an unrecharged
-/// beach of width b to the shoreline (the island's outline at sea level), and b: under the
-/// same Dupuit and Ghyben-Herzberg assumptions the discharge W L is constant over the beach,
-/// so h(0)^2 = W (L^2 + 2 L b) / (K (1 + alpha)) and z0 = alpha h(0).
+/// The same island with the water of the recharged half-width crossing the unrecharged beach
+/// to the shoreline (the island's outline at sea level), and the beach's width.
 pub fn dupuit_depth_with_beach(case: &Case, w: f64) -> Result<(f64, f64)> {
     let s = strip(case)?;
-    let h2 = w * (s.l * s.l + 2.0 * s.l * s.beach) / (s.k * (1.0 + s.alpha));
-    Ok((s.alpha * h2.sqrt(), s.beach))
+    Ok((s.depth(w, s.beach), s.beach))
 }
 
 /// The given rates, or the paper's recharge times FACTORS.
