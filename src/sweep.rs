@@ -22,7 +22,10 @@ struct Strip {
     alpha: f64,
     k: f64,
     l: f64,
-    beach: f64,
+    /// The beach, when the island's outline crosses sea level seaward of the zone.
+    beach: Option<f64>,
+    sea_level: Option<f64>,
+    seaward: f64,
 }
 
 fn strip(case: &Case) -> Result<Strip> {
@@ -64,16 +67,36 @@ fn strip(case: &Case) -> Result<Strip> {
             .filter(|&x| x <= seaward)
             .max_by(f64::total_cmp)
     });
-    let beach = shore.map(|x| seaward - x).unwrap_or(0.0);
+    let beach = shore.map(|x| seaward - x);
     Ok(Strip {
         alpha: rf / (rs - rf),
         k,
         l,
         beach,
+        sea_level,
+        seaward,
     })
 }
 
 impl Strip {
+    /// The beach; a case without a shoreline seaward of the zone is an error (a beach of 0
+    /// would draw the plain curve under the beach curve's name).
+    fn beach(&self) -> Result<f64> {
+        self.beach.ok_or_else(|| match self.sea_level {
+            None => Error::Invalid {
+                field: "diagnostics".into(),
+                reason: "the strip-island curve with the beach needs a sea level: give the case a sea or a lens_depth diagnostic".into(),
+            },
+            Some(sl) => Error::Invalid {
+                field: "media[0].polygon".into(),
+                reason: format!(
+                    "does not cross sea level (y = {sl} m) at or seaward of the recharge zone's end (x <= {} m), so the strip-island curve with the beach has no shoreline (the sweep takes the sea on the left and the island centre on the right, as the lens diagnostic does)",
+                    self.seaward
+                ),
+            },
+        })
+    }
+
     /// The depth z0 = alpha h(0) for recharge w on the half-width L, its water crossing an
     /// unrecharged beach b to the shoreline: the discharge W L is constant over the beach, so
     /// h(0)^2 = W (L^2 + 2 L b) / (K (1 + alpha)); b = 0 is Fetter's strip island.
@@ -94,7 +117,8 @@ pub fn dupuit_depth(case: &Case, w: f64) -> Result<(f64, f64)> {
 /// to the shoreline (the island's outline at sea level), and the beach's width.
 pub fn dupuit_depth_with_beach(case: &Case, w: f64) -> Result<(f64, f64)> {
     let s = strip(case)?;
-    Ok((s.depth(w, s.beach), s.beach))
+    let beach = s.beach()?;
+    Ok((s.depth(w, beach), beach))
 }
 
 /// The given rates, or the paper's recharge times FACTORS.
@@ -136,6 +160,9 @@ pub fn run(
                 .into(),
         });
     }
+    // both curves' inputs, checked before any run rather than after the first
+    dupuit_depth(&base, PAPER_RECHARGE)?;
+    dupuit_depth_with_beach(&base, PAPER_RECHARGE)?;
     let rates = rates_or_default(rates);
     std::fs::create_dir_all(dir).map_err(|e| Error::Io {
         what: format!("cannot create {}", dir.display()),

@@ -266,6 +266,33 @@ fn dupuit_ghyben_herzberg_with_beach_finds_the_shoreline() {
     }
 }
 
+/// Without a shoreline seaward of the recharge zone the beach curve is an error that names
+/// the island's outline (or the missing sea level), not a beach of 0 drawn under its name;
+/// the plain curve needs no shoreline and still comes.
+#[test]
+fn dupuit_ghyben_herzberg_with_beach_needs_a_shoreline() {
+    let c = case_with("lens_stoeckl2012_sea_boundary.json", &[]);
+    // a sea above the island's top (0.36 m): the outline never meets sea level
+    let mut drowned = c.clone();
+    drowned.sea.as_mut().expect("the case has a sea").level_m = 0.37;
+    assert!(eisph::sweep::dupuit_depth(&drowned, 1.33e-5).is_ok());
+    let e = eisph::sweep::dupuit_depth_with_beach(&drowned, 1.33e-5)
+        .expect_err("no shoreline")
+        .to_string();
+    assert!(
+        e.contains("media[0].polygon") && e.contains("sea level"),
+        "{e}"
+    );
+    // no sea and no lens diagnostic: no sea level to find a shoreline at
+    let mut bare = c.clone();
+    bare.sea = None;
+    bare.diagnostics.clear();
+    let e = eisph::sweep::dupuit_depth_with_beach(&bare, 1.33e-5)
+        .expect_err("no sea level")
+        .to_string();
+    assert!(e.contains("diagnostics") && e.contains("sea level"), "{e}");
+}
+
 /// A run's manifest holds its case as JSON, and a later run (or the sweep) compares that
 /// with its own case to decide whether the earlier run is of the same case: every number
 /// must read back to the bits it was written from, including long ones like the products
@@ -306,6 +333,36 @@ fn eisph(args: &[&str]) -> (bool, String) {
         out.status.success(),
         String::from_utf8_lossy(&out.stderr).to_string(),
     )
+}
+
+/// A sweep whose island has no shoreline stops with the error before it runs any rate.
+#[test]
+fn sweep_without_a_shoreline_stops_before_running() {
+    let dir = std::env::temp_dir().join(format!("eisph-sweep-drowned-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let text =
+        std::fs::read_to_string(common::case_path("lens_stoeckl2012_sea_boundary.json")).unwrap();
+    let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    json["sea"]["level_m"] = serde_json::json!(0.37);
+    let case = dir.join("drowned.json");
+    std::fs::write(&case, serde_json::to_string(&json).unwrap()).unwrap();
+    let out = dir.join("out");
+    let args = [
+        "sweep",
+        case.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--end-time",
+        "0.01",
+        "--backend",
+        "cpu",
+        "--quiet",
+    ];
+    let (ok, log) = eisph(&args);
+    assert!(!ok && log.contains("media[0].polygon"), "{log}");
+    assert!(!out.exists(), "a rate ran before the error");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The sweep command writes one run per rate, the CSV and the plot, and reuses complete
