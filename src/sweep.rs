@@ -4,7 +4,7 @@
 //! zone's length, the island centre being a symmetry wall), and the same island with the
 //! recharge crossing the unrecharged beach between the zone and the shoreline.
 
-use crate::case::{Case, Diagnostic};
+use crate::case::{Case, Diagnostic, Inflow, Medium};
 use crate::error::{Error, Result};
 use crate::output::{png, write_atomic};
 use crate::run::{Backend, Overrides};
@@ -16,19 +16,16 @@ pub const PAPER_RECHARGE: f64 = 1.33e-5;
 pub const FACTORS: [f64; 5] = [0.25, 0.5, 1.0, 1.5, 2.0];
 
 /// What the strip-island curves need from the case: alpha = rho_f / (rho_s - rho_f), K of
-/// the island (its first medium), L the recharged half-width (the first inflow zone's
-/// length) and the unrecharged beach b between the zone's seaward end and the shoreline.
+/// the island (its first medium) and L the recharged half-width (the first inflow zone's
+/// length).
 struct Strip {
     alpha: f64,
     k: f64,
     l: f64,
-    /// The beach, when the island's outline crosses sea level seaward of the zone.
-    beach: Option<f64>,
-    sea_level: Option<f64>,
-    seaward: f64,
 }
 
-fn strip(case: &Case) -> Result<Strip> {
+/// The island (the case's first medium) and its recharge (the first inflow zone).
+fn island(case: &Case) -> Result<(&Medium, &Inflow)> {
     let m = case.media.first().ok_or_else(|| Error::Invalid {
         field: "media".into(),
         reason: "the sweep needs the island as the first medium".into(),
@@ -37,6 +34,11 @@ fn strip(case: &Case) -> Result<Strip> {
         field: "inflows".into(),
         reason: "the sweep needs the recharge as the first inflow zone".into(),
     })?;
+    Ok((m, z))
+}
+
+fn strip(case: &Case) -> Result<Strip> {
+    let (m, z) = island(case)?;
     let g = case.gravity[0].hypot(case.gravity[1]);
     let k = match (m.conductivity_m_s, m.permeability_m2) {
         (Some(k), _) => k,
@@ -51,52 +53,47 @@ fn strip(case: &Case) -> Result<Strip> {
         });
     }
     let [a, b] = z.segment;
-    let l = (b[0] - a[0]).hypot(b[1] - a[1]);
-    // the shoreline: where the island's outline crosses sea level seaward of the zone (the
-    // lens diagnostic has the island centre at the right end of its range, so the sea is
-    // on the left)
-    let sea_level = case.sea.map(|s| s.level_m).or_else(|| {
-        case.diagnostics.iter().find_map(|d| match d {
-            Diagnostic::LensDepth { sea_level_m, .. } => Some(*sea_level_m),
-            _ => None,
-        })
-    });
-    let seaward = a[0].min(b[0]);
-    let shore = sea_level.and_then(|sl| {
-        crate::geometry::crossings_at_level(&m.polygon, sl)
-            .filter(|&x| x <= seaward)
-            .max_by(f64::total_cmp)
-    });
-    let beach = shore.map(|x| seaward - x);
     Ok(Strip {
         alpha: rf / (rs - rf),
         k,
-        l,
-        beach,
-        sea_level,
-        seaward,
+        l: (b[0] - a[0]).hypot(b[1] - a[1]),
     })
 }
 
-impl Strip {
-    /// The beach; a case without a shoreline seaward of the zone is an error (a beach of 0
-    /// would draw the plain curve under the beach curve's name).
-    fn beach(&self) -> Result<f64> {
-        self.beach.ok_or_else(|| match self.sea_level {
-            None => Error::Invalid {
-                field: "diagnostics".into(),
-                reason: "the strip-island curve with the beach needs a sea level: give the case a sea or a lens_depth diagnostic".into(),
-            },
-            Some(sl) => Error::Invalid {
-                field: "media[0].polygon".into(),
-                reason: format!(
-                    "does not cross sea level (y = {sl} m) at or seaward of the recharge zone's end (x <= {} m), so the strip-island curve with the beach has no shoreline (the sweep takes the sea on the left and the island centre on the right, as the lens diagnostic does)",
-                    self.seaward
-                ),
-            },
+/// The unrecharged beach b between the recharge zone's seaward end and the shoreline, where
+/// the island's outline crosses sea level seaward of the zone (the lens diagnostic has the
+/// island centre at the right end of its range, so the sea is on the left). A case without
+/// a shoreline there is an error: a beach of 0 would draw the plain curve under the beach
+/// curve's name.
+fn beach(case: &Case) -> Result<f64> {
+    let (m, z) = island(case)?;
+    let sl = case
+        .sea
+        .map(|s| s.level_m)
+        .or_else(|| {
+            case.diagnostics.iter().find_map(|d| match d {
+                Diagnostic::LensDepth { sea_level_m, .. } => Some(*sea_level_m),
+                _ => None,
+            })
         })
-    }
+        .ok_or_else(|| Error::Invalid {
+            field: "diagnostics".into(),
+            reason: "the strip-island curve with the beach needs a sea level: give the case a sea or a lens_depth diagnostic".into(),
+        })?;
+    let seaward = z.segment[0][0].min(z.segment[1][0]);
+    crate::geometry::crossings_at_level(&m.polygon, sl)
+        .filter(|&x| x <= seaward)
+        .max_by(f64::total_cmp)
+        .map(|x| seaward - x)
+        .ok_or_else(|| Error::Invalid {
+            field: "media[0].polygon".into(),
+            reason: format!(
+                "does not cross sea level (y = {sl} m) at or seaward of the recharge zone's end (x <= {seaward} m), so the strip-island curve with the beach has no shoreline (the sweep takes the sea on the left and the island centre on the right, as the lens diagnostic does)"
+            ),
+        })
+}
 
+impl Strip {
     /// The depth z0 = alpha h(0) for recharge w on the half-width L, its water crossing an
     /// unrecharged beach b to the shoreline: the discharge W L is constant over the beach, so
     /// h(0)^2 = W (L^2 + 2 L b) / (K (1 + alpha)); b = 0 is Fetter's strip island.
@@ -116,9 +113,8 @@ pub fn dupuit_depth(case: &Case, w: f64) -> Result<(f64, f64)> {
 /// The same island with the water of the recharged half-width crossing the unrecharged beach
 /// to the shoreline (the island's outline at sea level), and the beach's width.
 pub fn dupuit_depth_with_beach(case: &Case, w: f64) -> Result<(f64, f64)> {
-    let s = strip(case)?;
-    let beach = s.beach()?;
-    Ok((s.depth(w, beach), beach))
+    let (s, b) = (strip(case)?, beach(case)?);
+    Ok((s.depth(w, b), b))
 }
 
 /// The given rates, or the paper's recharge times FACTORS.

@@ -344,7 +344,7 @@ fn sweep_without_a_shoreline_stops_before_running() {
     let text =
         std::fs::read_to_string(common::case_path("lens_stoeckl2012_sea_boundary.json")).unwrap();
     let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();
-    json["sea"]["level_m"] = serde_json::json!(0.37);
+    json["sea"]["level_m"] = json!(0.37);
     let case = dir.join("drowned.json");
     std::fs::write(&case, serde_json::to_string(&json).unwrap()).unwrap();
     let out = dir.join("out");
