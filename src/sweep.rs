@@ -4,7 +4,7 @@
 //! zone's length, the island centre being a symmetry wall), and the same island with the
 //! recharge crossing the unrecharged beach between the zone and the shoreline.
 
-use crate::case::{Case, Diagnostic, Inflow, Medium};
+use crate::case::{Case, Diagnostic, Inflow, Medium, Side};
 use crate::error::{Error, Result};
 use crate::output::{png, write_atomic};
 use crate::run::{Backend, Overrides};
@@ -62,11 +62,23 @@ fn strip(case: &Case) -> Result<Strip> {
 
 /// The unrecharged beach b between the recharge zone's seaward end and the shoreline, where
 /// the island's outline crosses sea level seaward of the zone (the lens diagnostic has the
-/// island centre at the right end of its range, so the sea is on the left). A case without
-/// a shoreline there is an error: a beach of 0 would draw the plain curve under the beach
-/// curve's name.
+/// island centre at the right end of its range, so the sea is on the left). A crossing on a
+/// side wall of the domain is a shoreline only where the case's sea lies behind that wall:
+/// elsewhere the outline only follows a wall (a mirrored island's symmetry wall meets sea
+/// level at the zone's end, and would give a beach of 0). A case without a shoreline, or
+/// with its sea on the right, is an error: a beach of 0 would draw the plain curve under the
+/// beach curve's name.
 fn beach(case: &Case) -> Result<f64> {
     let (m, z) = island(case)?;
+    if let Some(s) = case.sea.filter(|s| s.side == Side::Right) {
+        return Err(Error::Invalid {
+            field: "sea.side".into(),
+            reason: format!(
+                "is right (sea level {} m): the strip-island curve with the beach takes the sea on the left and the island centre on the right, as the lens diagnostic does",
+                s.level_m
+            ),
+        });
+    }
     let sl = case
         .sea
         .map(|s| s.level_m)
@@ -81,14 +93,29 @@ fn beach(case: &Case) -> Result<f64> {
             reason: "the strip-island curve with the beach needs a sea level: give the case a sea or a lens_depth diagnostic".into(),
         })?;
     let seaward = z.segment[0][0].min(z.segment[1][0]);
+    // the side walls, and whether the sea lies behind each
+    let walls = [
+        (
+            case.domain.min[0],
+            case.sea.is_some_and(|s| s.side == Side::Left),
+        ),
+        (case.domain.max[0], false),
+    ];
+    // within a millionth of the domain's width of a wall counts as on it
+    let tol = 1e-6 * (case.domain.max[0] - case.domain.min[0]);
+    let shore = |x: f64| {
+        walls
+            .iter()
+            .all(|&(xw, sea_behind)| sea_behind || (x - xw).abs() > tol)
+    };
     crate::geometry::crossings_at_level(&m.polygon, sl)
-        .filter(|&x| x <= seaward)
+        .filter(|&x| x <= seaward && shore(x))
         .max_by(f64::total_cmp)
         .map(|x| seaward - x)
         .ok_or_else(|| Error::Invalid {
             field: "media[0].polygon".into(),
             reason: format!(
-                "does not cross sea level (y = {sl} m) at or seaward of the recharge zone's end (x <= {seaward} m), so the strip-island curve with the beach has no shoreline (the sweep takes the sea on the left and the island centre on the right, as the lens diagnostic does)"
+                "does not cross sea level (y = {sl} m) at or seaward of the recharge zone's end (x <= {seaward} m) other than on a side wall without the sea behind it, so the strip-island curve with the beach has no shoreline (the sweep takes the sea on the left and the island centre on the right, as the lens diagnostic does)"
             ),
         })
 }

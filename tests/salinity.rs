@@ -291,6 +291,32 @@ fn dupuit_ghyben_herzberg_with_beach_needs_a_shoreline() {
         .expect_err("no sea level")
         .to_string();
     assert!(e.contains("diagnostics") && e.contains("sea level"), "{e}");
+    // the free-sea island mirrored (sea on the right, centre on the left wall): its outline
+    // meets sea level on the symmetry wall at the zone's end, which is no shoreline
+    let free = case_with("lens_stoeckl2012.json", &[]);
+    let mut mirrored = free.clone();
+    let w = free.domain.max[0] + free.domain.min[0];
+    for v in mirrored.media[0].polygon.iter_mut() {
+        v[0] = w - v[0];
+    }
+    mirrored.media[0].polygon.reverse();
+    for v in mirrored.inflows[0].segment.iter_mut() {
+        v[0] = w - v[0];
+    }
+    let e = eisph::sweep::dupuit_depth_with_beach(&mirrored, 1.33e-5)
+        .expect_err("the symmetry wall is no shoreline")
+        .to_string();
+    assert!(
+        e.contains("media[0].polygon") && e.contains("side wall"),
+        "{e}"
+    );
+    // the sea boundary with its sea on the right
+    let mut right = c.clone();
+    right.sea.as_mut().expect("the case has a sea").side = eisph::case::Side::Right;
+    let e = eisph::sweep::dupuit_depth_with_beach(&right, 1.33e-5)
+        .expect_err("sea on the right")
+        .to_string();
+    assert!(e.contains("sea.side"), "{e}");
 }
 
 /// A run's manifest holds its case as JSON, and a later run (or the sweep) compares that
