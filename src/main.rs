@@ -361,10 +361,13 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
             bar.finish_and_clear();
             let rows = rows?;
             println!(
-                "recharge_m_s  lens_depth_max_m  dupuit_ghyben_herzberg_m  dupuit_ghyben_herzberg_beach_m"
+                "recharge_m_s  lens_depth_max_m  dupuit_ghyben_herzberg_m  dupuit_ghyben_herzberg_beach_m  dupuit_ghyben_herzberg_beach_glover_m"
             );
-            for (w, d, a, b) in rows {
-                println!("{w:.3e}  {d:.4}  {a:.4}  {b:.4}");
+            for r in rows {
+                println!(
+                    "{:.3e}  {:.4}  {:.4}  {:.4}  {:.4}",
+                    r.recharge_m_s, r.depth_m, r.dupuit_m, r.beach_m, r.glover_m
+                );
             }
             println!("written to {}", out.display());
             Ok(())

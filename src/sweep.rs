@@ -1,8 +1,9 @@
 //! `eisph sweep`: the lens at several recharge rates, its maximum depth against recharge,
 //! beside the Dupuit-Ghyben-Herzberg strip-island curve z0 = alpha L sqrt(W / (K (1 + alpha)))
 //! (NUMERICS.md), alpha = rho_f / (rho_s - rho_f), L the recharged half-width (the inflow
-//! zone's length, the island centre being a symmetry wall), and the same island with the
-//! recharge crossing the unrecharged beach between the zone and the shoreline.
+//! zone's length, the island centre being a symmetry wall), the same island with the
+//! recharge crossing the unrecharged beach between the zone and the shoreline, and that
+//! island with Glover's outflow gap at the shoreline.
 
 use crate::case::{Case, Diagnostic, Inflow, Medium, Side};
 use crate::error::{Error, Result};
@@ -128,6 +129,16 @@ impl Strip {
         let l = self.l;
         self.alpha * (w * (l * l + 2.0 * l * beach) / (self.k * (1.0 + self.alpha))).sqrt()
     }
+
+    /// The beach curve with Glover's (1959) outflow gap: Dupuit flow inland of the shoreline,
+    /// but the interface meets the shoreline at the depth Q / (K delta) of Glover's exact
+    /// solution for a coastal aquifer discharging Q to the sea (z^2 = 2 Q x / (K delta) +
+    /// (Q / (K delta))^2, delta = 1 / alpha), not at 0; Q = W L, so
+    /// z0^2 = (the beach curve)^2 + (alpha W L / K)^2.
+    fn depth_glover(&self, w: f64, beach: f64) -> f64 {
+        let gap = self.alpha * w * self.l / self.k;
+        self.depth(w, beach).hypot(gap)
+    }
 }
 
 /// The strip-island depth (m) for recharge w, from the case's first medium and first inflow,
@@ -142,6 +153,24 @@ pub fn dupuit_depth(case: &Case, w: f64) -> Result<(f64, f64)> {
 pub fn dupuit_depth_with_beach(case: &Case, w: f64) -> Result<(f64, f64)> {
     let (s, b) = (strip(case)?, beach(case)?);
     Ok((s.depth(w, b), b))
+}
+
+/// The beach curve with Glover's outflow gap at the shoreline (Strip::depth_glover), and the
+/// beach's width.
+pub fn dupuit_glover_depth(case: &Case, w: f64) -> Result<(f64, f64)> {
+    let (s, b) = (strip(case)?, beach(case)?);
+    Ok((s.depth_glover(w, b), b))
+}
+
+/// One rate of a sweep: the run's maximum lens depth at its end and the three curves' depths
+/// (m) at its recharge.
+#[derive(Debug, Clone, Copy)]
+pub struct Row {
+    pub recharge_m_s: f64,
+    pub depth_m: f64,
+    pub dupuit_m: f64,
+    pub beach_m: f64,
+    pub glover_m: f64,
 }
 
 /// The given rates, or the paper's recharge times FACTORS.
@@ -170,7 +199,7 @@ pub fn run(
     make_backend: &mut dyn FnMut(Scene, f64) -> Result<Box<dyn Backend>>,
     progress: &mut dyn FnMut(crate::run::Progress),
     announce: &mut dyn FnMut(&str),
-) -> Result<Vec<(f64, f64, f64, f64)>> {
+) -> Result<Vec<Row>> {
     let (base, _) = crate::run::prepare(path, ov)?;
     if !base
         .diagnostics
@@ -186,6 +215,7 @@ pub fn run(
     // both curves' inputs, checked before any run rather than after the first
     dupuit_depth(&base, PAPER_RECHARGE)?;
     dupuit_depth_with_beach(&base, PAPER_RECHARGE)?;
+    dupuit_glover_depth(&base, PAPER_RECHARGE)?;
     let rates = rates_or_default(rates);
     std::fs::create_dir_all(dir).map_err(|e| Error::Io {
         what: format!("cannot create {}", dir.display()),
@@ -231,18 +261,25 @@ pub fn run(
             .position(|h| h == "lens_depth_max_m")
             .expect("the lens diagnostic is there");
         let depth = rows.last().map(|r| r[col]).unwrap_or(f64::NAN);
-        let (analytic, _) = dupuit_depth(&case, w)?;
-        let (with_beach, _) = dupuit_depth_with_beach(&case, w)?;
-        out.push((w, depth, analytic, with_beach));
+        out.push(Row {
+            recharge_m_s: w,
+            depth_m: depth,
+            dupuit_m: dupuit_depth(&case, w)?.0,
+            beach_m: dupuit_depth_with_beach(&case, w)?.0,
+            glover_m: dupuit_glover_depth(&case, w)?.0,
+        });
     }
     if !summary {
         return Ok(out);
     }
     let (_, half_width) = dupuit_depth(&base, PAPER_RECHARGE)?;
     let (_, beach) = dupuit_depth_with_beach(&base, PAPER_RECHARGE)?;
-    let mut csv = format!("# Dupuit-Ghyben-Herzberg strip island with half-width L = {half_width:.3} m (the recharge zone's length); the _beach column adds the unrecharged {beach:.3} m between the zone and the shoreline\nrecharge_m_s,lens_depth_max_m,dupuit_ghyben_herzberg_m,dupuit_ghyben_herzberg_beach_m\n");
-    for (w, d, a, b) in &out {
-        csv.push_str(&format!("{w:.6e},{d:.6e},{a:.6e},{b:.6e}\n"));
+    let mut csv = format!("# Dupuit-Ghyben-Herzberg strip island with half-width L = {half_width:.3} m (the recharge zone's length); the _beach column adds the unrecharged {beach:.3} m between the zone and the shoreline, and the _glover column to that Glover's outflow gap (the interface meets the shoreline at alpha W L / K, not at 0)\nrecharge_m_s,lens_depth_max_m,dupuit_ghyben_herzberg_m,dupuit_ghyben_herzberg_beach_m,dupuit_ghyben_herzberg_beach_glover_m\n");
+    for r in &out {
+        csv.push_str(&format!(
+            "{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}\n",
+            r.recharge_m_s, r.depth_m, r.dupuit_m, r.beach_m, r.glover_m
+        ));
     }
     write_atomic(&dir.join("sweep.csv"), csv.as_bytes())?;
     let wmax = rates.iter().cloned().fold(0.0, f64::max);
@@ -262,7 +299,7 @@ pub fn run(
         &[
             png::Series {
                 label: "eisph",
-                points: out.iter().map(|r| (r.0, r.1)).collect(),
+                points: out.iter().map(|r| (r.recharge_m_s, r.depth_m)).collect(),
                 colour: [200, 30, 30],
                 markers: true,
             },
@@ -276,6 +313,12 @@ pub fn run(
                 label: &format!("the same with the {beach:.2} m beach"),
                 points: curve(dupuit_depth_with_beach),
                 colour: [30, 150, 30],
+                markers: false,
+            },
+            png::Series {
+                label: "the same with glover's outflow gap",
+                points: curve(dupuit_glover_depth),
+                colour: [150, 100, 20],
                 markers: false,
             },
         ],

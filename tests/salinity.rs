@@ -255,6 +255,17 @@ fn dupuit_ghyben_herzberg_with_beach_finds_the_shoreline() {
         let ratio = ((l * l + 2.0 * l * b).sqrt() / l, zb / z0);
         assert!((ratio.0 - ratio.1).abs() < 1e-12, "{name}: {ratio:?}");
         eprintln!("{name}: strip island {z0:.4} m, with the beach {zb:.4} m");
+        // Glover's outflow gap: the interface meets the shoreline at Q / (K delta) =
+        // alpha W L / K (5.7 cm here) instead of 0, which adds in quadrature
+        let (zg, bg) = eisph::sweep::dupuit_glover_depth(&c, 1.33e-5).unwrap();
+        let alpha = c.fluids.fresh.density / (c.fluids.salt.density - c.fluids.fresh.density);
+        let gap = alpha * 1.33e-5 * l / c.media[0].conductivity_m_s.unwrap();
+        assert!((gap - 0.0570).abs() < 1e-4, "{name}: gap {gap}");
+        assert!(
+            bg == b && (zg * zg - zb * zb - gap * gap).abs() < 1e-12,
+            "{name}: {zg}"
+        );
+        eprintln!("{name}: with Glover's outflow gap {zg:.4} m");
         let mut c = c.clone();
         c.inflows[0].segment[0][0] = 0.5;
         let (z0, _) = eisph::sweep::dupuit_depth(&c, 1.33e-5).unwrap();
@@ -411,7 +422,7 @@ fn sweep_writes_runs_csv_and_plot() {
     let rows: Vec<&str> = csv.lines().filter(|l| !l.starts_with('#')).collect();
     assert_eq!(
         rows[0],
-        "recharge_m_s,lens_depth_max_m,dupuit_ghyben_herzberg_m,dupuit_ghyben_herzberg_beach_m"
+        "recharge_m_s,lens_depth_max_m,dupuit_ghyben_herzberg_m,dupuit_ghyben_herzberg_beach_m,dupuit_ghyben_herzberg_beach_glover_m"
     );
     assert_eq!(rows.len(), 3);
     // the analytic column grows as sqrt(W): doubling W multiplies it by sqrt(2)
@@ -427,6 +438,17 @@ fn sweep_writes_runs_csv_and_plot() {
         .map(|r| r.split(',').nth(3).unwrap().parse().unwrap())
         .collect();
     assert!((b[1] / a[1] - 0.4984f64 / 0.46).abs() < 1e-3, "{b:?} {a:?}");
+    // the Glover column: its gap grows as W and the beach term as sqrt(W), so doubling W
+    // multiplies it by more than sqrt(2) and less than 2; it is never under the beach column
+    let g: Vec<f64> = rows[1..]
+        .iter()
+        .map(|r| r.split(',').nth(4).unwrap().parse().unwrap())
+        .collect();
+    let rg = g[1] / g[0];
+    assert!(
+        rg > 2f64.sqrt() && rg < 2.0 && g[0] > b[0] && g[1] > b[1],
+        "{g:?} {b:?}"
+    );
     assert_eq!(&std::fs::read(dir.join("sweep.png")).unwrap()[1..4], b"PNG");
     assert!(dir
         .join("recharge_1.330e-5")
