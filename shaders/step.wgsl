@@ -137,12 +137,12 @@ fn step_begin() {
             atomicStore(&state[S_DONE], 1u);
             return;
         }
-        // land on the target without a step much shorter than half the natural one
-        // (src/cpu/timestep.rs, landing)
+        // land on the target in equal steps, none shorter than half the natural one
+        // (src/cpu/timestep.rs, landing; the f32 ratio's rounding allowed for)
         if (remaining <= dt) {
             dt = remaining;
-        } else if (remaining < 2.0 * dt) {
-            dt = 0.5 * remaining;
+        } else if (remaining < LANDING_SPLIT_MAX * dt) {
+            dt = remaining / ceil(remaining / dt * (1.0 - 1e-6));
         }
     } else {
         atomicStore(&state[S_DT_NATURAL], bitcast<u32>(dt));

@@ -667,3 +667,56 @@ fn a_deletion_zone_that_holds_its_volume_never_drains_below_it() {
         "the holding zone never removed the rain's excess"
     );
 }
+
+/// Output times do not perturb the steps. A run that lands on an output every second takes
+/// equal steps within each interval, so with a steady natural step it is the run at the
+/// fixed step 1 s / n, to round-off. Before, the natural step ran until under two were left
+/// and those two were split: the short steps at each output time jolted the flow beside an
+/// inflow zone, whose residual divergence enters the pressure as 1 / dt (in the upconing
+/// tank with outputs every minute the face read 1 cm of head low at 300 s and the drawdown
+/// 3 % high, against a run at a fixed step).
+#[test]
+fn landing_on_output_times_takes_equal_steps() {
+    let zone = json!([{ "name": "side", "segment": [[0.032, 0.008], [0.032, 0.12]],
+        "thickness_m": 0.032, "velocity_m_s": [1e-6, 0.0], "salinity": 0.0,
+        "pressure": { "hydrostatic": { "level_m": 0.12 } },
+        "head_dependent": { "conductance_m2_s": 5e-4, "length_m": 0.1, "thickness_m": 0.01,
+            "boundary_head_m": 0.12, "probes": [[0.1, 0.06], [0.15, 0.06]] } }]);
+    let case = case_with(
+        "sink_box.json",
+        &[
+            ("/sinks", json!([])),
+            ("/inflows", zone),
+            // a cap under the scene's limits keeps the natural step steady
+            ("/numerics/dt", json!({ "adaptive": { "max_s": 0.0185 } })),
+        ],
+    );
+    let scene = Scene::from_case(&case).unwrap();
+    let natural = eisph::cpu::timestep::dt(&scene);
+    let n = (1.0 / natural).ceil();
+    let mut landed = CpuSim::new(scene);
+    let mut steps = 0;
+    for k in 1..=5 {
+        steps += landed.advance(k as f64, u64::MAX).unwrap();
+    }
+    let mut fixed = case.clone();
+    fixed.numerics.dt = eisph::case::TimeStep::FixedS(1.0 / n);
+    let mut even = CpuSim::new(Scene::from_case(&fixed).unwrap());
+    even.advance(5.0, u64::MAX).unwrap();
+    assert_eq!(
+        steps as f64,
+        5.0 * n,
+        "the natural step {natural} s stayed steady"
+    );
+    let (a, b) = (&landed.scene.particles, &even.scene.particles);
+    assert_eq!(a.len(), b.len());
+    let mut du: f64 = 0.0;
+    let mut umax: f64 = 0.0;
+    for i in 0..a.len() {
+        du = du.max((a.ux[i] - b.ux[i]).hypot(a.uy[i] - b.uy[i]));
+        umax = umax.max(b.ux[i].hypot(b.uy[i]));
+    }
+    // the same steps but for the round-off of (target - time) / n: 1e-9 of the flow's
+    // speed; the two split steps before made the landed run differ at the flow's own scale
+    assert!(du < 1e-9 * umax, "max |du| {du:.3e} against {umax:.3e} m/s");
+}

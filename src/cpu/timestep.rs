@@ -171,17 +171,67 @@ pub fn check_fixed(scene: &Scene) -> crate::error::Result<()> {
     Ok(())
 }
 
-/// The step that lands on a target `remaining` ahead: the natural step, or the remainder
-/// when it is shorter, or half the remainder when it is under two natural steps, so no step
-/// is much shorter than half the natural one. (A short step is not harmless: the pressure
-/// that cancels a sink's Gamma within one step grows like 1 / dt where dt lambda < 1, and
-/// the next step's Jacobi sweeps start from it.)
+/// Beyond this many natural steps ahead a target does not shorten the step (landing).
+pub const LANDING_SPLIT_MAX: f64 = 1e6;
+
+/// The step that lands on a target `remaining` ahead: the remainder split into as few
+/// equal steps as the natural step allows, so that every step of an output interval (of a
+/// steady natural step) is the same, and none shorter than half the natural one. Before,
+/// the natural step ran until under two were left and those two were split: the two short
+/// steps at every output time perturbed the flow beside an inflow zone, whose residual
+/// divergence enters the pressure as 1 / dt (the upconing tank's face read 1 cm of head
+/// low, and its particles swung at 1e-4 m/s, at the outputs of a run with outputs every
+/// minute; with a fixed step the same face was smooth). A short step is not harmless
+/// either: the pressure that cancels a sink's Gamma within one step grows like 1 / dt
+/// where dt lambda < 1, and the next step's Jacobi sweeps start from it.
 pub fn landing(natural: f64, remaining: f64) -> f64 {
     if remaining <= natural {
-        remaining
-    } else if remaining < 2.0 * natural {
-        0.5 * remaining
-    } else {
-        natural
+        return remaining;
+    }
+    // no target (infinite), or one so far that the split would not change the step (and,
+    // on the GPU, whose f32 ratio would lose its integers)
+    if remaining.is_nan() || remaining >= LANDING_SPLIT_MAX * natural {
+        return natural;
+    }
+    // a ratio a rounding over a whole number is that number of steps
+    let n = (remaining / natural * (1.0 - 1e-12)).ceil();
+    remaining / n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::landing;
+
+    /// The landing steps are equal, sum to the remainder, and are no longer than the natural
+    /// step nor shorter than half of it.
+    #[test]
+    fn landing_splits_the_remainder_evenly() {
+        for (natural, remaining) in [(0.028, 60.0), (0.03, 0.031), (0.02, 0.02 * 7.0), (1.0, 2.5)] {
+            let (mut left, mut steps) = (remaining, Vec::new());
+            while left > 1e-12 * remaining {
+                let dt = landing(natural, left);
+                steps.push(dt);
+                left -= dt;
+            }
+            let first = steps[0];
+            assert!(
+                first <= natural * (1.0 + 1e-9) && first >= 0.5 * natural,
+                "{natural} {remaining}: {first}"
+            );
+            assert!(
+                steps.iter().all(|&d| (d - first).abs() < 1e-9 * first),
+                "{natural} {remaining}: {steps:?}"
+            );
+            assert!((steps.iter().sum::<f64>() - remaining).abs() < 1e-12 * remaining);
+            assert_eq!(
+                steps.len() as f64,
+                (remaining / natural * (1.0 - 1e-12)).ceil()
+            );
+        }
+        // a remainder within one natural step is one step, and no target or a far one
+        // leaves the natural step
+        assert_eq!(landing(0.03, 0.01), 0.01);
+        assert_eq!(landing(0.03, f64::INFINITY), 0.03);
+        assert_eq!(landing(0.03, 1e9), 0.03);
     }
 }
