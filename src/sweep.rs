@@ -316,7 +316,7 @@ pub fn run(
                 markers: false,
             },
             png::Series {
-                label: "the same with glover's outflow gap",
+                label: "the same with the outflow gap (glover)",
                 points: curve(dupuit_glover_depth),
                 colour: [150, 100, 20],
                 markers: false,
