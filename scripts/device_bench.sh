@@ -36,10 +36,10 @@ fi
 # the spacings of cases/bench_porous_box.json: about 2e3, 2e4, 2e5, 1e6, 4.2e6 and 8.4e6
 # particles; one process per size, so a size that fails (memory, a limit) does not stop
 # the others, and each size's CSV comes back
+set -o pipefail
 i=0
 for dx in 0.0094 0.003 0.00094 0.00042 0.000205 0.000145; do
     i=$((i + 1))
-    set -o pipefail
     timeout 120 "$bin" bench --dx "$dx" --steps "${STEPS:-20}" --cpu-max 250000 \
         --csv "$out/bench_$i.csv" 2>&1 | tee -a "$out/bench.txt"
     echo "dx $dx: exit $?" | tee -a "$out/bench.txt"

@@ -373,6 +373,19 @@ fn atomic_min_f(w: u32, v: f32) {
     }
 }
 
+// the same for words that hold u32 order (ord of an f32 of any sign)
+fn atomic_max_u(w: u32, v: u32) {
+    if (v > atomicLoad(&state[w])) {
+        atomicMax(&state[w], v);
+    }
+}
+
+fn atomic_min_u(w: u32, v: u32) {
+    if (v < atomicLoad(&state[w])) {
+        atomicMin(&state[w], v);
+    }
+}
+
 fn done() -> bool {
     return atomicLoad(&state[S_DONE]) != 0u;
 }

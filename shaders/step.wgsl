@@ -78,16 +78,11 @@ fn reduce(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
         atomicStore(&state[S_UNSTABLE_ID], q.id);
         return;
     }
-    // each atomic only where the value would change it, as atomic_max_f does: every
-    // particle's atomic on the same three words serialises on a GPU
+    // each atomic only where the value would change the word: every particle's atomic on
+    // the same three words serialises on a GPU
     atomic_max_f(S_UMAX, speed);
-    let y = ord(q.pos.y);
-    if (y < atomicLoad(&state[S_YMIN])) {
-        atomicMin(&state[S_YMIN], y);
-    }
-    if (y > atomicLoad(&state[S_YMAX])) {
-        atomicMax(&state[S_YMAX], y);
-    }
+    atomic_min_u(S_YMIN, ord(q.pos.y));
+    atomic_max_u(S_YMAX, ord(q.pos.y));
 }
 
 @compute @workgroup_size(1)

@@ -212,10 +212,9 @@ pub fn run(
                 .into(),
         });
     }
-    // both curves' inputs, checked before any run rather than after the first
-    dupuit_depth(&base, PAPER_RECHARGE)?;
-    dupuit_depth_with_beach(&base, PAPER_RECHARGE)?;
-    dupuit_glover_depth(&base, PAPER_RECHARGE)?;
+    // the curves' inputs, found (or refused) once before any run: a rate changes only the
+    // recharge, not the island, its zone or the shoreline
+    let (strip, beach) = (strip(&base)?, beach(&base)?);
     let rates = rates_or_default(rates);
     std::fs::create_dir_all(dir).map_err(|e| Error::Io {
         what: format!("cannot create {}", dir.display()),
@@ -264,16 +263,15 @@ pub fn run(
         out.push(Row {
             recharge_m_s: w,
             depth_m: depth,
-            dupuit_m: dupuit_depth(&case, w)?.0,
-            beach_m: dupuit_depth_with_beach(&case, w)?.0,
-            glover_m: dupuit_glover_depth(&case, w)?.0,
+            dupuit_m: strip.depth(w, 0.0),
+            beach_m: strip.depth(w, beach),
+            glover_m: strip.depth_glover(w, beach),
         });
     }
     if !summary {
         return Ok(out);
     }
-    let (_, half_width) = dupuit_depth(&base, PAPER_RECHARGE)?;
-    let (_, beach) = dupuit_depth_with_beach(&base, PAPER_RECHARGE)?;
+    let half_width = strip.l;
     let mut csv = format!("# Dupuit-Ghyben-Herzberg strip island with half-width L = {half_width:.3} m (the recharge zone's length); the _beach column adds the unrecharged {beach:.3} m between the zone and the shoreline, and the _glover column to that Glover's outflow gap (the interface meets the shoreline at alpha W L / K, not at 0)\nrecharge_m_s,lens_depth_max_m,dupuit_ghyben_herzberg_m,dupuit_ghyben_herzberg_beach_m,dupuit_ghyben_herzberg_beach_glover_m\n");
     for r in &out {
         csv.push_str(&format!(
@@ -283,11 +281,11 @@ pub fn run(
     }
     write_atomic(&dir.join("sweep.csv"), csv.as_bytes())?;
     let wmax = rates.iter().cloned().fold(0.0, f64::max);
-    let curve = |f: fn(&Case, f64) -> Result<(f64, f64)>| -> Vec<(f64, f64)> {
+    let curve = |f: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> {
         (0..=40)
             .map(|k| {
                 let w = wmax * k as f64 / 40.0;
-                (w, f(&base, w).map(|r| r.0).unwrap_or(f64::NAN))
+                (w, f(w))
             })
             .collect()
     };
@@ -305,19 +303,19 @@ pub fn run(
             },
             png::Series {
                 label: &format!("dupuit-ghyben-herzberg l = {half_width:.2} m"),
-                points: curve(dupuit_depth),
+                points: curve(&|w| strip.depth(w, 0.0)),
                 colour: [30, 30, 200],
                 markers: false,
             },
             png::Series {
                 label: &format!("the same with the {beach:.2} m beach"),
-                points: curve(dupuit_depth_with_beach),
+                points: curve(&|w| strip.depth(w, beach)),
                 colour: [30, 150, 30],
                 markers: false,
             },
             png::Series {
                 label: "the same with the outflow gap (glover)",
-                points: curve(dupuit_glover_depth),
+                points: curve(&|w| strip.depth_glover(w, beach)),
                 colour: [150, 100, 20],
                 markers: false,
             },

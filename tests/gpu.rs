@@ -839,16 +839,11 @@ fn head_dependent_inflow_200_steps_agree() {
     // a well drawing down a box fed by a head-dependent side inflow: the zone's speed
     // follows the head at two probes (on the GPU from the GPU's particles); a column of
     // refills and the sink's deletions at the same steps
-    let zone = json!([{ "name": "side", "segment": [[0.032, 0.008], [0.032, 0.12]],
-        "thickness_m": 0.032, "velocity_m_s": [1e-6, 0.0], "salinity": 0.0,
-        "pressure": { "hydrostatic": { "level_m": 0.12 } },
-        "head_dependent": { "conductance_m2_s": 5e-4, "length_m": 0.1, "thickness_m": 0.01,
-            "boundary_head_m": 0.12, "probes": [[0.1, 0.06], [0.15, 0.06]] } }]);
     two_hundred_steps(
         "sink_box.json",
         &[
             ("/numerics/dt", json!({ "fixed_s": 0.02 })),
-            ("/inflows", zone),
+            ("/inflows", common::head_dependent_side_zone()),
         ],
         1,
         // the fastest motion of these tests (the inflow face): 2e-3 of a spacing

@@ -677,16 +677,11 @@ fn a_deletion_zone_that_holds_its_volume_never_drains_below_it() {
 /// 3 % high, against a run at a fixed step).
 #[test]
 fn landing_on_output_times_takes_equal_steps() {
-    let zone = json!([{ "name": "side", "segment": [[0.032, 0.008], [0.032, 0.12]],
-        "thickness_m": 0.032, "velocity_m_s": [1e-6, 0.0], "salinity": 0.0,
-        "pressure": { "hydrostatic": { "level_m": 0.12 } },
-        "head_dependent": { "conductance_m2_s": 5e-4, "length_m": 0.1, "thickness_m": 0.01,
-            "boundary_head_m": 0.12, "probes": [[0.1, 0.06], [0.15, 0.06]] } }]);
     let case = case_with(
         "sink_box.json",
         &[
             ("/sinks", json!([])),
-            ("/inflows", zone),
+            ("/inflows", common::head_dependent_side_zone()),
             // a cap under the scene's limits keeps the natural step steady
             ("/numerics/dt", json!({ "adaptive": { "max_s": 0.0185 } })),
         ],

@@ -193,7 +193,7 @@ pub fn landing(natural: f64, remaining: f64) -> f64 {
     if remaining.is_nan() || remaining >= LANDING_SPLIT_MAX * natural {
         return natural;
     }
-    // a ratio a rounding over a whole number is that number of steps
+    // a ratio that rounding put just over a whole number is that number of steps
     let n = (remaining / natural * (1.0 - 1e-12)).ceil();
     remaining / n
 }

@@ -15,6 +15,16 @@ pub fn case_path(name: &str) -> PathBuf {
         .join(name)
 }
 
+/// The inflows of `sink_box.json` drawn down and fed from its left side: a head-dependent
+/// zone whose speed follows the head at two probes inside the box.
+pub fn head_dependent_side_zone() -> Value {
+    serde_json::json!([{ "name": "side", "segment": [[0.032, 0.008], [0.032, 0.12]],
+        "thickness_m": 0.032, "velocity_m_s": [1e-6, 0.0], "salinity": 0.0,
+        "pressure": { "hydrostatic": { "level_m": 0.12 } },
+        "head_dependent": { "conductance_m2_s": 5e-4, "length_m": 0.1, "thickness_m": 0.01,
+            "boundary_head_m": 0.12, "probes": [[0.1, 0.06], [0.15, 0.06]] } }])
+}
+
 /// Loads a case from cases/ with edits applied at JSON pointers ("/numerics/dt").
 pub fn case_with(name: &str, edits: &[(&str, Value)]) -> Case {
     let text = std::fs::read_to_string(case_path(name)).expect("case file");
