@@ -10,6 +10,16 @@ fn inflow_pressure(z: Zone, y: f32) -> f32 {
     return z.p_value;
 }
 
+// how far past its face (along n) a particle at pos becomes fluid: 0, or in a staggered
+// zone its lane's phase of a row (src/scene.rs, lane_phase: exact in f32 as in f64)
+fn conversion_depth(z: Zone, pos: vec2<f32>) -> f32 {
+    if (z.row_s == 0.0) {
+        return 0.0;
+    }
+    let lane = u32(max(floor(dot(pos - z.a, z.t) / z.lane_w), 0.0));
+    return f32((lane * 40503u) & 0xFFFFu) / 65536.0 * z.row_s;
+}
+
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let i = index(wid, nwg, lid);
@@ -19,7 +29,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     var q = dst[i];
     if (q.kind == INFLOW) {
         let z = zones[q.zone];
-        if (dot(q.pos - z.a, z.n) > 0.0) {
+        if (dot(q.pos - z.a, z.n) > conversion_depth(z, q.pos)) {
             q.kind = FLUID;
             atomicAdd(&state[S_ZONE0 + q.zone], 1u);
             let slot = atomicLoad(&state[S_N_TOTAL]) + atomicAdd(&state[S_N_NEW], 1u);

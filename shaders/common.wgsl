@@ -184,6 +184,11 @@ struct Zone {
     head_offset: f32,
     probe_start: u32,
     probe_count: u32,
+    // a staggered zone's row spacing, 0 otherwise: its lane k (along the unit tangent t,
+    // lanes lane_w wide from a) converts lane_phase(k) row_s past the face
+    row_s: f32,
+    t: vec2<f32>,
+    lane_w: f32,
     pad: u32,
 }
 

@@ -203,6 +203,12 @@ pub struct Inflow {
     /// NUMERICS.md): q = M (H_b - H_t) / (length thickness), never negative.
     #[serde(default)]
     pub head_dependent: Option<HeadDependent>,
+    /// Convert the zone's particles to fluid lane by lane instead of a whole row at once:
+    /// the lane k along the segment converts where its particles are a fraction
+    /// phi_k in [0, 1) of a row past the face (phi_k from the golden-ratio sequence), so
+    /// a slow zone feeds the fluid a particle at a time. Off by default.
+    #[serde(default)]
+    pub staggered: bool,
 }
 
 /// A head-dependent inflow (the Werner et al. 2009 side boundaries).

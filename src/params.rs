@@ -185,6 +185,11 @@ pub struct Zone {
     pub head_offset: f32,
     pub probe_start: u32,
     pub probe_count: u32,
+    /// A staggered zone's row spacing (m), 0 otherwise: its lane k (along the unit
+    /// tangent `t`, lanes `lane_w` wide from `a`) converts lane_phase(k) row_s past the face.
+    pub row_s: f32,
+    pub t: [f32; 2],
+    pub lane_w: f32,
     pub pad: u32,
 }
 

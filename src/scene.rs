@@ -146,9 +146,32 @@ pub struct InflowZone {
     /// lattice's half-row surface offset and its 1.008 gradient factor: 2 mm in the upconing
     /// tank, against a 2.7 cm drawdown).
     pub head_offset: f64,
+    /// Converts lane by lane (`inflows[].staggered`).
+    pub staggered: bool,
+}
+
+/// The phase in [0, 1) of a staggered zone's lane k: the golden-ratio sequence in 16-bit
+/// fixed point, k 40503 mod 2^16 over 2^16, so that both paths compute it exactly and
+/// consecutive lanes convert far apart in time.
+pub fn lane_phase(k: u32) -> f64 {
+    (k.wrapping_mul(40503) & 0xFFFF) as f64 / 65536.0
 }
 
 impl InflowZone {
+    /// How far past its face (m, along n) a particle at `p` becomes fluid: 0, or in a
+    /// staggered zone its lane's phase of a row.
+    pub fn conversion_depth(&self, p: [f64; 2]) -> f64 {
+        if !self.staggered {
+            return 0.0;
+        }
+        let len = (self.b[0] - self.a[0]).hypot(self.b[1] - self.a[1]);
+        let along = ((p[0] - self.a[0]) * (self.b[0] - self.a[0])
+            + (p[1] - self.a[1]) * (self.b[1] - self.a[1]))
+            / len;
+        let lane = (along / (len / self.cols as f64)).floor().max(0.0) as u32;
+        lane_phase(lane) * self.thickness / self.rows as f64
+    }
+
     pub fn pressure_at(&self, y: f64, g_abs: f64) -> f64 {
         match self.pressure {
             InflowPressure::Hydrostatic { level_m } => (self.rho * g_abs * (level_m - y)).max(0.0),
@@ -473,6 +496,7 @@ impl Scene {
                 rate: vn * len,
                 head: z.head_dependent.clone(),
                 head_offset: 0.0,
+                staggered: z.staggered,
             });
         }
         for (k, z) in zones.iter().enumerate() {

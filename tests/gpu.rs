@@ -230,6 +230,9 @@ fn wgsl_structs_match_their_rust_twins() {
             head_offset,
             probe_start,
             probe_count,
+            row_s,
+            t,
+            lane_w,
             pad
         ]
     );
@@ -754,6 +757,22 @@ fn inflow_and_deletion_200_steps_agree() {
     two_hundred_steps(
         "recharge_box.json",
         &[("/numerics/dt", json!({ "fixed_s": 0.021 }))],
+        1,
+        1e-3,
+        2e-3,
+    );
+}
+
+#[test]
+fn staggered_inflow_200_steps_agree() {
+    // a zone converting lane by lane (each lane its own depth past the face): the same
+    // lanes refill at the same steps on both paths (0.021 s: no crossing tie, above)
+    two_hundred_steps(
+        "recharge_box.json",
+        &[
+            ("/numerics/dt", json!({ "fixed_s": 0.021 })),
+            ("/inflows/0/staggered", json!(true)),
+        ],
         1,
         1e-3,
         2e-3,

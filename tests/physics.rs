@@ -715,3 +715,53 @@ fn landing_on_output_times_takes_equal_steps() {
     // speed; the two split steps before made the landed run differ at the flow's own scale
     assert!(du < 1e-9 * umax, "max |du| {du:.3e} against {umax:.3e} m/s");
 }
+
+#[test]
+fn staggered_zone_converts_a_lane_at_a_time() {
+    // The recharge box's zone (12 lanes of 8.3 mm, rows of 8 mm moving 2e-3 / 0.39 m/s).
+    // Its particles start half a row behind the face, and a staggered lane converts on
+    // average half a row past it, so the booked inflow should follow the continuous
+    // inflow rate t less one row's volume, from the first half row of travel on. The
+    // golden-ratio phases of 12 lanes depart from even spacing by at most 1.2 conversions
+    // (src/scene.rs, lane_phase), hence 2.5 particle volumes; whole-row conversion swings
+    // by up to a row, 12 particle volumes, and must fail the same bound.
+    for staggered in [true, false] {
+        let case = case_with(
+            "recharge_box.json",
+            &[
+                ("/inflows/0/staggered", json!(staggered)),
+                ("/numerics/dt", json!({ "fixed_s": 0.021 })),
+            ],
+        );
+        let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+        let z = sim.scene.zones[0].clone();
+        let eps = (0..sim.scene.particles.len())
+            .find(|&i| sim.scene.particles.zone[i] == 0 && sim.scene.particles.kind[i] == 1)
+            .map(|i| sim.scene.particles.eps[i])
+            .unwrap();
+        let row = z.thickness / z.rows as f64;
+        let speed = z.rate / ((z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]) * eps);
+        let mut worst: f64 = 0.0;
+        for _ in 0..300 {
+            sim.step(f64::INFINITY).unwrap();
+            let travel = speed * sim.scene.time / row;
+            if travel >= 0.5 {
+                let expected = z.rate * sim.scene.time - 0.5 * z.cols as f64 * z.vp;
+                worst = worst.max((sim.scene.inflow_volume - expected).abs() / z.vp);
+            }
+        }
+        assert!(
+            speed * sim.scene.time / row > 3.5,
+            "three rows crossed and more"
+        );
+        eprintln!(
+            "staggered {staggered}: {worst:.3} particle volumes, {} lanes",
+            z.cols
+        );
+        if staggered {
+            assert!(worst < 2.5, "staggered: {worst:.2} particle volumes off");
+        } else {
+            assert!(worst > 5.0, "whole rows: {worst:.2} particle volumes off");
+        }
+    }
+}

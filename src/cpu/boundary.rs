@@ -2,7 +2,9 @@
 //!
 //! An inflow particle that has crossed its zone's face becomes a fluid particle, and a new
 //! inflow particle enters exactly one zone thickness behind it, so the zone's lattice is
-//! kept. Fluid particles above a deletion zone's level inside its x-range, and those that
+//! kept. A staggered zone's lanes cross at their own depth past the face (a fraction of a
+//! row, `InflowZone::conversion_depth`), so that its particles do not convert a whole row
+//! at once. Fluid particles above a deletion zone's level inside its x-range, and those that
 //! have left the domain through an open side, are removed (marked dead; the next sort
 //! drops them). Both keep f64 budgets of the fluid volume.
 
@@ -67,7 +69,7 @@ pub fn run(scene: &mut Scene, _dt: f64) {
         if pt.kind[i] == INFLOW {
             let z = &scene.zones[pt.zone[i] as usize];
             let past = (pt.x[i] - z.a[0]) * z.n[0] + (pt.y[i] - z.a[1]) * z.n[1];
-            if past > 0.0 {
+            if past > z.conversion_depth([pt.x[i], pt.y[i]]) {
                 pt.kind[i] = FLUID;
                 scene.converted_count += 1;
                 scene.inflow_volume += pt.vp[i];

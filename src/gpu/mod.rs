@@ -649,6 +649,22 @@ impl GpuSim {
                     .as_ref()
                     .map(|hd| hd.probes.len() as u32)
                     .unwrap_or(0),
+                row_s: if z.staggered {
+                    (z.thickness / z.rows as f64) as f32
+                } else {
+                    0.0
+                },
+                t: {
+                    let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
+                    [
+                        ((z.b[0] - z.a[0]) / len) as f32,
+                        ((z.b[1] - z.a[1]) / len) as f32,
+                    ]
+                },
+                lane_w: {
+                    let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
+                    (len / z.cols as f64) as f32
+                },
                 pad: 0,
                 a: [z.a[0] as f32, z.a[1] as f32],
                 n: [z.n[0] as f32, z.n[1] as f32],
