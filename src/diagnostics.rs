@@ -68,7 +68,10 @@ pub fn header(scene: &Scene) -> Vec<String> {
                 h.push("lens_depth_m".into());
                 h.push("lens_depth_max_m".into());
             }
-            Diagnostic::ApexHeight { .. } => h.push("apex_height_m".into()),
+            Diagnostic::ApexHeight { .. } => {
+                h.push("apex_height_m".into());
+                h.push("apex_particle_m".into());
+            }
             Diagnostic::MeanVelocity { .. } => {
                 h.push(format!("mean_u_m_s_{k}"));
                 h.push(format!("mean_v_m_s_{k}"));
@@ -217,6 +220,23 @@ pub fn salt_top(scene: &Scene, x: f64) -> f64 {
     y
 }
 
+/// Height (m) of the highest fluid particle with C >= 0.5 whose x lies within 0.6 of the
+/// local lattice spacing of `x` (the column of particles nearest the line), NaN if there is
+/// none. A Lagrangian reading of the upconing apex: it moves with the particles, where
+/// `salt_top` interpolates between the top salt row and the fresh row above it and shifts
+/// when neighbouring columns do. It starts half a row under the interface.
+pub fn salt_particle_top(scene: &Scene, x: f64) -> f64 {
+    let pt = &scene.particles;
+    let lattice_x = scene.materials.lattice_at([
+        x,
+        0.5 * (scene.params.domain_min[1] + scene.params.domain_max[1]),
+    ])[0];
+    let half = 0.6 * lattice_x;
+    fluid_near(scene, |i| pt.c[i] >= 0.5 && (pt.x[i] - x).abs() <= half)
+        .map(|i| pt.y[i])
+        .fold(f64::NAN, f64::max)
+}
+
 /// Indices of the fluid particles that satisfy `keep`.
 fn fluid_near<'a>(
     scene: &'a Scene,
@@ -312,7 +332,10 @@ pub fn row(scene: &Scene) -> Vec<f64> {
                 r.push(interface_depth(scene, x_range_m[1], sea_level_m));
                 r.push(max);
             }
-            Diagnostic::ApexHeight { x_m, initial_m } => r.push(salt_top(scene, x_m) - initial_m),
+            Diagnostic::ApexHeight { x_m, initial_m } => {
+                r.push(salt_top(scene, x_m) - initial_m);
+                r.push(salt_particle_top(scene, x_m) - initial_m);
+            }
             Diagnostic::Head { point } => r.push(
                 point[1]
                     + pressure_at(scene, point) / (scene.params.rho_fresh * scene.params.g_abs),

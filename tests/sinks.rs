@@ -6,7 +6,7 @@ mod common;
 
 use common::case_with;
 use eisph::cpu::CpuSim;
-use eisph::diagnostics::{salt_top, water_table};
+use eisph::diagnostics::{salt_particle_top, salt_top, water_table};
 use eisph::run::Backend;
 use eisph::scene::FLUID;
 use eisph::Scene;
@@ -175,10 +175,33 @@ fn sink_over_salt_water_raises_the_interface() {
     let x = case.sinks[0].point[0];
     let y0 = salt_top(&sim.scene, x);
     let mut heights = vec![0.0];
+    let mut tops = vec![salt_particle_top(&sim.scene, x)];
     for k in 1..=20 {
         sim.advance(2.0 * k as f64, u64::MAX).unwrap();
         heights.push(salt_top(&sim.scene, x) - y0);
+        tops.push(salt_particle_top(&sim.scene, x));
     }
+    // the highest salt particle under the well: half a row under the interface at the
+    // start, then rising with the water (a particle's own motion, no interpolation)
+    let row = sim.scene.materials.lattice_at([x, y0])[1];
+    assert!(
+        (tops[0] - (y0 - 0.5 * row)).abs() < 0.05 * row,
+        "top salt particle at {} m, the interface at {y0} m",
+        tops[0]
+    );
+    for w in tops.windows(2) {
+        assert!(
+            w[1] >= w[0] - 1e-6,
+            "the top salt particle fell from {} to {} m",
+            w[0],
+            w[1]
+        );
+    }
+    assert!(
+        tops[20] - tops[0] > 1e-3,
+        "the top salt particle rose {} m",
+        tops[20] - tops[0]
+    );
     eprintln!(
         "apex height (mm) every 2 s: {:?}",
         heights
