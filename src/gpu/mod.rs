@@ -631,56 +631,53 @@ impl GpuSim {
             .zones
             .iter()
             .zip(&probe_at)
-            .map(|(z, &probe_start)| Zone {
-                head_coef: z
-                    .head
-                    .as_ref()
-                    .map(|hd| (hd.conductance_m2_s / (hd.length_m * hd.thickness_m)) as f32)
-                    .unwrap_or(0.0),
-                head_b: z
-                    .head
-                    .as_ref()
-                    .map(|hd| hd.boundary_head_m as f32)
-                    .unwrap_or(0.0),
-                head_offset: z.head_offset as f32,
-                probe_start,
-                probe_count: z
-                    .head
-                    .as_ref()
-                    .map(|hd| hd.probes.len() as u32)
-                    .unwrap_or(0),
-                row_s: if z.staggered {
-                    (z.thickness / z.rows as f64) as f32
-                } else {
-                    0.0
-                },
-                t: {
-                    let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
-                    [
+            .map(|(z, &probe_start)| {
+                let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
+                Zone {
+                    head_coef: z
+                        .head
+                        .as_ref()
+                        .map(|hd| (hd.conductance_m2_s / (hd.length_m * hd.thickness_m)) as f32)
+                        .unwrap_or(0.0),
+                    head_b: z
+                        .head
+                        .as_ref()
+                        .map(|hd| hd.boundary_head_m as f32)
+                        .unwrap_or(0.0),
+                    head_offset: z.head_offset as f32,
+                    probe_start,
+                    probe_count: z
+                        .head
+                        .as_ref()
+                        .map(|hd| hd.probes.len() as u32)
+                        .unwrap_or(0),
+                    row_s: if z.staggered {
+                        (z.thickness / z.rows as f64) as f32
+                    } else {
+                        0.0
+                    },
+                    t: [
                         ((z.b[0] - z.a[0]) / len) as f32,
                         ((z.b[1] - z.a[1]) / len) as f32,
-                    ]
-                },
-                lane_w: {
-                    let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
-                    (len / z.cols as f64) as f32
-                },
-                pad: 0,
-                a: [z.a[0] as f32, z.a[1] as f32],
-                n: [z.n[0] as f32, z.n[1] as f32],
-                v: [z.v[0] as f32, z.v[1] as f32],
-                thickness: z.thickness as f32,
-                salinity: z.salinity as f32,
-                rho: z.rho as f32,
-                vp: z.vp as f32,
-                p_mode: match z.pressure {
-                    InflowPressure::Hydrostatic { .. } => 0,
-                    InflowPressure::Fixed { .. } => 1,
-                },
-                p_value: match z.pressure {
-                    InflowPressure::Hydrostatic { level_m } => level_m as f32,
-                    InflowPressure::Fixed { pa } => pa as f32,
-                },
+                    ],
+                    lane_w: (len / z.cols as f64) as f32,
+                    pad: 0,
+                    a: [z.a[0] as f32, z.a[1] as f32],
+                    n: [z.n[0] as f32, z.n[1] as f32],
+                    v: [z.v[0] as f32, z.v[1] as f32],
+                    thickness: z.thickness as f32,
+                    salinity: z.salinity as f32,
+                    rho: z.rho as f32,
+                    vp: z.vp as f32,
+                    p_mode: match z.pressure {
+                        InflowPressure::Hydrostatic { .. } => 0,
+                        InflowPressure::Fixed { .. } => 1,
+                    },
+                    p_value: match z.pressure {
+                        InflowPressure::Hydrostatic { level_m } => level_m as f32,
+                        InflowPressure::Fixed { pa } => pa as f32,
+                    },
+                }
             })
             .collect();
         let dels: Vec<Deletion> = scene
