@@ -17,6 +17,16 @@ use crate::scene::Scene;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// Whether `time` is short of the target `until` by more than `rel` of it (of 1 s at
+/// least); an infinite target is never reached (`until - rel until` would be NaN there,
+/// and no step would run).
+pub fn before(time: f64, until: f64, rel: f64) -> bool {
+    if until.is_infinite() {
+        return until > time;
+    }
+    time < until - rel * until.abs().max(1.0)
+}
+
 /// A backend advances a scene by steps and hands back its state at output times.
 pub trait Backend {
     /// A short name, with the adapter for the GPU: "cpu", "gpu (llvmpipe ...)".
@@ -27,7 +37,7 @@ pub trait Backend {
     /// the steps taken. A GPU backend does this in one submission.
     fn advance(&mut self, until: f64, max_steps: u64) -> Result<u64> {
         let mut n = 0;
-        while n < max_steps && self.time() < until - 1e-12 * until.abs().max(1.0) {
+        while n < max_steps && before(self.time(), until, 1e-12) {
             self.step(until - self.time())?;
             n += 1;
         }

@@ -1297,6 +1297,16 @@ fn sea_exchange_walks_the_band_not_every_particle() {
     );
 }
 
+#[test]
+fn gpu_advance_without_a_target_takes_its_steps() {
+    let Some(ctx) = for_test("gpu_advance_without_a_target_takes_its_steps") else {
+        return;
+    };
+    let case = common::case_with("recharge_box.json", &[]);
+    let mut sim = GpuSim::new(ctx, Scene::from_case(&case).unwrap(), 1.0).unwrap();
+    assert_eq!(sim.advance(f64::INFINITY, 3).unwrap(), 3);
+}
+
 /// Runs `steps` steps of `name` at the fixed step dt with `edits` on the GPU and the CPU,
 /// and on the CPU without the last edit (the option under test): the largest position
 /// difference between the two paths, and the option's own effect, in spacings.

@@ -765,3 +765,25 @@ fn staggered_zone_converts_a_lane_at_a_time() {
         }
     }
 }
+
+#[test]
+fn advance_without_a_target_takes_its_steps() {
+    // an infinite target: the steps asked for, each the natural one (before, the
+    // tolerance made the comparison NaN and no step ran, so a caller's loop never ended)
+    let case = case_with("recharge_box.json", &[]);
+    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+    let mut natural = 0.0;
+    for _ in 0..3 {
+        natural += eisph::cpu::timestep::dt(&sim.scene);
+        assert_eq!(sim.advance(f64::INFINITY, 1).unwrap(), 1);
+    }
+    assert!(
+        (sim.scene.time - natural).abs() < 1e-12,
+        "{} s against {natural} s",
+        sim.scene.time
+    );
+    assert!(
+        !eisph::run::before(1.0, f64::NAN, 1e-12),
+        "a NaN target is reached"
+    );
+}

@@ -1279,16 +1279,17 @@ impl crate::run::Backend for GpuSim {
 
     fn advance(&mut self, until: f64, max_steps: u64) -> Result<u64> {
         let mut taken = 0u64;
-        while taken < max_steps && self.time0 < until - 1e-9 * until.abs().max(1.0) {
-            // batch size from the last step; the GPU stops by itself at the target
+        while taken < max_steps && crate::run::before(self.time0, until, 1e-9) {
+            // batch size from the last step; the GPU stops by itself at the target (in f64,
+            // where an infinite target saturates instead of overflowing)
             let guess = match self.scene.params.dt {
-                TimeStep::FixedS(dt) => ((until - self.time0) / dt).ceil() as u64 + 1,
+                TimeStep::FixedS(dt) => ((until - self.time0) / dt).ceil() + 1.0,
                 TimeStep::Adaptive(_) if self.last_dt > 0.0 => {
-                    ((until - self.time0) / self.last_dt).ceil() as u64 + 2
+                    ((until - self.time0) / self.last_dt).ceil() + 2.0
                 }
-                TimeStep::Adaptive(_) => 4,
+                TimeStep::Adaptive(_) => 4.0,
             };
-            let batch = guess.clamp(1, 500).min(max_steps - taken);
+            let batch = (guess.clamp(1.0, 500.0) as u64).min(max_steps - taken);
             self.start_batch(until);
             let mut enc = self.ctx.device.create_command_encoder(&Default::default());
             for _ in 0..batch {
