@@ -221,7 +221,8 @@ pub fn salt_top(scene: &Scene, x: f64) -> f64 {
 }
 
 /// Height (m) of the highest fluid particle with C >= 0.5 whose x lies within 0.6 of the
-/// local lattice spacing of `x` (the column of particles nearest the line), NaN if there is
+/// lattice's spacing across `x` at mid-depth (the column of particles nearest the
+/// line), NaN if there is
 /// none. A Lagrangian reading of the upconing apex: it moves with the particles, where
 /// `salt_top` interpolates between the top salt row and the fresh row above it and shifts
 /// when neighbouring columns do. It starts half a row under the interface.

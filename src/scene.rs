@@ -164,12 +164,26 @@ impl InflowZone {
         if !self.staggered {
             return 0.0;
         }
-        let len = (self.b[0] - self.a[0]).hypot(self.b[1] - self.a[1]);
-        let along = ((p[0] - self.a[0]) * (self.b[0] - self.a[0])
-            + (p[1] - self.a[1]) * (self.b[1] - self.a[1]))
-            / len;
-        let lane = (along / (len / self.cols as f64)).floor().max(0.0) as u32;
+        let lane = (self.along(p) / (self.face().0 / self.cols as f64))
+            .floor()
+            .max(0.0) as u32;
         lane_phase(lane) * self.thickness / self.rows as f64
+    }
+
+    /// The face's length (m) and its unit tangent, from `a` to `b`.
+    pub fn face(&self) -> (f64, [f64; 2]) {
+        let len = (self.b[0] - self.a[0]).hypot(self.b[1] - self.a[1]);
+        (
+            len,
+            [(self.b[0] - self.a[0]) / len, (self.b[1] - self.a[1]) / len],
+        )
+    }
+
+    /// How far along the face from `a` (m) the point `p` lies.
+    pub fn along(&self, p: [f64; 2]) -> f64 {
+        ((p[0] - self.a[0]) * (self.b[0] - self.a[0])
+            + (p[1] - self.a[1]) * (self.b[1] - self.a[1]))
+            / self.face().0
     }
 
     pub fn pressure_at(&self, y: f64, g_abs: f64) -> f64 {
@@ -501,8 +515,7 @@ impl Scene {
         }
         for (k, z) in zones.iter().enumerate() {
             let tan_speed = {
-                let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
-                let t = [(z.b[0] - z.a[0]) / len, (z.b[1] - z.a[1]) / len];
+                let (_, t) = z.face();
                 (z.v[0] * t[0] + z.v[1] * t[1]).abs()
             };
             if tan_speed > 1e-9 * (z.v[0].hypot(z.v[1])) {
@@ -515,11 +528,8 @@ impl Scene {
         let in_zone = |p: [f64; 2]| {
             zones.iter().any(|z| {
                 let (rx, ry) = (p[0] - z.a[0], p[1] - z.a[1]);
-                let along = {
-                    let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
-                    (rx * (z.b[0] - z.a[0]) + ry * (z.b[1] - z.a[1])) / len
-                };
-                let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
+                let along = z.along(p);
+                let len = z.face().0;
                 let normal = rx * z.n[0] + ry * z.n[1];
                 along >= 0.0 && along <= len && normal <= 0.0 && normal >= -z.thickness
             })
@@ -601,8 +611,7 @@ impl Scene {
         }
         // Inflow particles on a lattice aligned with their segment.
         for (k, z) in zones.iter().enumerate() {
-            let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
-            let t = [(z.b[0] - z.a[0]) / len, (z.b[1] - z.a[1]) / len];
+            let (len, t) = z.face();
             let (st, sn) = (len / z.cols as f64, z.thickness / z.rows as f64);
             for r in 0..z.rows {
                 for c in 0..z.cols {

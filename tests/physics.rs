@@ -740,7 +740,7 @@ fn staggered_zone_converts_a_lane_at_a_time() {
             .map(|i| sim.scene.particles.eps[i])
             .unwrap();
         let row = z.thickness / z.rows as f64;
-        let speed = z.rate / ((z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]) * eps);
+        let speed = z.rate / (z.face().0 * eps);
         let mut worst: f64 = 0.0;
         for _ in 0..300 {
             sim.step(f64::INFINITY).unwrap();

@@ -493,10 +493,7 @@ impl GpuSim {
             .map(|z| {
                 // a head-dependent zone at its largest speed (H_t at the floor)
                 let rate = match &z.head {
-                    Some(hd) => {
-                        let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
-                        hd.speed(p.domain_min[1]) * len
-                    }
+                    Some(hd) => hd.speed(p.domain_min[1]) * z.face().0,
                     None => z.rate,
                 };
                 rate * span / z.vp * 1.05 + (z.cols * z.rows) as f64 + 16.0
@@ -632,7 +629,7 @@ impl GpuSim {
             .iter()
             .zip(&probe_at)
             .map(|(z, &probe_start)| {
-                let len = (z.b[0] - z.a[0]).hypot(z.b[1] - z.a[1]);
+                let (len, t) = z.face();
                 Zone {
                     head_coef: z
                         .head
@@ -656,10 +653,7 @@ impl GpuSim {
                     } else {
                         0.0
                     },
-                    t: [
-                        ((z.b[0] - z.a[0]) / len) as f32,
-                        ((z.b[1] - z.a[1]) / len) as f32,
-                    ],
+                    t: [t[0] as f32, t[1] as f32],
                     lane_w: (len / z.cols as f64) as f32,
                     pad: 0,
                     a: [z.a[0] as f32, z.a[1] as f32],
