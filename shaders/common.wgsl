@@ -91,7 +91,9 @@ struct Params {
     density_relaxation: f32,
     // 0 the cubic spline (eq 12), 1 the Wendland C2 (src/kernel.rs)
     kernel: u32,
-    pad5: u32,
+    // the repulsion's gain cap: a porous particle's repulsion pressure is at most
+    // rho rep_stab h*^2 / (dt^2 s) (src/cpu/correct.rs; 0: off)
+    rep_stab: f32,
     pad6: u32,
 }
 

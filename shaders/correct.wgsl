@@ -15,8 +15,20 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
     let wi = work[i];
     let dt = dt_now();
     let pri = pi.p / (pi.rho * pi.rho);
-    let p_rep = min(pi.p, pi.rho * P.repulsion_cap);
-    let capped = P.grad_capped != 0u && !(P.cap_porous_only != 0u && wi.eps_s >= 1.0);
+    // src/cpu/correct.rs repulsion: the case's cap, and in porous media the gain cap
+    let porous = wi.eps_s < 1.0;
+    let case_cap = P.grad_capped != 0u && (porous || P.cap_porous_only == 0u);
+    var p_rep = pi.p;
+    if (case_cap) {
+        p_rep = min(p_rep, pi.rho * P.repulsion_cap);
+    }
+    var over = false;
+    if (P.rep_stab > 0.0 && porous) {
+        let stab = P.rep_stab * wi.h_s * wi.h_s / (dt * dt * wi.s);
+        over = pi.p > pi.rho * stab;
+        p_rep = min(p_rep, pi.rho * stab);
+    }
+    let capped = case_cap || over;
     var grad = vec2<f32>(0.0, 0.0);
     // grad of the kernel sum, sum_j V_j grad_i W_ij (ghosts included), for the shift
     let shifting = P.shift_a > 0.0 && wi.ksum >= SHIFT_SURFACE;

@@ -604,10 +604,23 @@ pub struct Numerics {
     /// open water settles and stays at rest; README, "Kernel" under "The scheme, and where it departs from the paper").
     #[serde(default)]
     pub kernel: crate::kernel::Kernel,
+    /// Largest gain a of the correction's repulsive part in porous media (a departure from
+    /// the paper): the symmetric gradient's repulsion 2 (p_i / rho_i) sum_j V_j grad W is a
+    /// spring that the correction integrates explicitly, with gain a = dt^2 s 2 (p / rho)
+    /// K / h^2 (s the drag factor, K `kernel::repulsion_stiffness`), and above a = 2 a
+    /// displaced particle overshoots: deep porous water near a well screen jittered at
+    /// centimetres per second. Where a would pass this value the repulsion's pressure is
+    /// capped so that it does not (README, "The repulsion's gain"). Default 1.5; `null`
+    /// turns the cap off. Open water is untouched (its step limit holds a under 2).
+    #[serde(default = "d_rgm")]
+    pub repulsion_gain_max: Option<f64>,
 }
 
 fn d_hf() -> f64 {
     1.2
+}
+fn d_rgm() -> Option<f64> {
+    Some(1.5)
 }
 fn d_sweeps() -> u32 {
     1
@@ -874,6 +887,14 @@ impl Case {
         }
         if let PressureGradient::CappedRepulsion(k) = n.pressure_gradient {
             non_negative("numerics.pressure_gradient.capped_repulsion", k)?;
+        }
+        if let Some(a) = n.repulsion_gain_max {
+            if !(a > 0.0 && a <= 4.0) {
+                return bad(
+                    "numerics.repulsion_gain_max",
+                    format!("{a} is outside (0, 4] (the overshoot begins near 2; null turns the cap off)"),
+                );
+            }
         }
         if let FreeSurface::Threshold(t) = n.free_surface {
             if !(t > 0.0 && t < 1.0) {

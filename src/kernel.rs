@@ -95,6 +95,56 @@ fn lattice_neighbours(sx: f64, sy: f64) -> impl Iterator<Item = (f64, f64, f64)>
         })
 }
 
+/// The lattice stiffness of the kernel sum, K = the largest eigenvalue over wave vectors q
+/// of M(q) = sum_j V_j H_j (1 - cos q.x_j), times h^2: H_j is the Hessian of W at x_j on a
+/// square lattice of spacing s (V_j = s^2), so M(q) is the stiffness of sum_j V_j W_ij
+/// against the particles' displacement in the mode q. The symmetric pressure gradient's
+/// repulsive part 2 (p_i / rho_i) sum_j V_j grad_i W_ij makes it a spring of stiffness
+/// 2 (p / rho) K / h^2, integrated explicitly by the correction: the step's gain on it is
+/// a = dt^2 s (2 p / rho) K / h^2 (s the drag factor), and above a = 2 a displaced
+/// particle overshoots (README, "The repulsion's gain"). About 2.32 for the cubic spline and
+/// 3.03 for the Wendland C2 at h = 1.2 s; for open water (s = 1, p = rho g H) a = 2 is
+/// dt = h / sqrt(K g H), 0.66 h / sqrt(g H) for the cubic spline.
+pub fn repulsion_stiffness(k: Kernel, s_over_h: f64) -> f64 {
+    let d = 1e-6;
+    let terms: Vec<(f64, f64, [f64; 3])> = lattice_neighbours(s_over_h, s_over_h)
+        .filter(|&(_, _, r)| r < 2.0)
+        .map(|(x, y, r)| {
+            let d1 = k.dw_dr(r, 1.0);
+            let d2 = (k.dw_dr(r + d, 1.0) - k.dw_dr(r - d, 1.0)) / (2.0 * d);
+            let (ex, ey) = (x / r, y / r);
+            let v = s_over_h * s_over_h;
+            // V (W'' e e^T + W'/r (I - e e^T)): xx, xy, yy
+            let t = d1 / r;
+            let h = [
+                v * (d2 * ex * ex + t * (1.0 - ex * ex)),
+                v * (d2 - t) * ex * ey,
+                v * (d2 * ey * ey + t * (1.0 - ey * ey)),
+            ];
+            (x / s_over_h, y / s_over_h, h)
+        })
+        .collect();
+    // q over the quarter Brillouin zone [0, pi]^2 per spacing (the sum is even in q)
+    let n = 96;
+    let mut best: f64 = 0.0;
+    for a in 0..=n {
+        for b in 0..=n {
+            let (qx, qy) = (PI * a as f64 / n as f64, PI * b as f64 / n as f64);
+            let mut m = [0.0; 3];
+            for (i, j, h) in &terms {
+                let c = 1.0 - (qx * i + qy * j).cos();
+                m[0] += c * h[0];
+                m[1] += c * h[1];
+                m[2] += c * h[2];
+            }
+            let mean = 0.5 * (m[0] + m[2]);
+            let dev = (0.25 * (m[0] - m[2]).powi(2) + m[1] * m[1]).sqrt();
+            best = best.max(mean + dev);
+        }
+    }
+    best
+}
+
 /// Lattice calibration (a, b) of the tensor pair form a e.D.e - b tr D of anisotropic
 /// dispersion. In the continuum a = 4, b = 1 make the SPH operator exact for a diagonal
 /// tensor; a square lattice at h = 1.2 dx under-resolves the kernel's fourth moments (the
@@ -186,6 +236,19 @@ mod tests {
             assert!((xx - d1).abs() < 1e-12 * d1, "{k:?}: {xx} against {d1}");
             assert!((yy - d2).abs() < 1e-12 * d1, "{k:?}: {yy} against {d2}");
         }
+    }
+
+    #[test]
+    fn repulsion_stiffness_predicts_the_open_water_step_limit() {
+        // Open water at rest blew up at 0.66 h / sqrt(g H) and held at 0.6 (tests/physics.rs,
+        // timestep::HARD): the repulsion's gain a = 2 there is dt = h / sqrt(K g H), so the
+        // cubic spline's K must put 1 / sqrt(K) in (0.60, 0.66]; it reads 0.657.
+        let k = repulsion_stiffness(Kernel::CubicSpline, 1.0 / 1.2);
+        let c = 1.0 / k.sqrt();
+        assert!((0.60..=0.66).contains(&c), "K {k}, critical factor {c}");
+        // the Wendland's largest mode is alternate rows moving apart (q = (0, pi)), 3.03
+        let w = repulsion_stiffness(Kernel::WendlandC2, 1.0 / 1.2);
+        assert!((3.0..3.06).contains(&w), "{w}");
     }
 
     #[test]

@@ -81,7 +81,8 @@ pub struct Params {
     pub density_relaxation: f32,
     /// numerics.kernel: 0 the cubic spline, 1 the Wendland C2 (kernel::Kernel::gpu_id).
     pub kernel: u32,
-    pub pad5: u32,
+    /// Repulsion gain cap's coefficient (scene::Params::rep_stab; 0: off).
+    pub rep_stab: f32,
     pub pad6: u32,
 }
 

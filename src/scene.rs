@@ -260,6 +260,10 @@ pub struct Params {
     /// The cap applies to porous particles only (eps < 1), as `auto` chooses: in open water
     /// eq 29 held rest far better.
     pub cap_porous_only: bool,
+    /// numerics.repulsion_gain_max / (2 K), K = kernel::repulsion_stiffness at h_factor: a
+    /// porous particle's repulsion pressure is capped at rho rep_stab h^2 / (dt^2 s), where
+    /// its gain reaches repulsion_gain_max (src/cpu/correct.rs). 0: off.
+    pub rep_stab: f64,
 }
 
 impl Params {
@@ -727,6 +731,9 @@ impl Scene {
                 crate::case::PressureGradient::CappedRepulsion(k) => k * g_abs * dx,
             },
             cap_porous_only: n.pressure_gradient == crate::case::PressureGradient::Auto,
+            rep_stab: n.repulsion_gain_max.map_or(0.0, |a| {
+                a / (2.0 * crate::kernel::repulsion_stiffness(n.kernel, 1.0 / n.h_factor))
+            }),
         };
         let initial_volume = fluid_idx.iter().map(|&i| parts.vp[i]).sum();
         let mut scene = Scene {

@@ -215,6 +215,16 @@ fn broken_scenes_get_clear_errors() {
             vec!["numerics.density_relaxation", "outside 0..=1"],
         ),
         (
+            "zero repulsion gain",
+            pretty(edit(base(), "/numerics/repulsion_gain_max", json!(0.0))),
+            vec!["numerics.repulsion_gain_max", "outside (0, 4]"],
+        ),
+        (
+            "repulsion gain as text",
+            pretty(edit(base(), "/numerics/repulsion_gain_max", json!("high"))),
+            vec!["numerics.repulsion_gain_max"],
+        ),
+        (
             "polygon outside",
             pretty(edit(
                 base(),

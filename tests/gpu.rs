@@ -183,7 +183,7 @@ fn wgsl_structs_match_their_rust_twins() {
             shift_a,
             density_relaxation,
             kernel,
-            pad5,
+            rep_stab,
             pad6,
         ]
     );
@@ -872,6 +872,14 @@ fn well_screen_200_steps_agree() {
         2e-3,
         2e-3,
     );
+}
+
+#[test]
+fn deep_screen_gain_cap_200_steps_agree() {
+    // the repulsion's gain cap binds in the screen and the sand near it (tests/sinks.rs,
+    // screen_deep_in_fine_sand_holds_still_under_the_gain_cap): without it the paper's
+    // repulsion overshoots there, and by 200 steps the screen's column swings at 0.1 m/s
+    two_hundred_steps("sink_box.json", &common::deep_screen_edits(), 1, 2e-3, 2e-3);
 }
 
 #[test]

@@ -172,19 +172,41 @@ fn stability_limits_are_where_the_runs_fail() {
         Err(Error::Unstable { .. }) => {}
         other => panic!("free water at 0.8 h/sqrt(gH) did not blow up: {other:?}"),
     }
-    // porous: dx^2/(K H) = 0.0556 s; at 1.8 of it the box at rest falls apart
-    let case = case_with(
-        "hydrostatic_porous.json",
-        &[("/numerics/dt", json!({ "fixed_s": 0.1 }))],
-    );
-    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
-    assert!(check_fixed(&sim.scene).is_err());
-    let failed = match sim.advance(2.0, u64::MAX) {
-        Err(Error::Unstable { .. }) => true,
-        Err(e) => panic!("{e}"),
-        Ok(_) => particles_outside(&sim.scene) > 0 || hydrostatic_error(&sim.scene) > 0.1,
+    // porous: dx^2/(K H) = 0.0556 s; at 1.8 of it the box at rest falls apart with the
+    // paper's full repulsion (the gain cap off); with the cap (the default) it stays at rest
+    // (README, "The repulsion's gain": the porous limit is the repulsion's overshoot)
+    let porous = |cap: serde_json::Value| {
+        let case = case_with(
+            "hydrostatic_porous.json",
+            &[
+                ("/numerics/dt", json!({ "fixed_s": 0.1 })),
+                ("/numerics/repulsion_gain_max", cap),
+            ],
+        );
+        let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+        assert!(check_fixed(&sim.scene).is_err());
+        match sim.advance(2.0, u64::MAX) {
+            Err(Error::Unstable { .. }) => None,
+            Err(e) => panic!("{e}"),
+            Ok(_) => Some((
+                particles_outside(&sim.scene),
+                hydrostatic_error(&sim.scene),
+                max_speed(&sim.scene),
+            )),
+        }
+    };
+    let failed = match porous(json!(null)) {
+        None => true,
+        Some((out, err, _)) => out > 0 || err > 0.1,
     };
     assert!(failed, "porous box at 1.8 dx^2/(K H) stayed at rest");
+    let held = porous(json!(1.5));
+    eprintln!("porous box at 1.8 dx^2/(K H), gain cap 1.5: (outside, error, speed) {held:?}");
+    // the bounds of the rest tests above (rest_checks): 2 % pressure error, 1e-4 m/s; the
+    // box measured 0.98 % and 7e-5 m/s at 2 s (settling: 1.5e-6 m/s at 14 s), without the
+    // cap 3e-2 m/s
+    let (out, err, speed) = held.expect("the capped box blew up");
+    assert!(out == 0 && err < 0.02 && speed < 1e-4, "{held:?}");
 }
 
 #[test]

@@ -295,7 +295,7 @@ fn well_screen_keeps_the_seeding_and_cuts_the_drag() {
 /// 1e-17 m to 2e-6 m).
 #[test]
 fn well_screen_holds_its_axis_under_its_step_limit() {
-    let offset = |factor: f64| {
+    let offset = |factor: f64, cap: serde_json::Value| {
         let case = case_with(
             "sink_box.json",
             &[
@@ -304,6 +304,7 @@ fn well_screen_holds_its_axis_under_its_step_limit() {
                     "/sinks/0/screen",
                     json!({ "length_m": 0.03, "drag_factor": factor }),
                 ),
+                ("/numerics/repulsion_gain_max", cap),
             ],
         );
         let scene = Scene::from_case(&case).unwrap();
@@ -327,13 +328,21 @@ fn well_screen_holds_its_axis_under_its_step_limit() {
         }
         (refused, worst)
     };
-    let (refused_ok, held) = offset(0.2);
-    let (refused_bad, grew) = offset(0.1);
-    eprintln!("sideways offset of the well's column over 1.5 s: {held:.2e} m at a fifth of the drag, {grew:.2e} m at a tenth");
+    // the limit was measured with the paper's full repulsion (the gain cap off)
+    let (refused_ok, held) = offset(0.2, json!(null));
+    let (refused_bad, grew) = offset(0.1, json!(null));
+    // with the gain cap (the default) the tenth holds too: the offset's growth was the
+    // repulsion's overshoot (README, "The repulsion's gain")
+    let (_, capped) = offset(0.1, json!(1.5));
+    eprintln!("sideways offset of the well's column over 1.5 s: {held:.2e} m at a fifth of the drag, {grew:.2e} m at a tenth, {capped:.2e} m at a tenth with the gain cap");
     assert!(!refused_ok && refused_bad);
     // round-off of positions near 0.1 m is 1e-17 m; a thousandfold is not round-off
     assert!(held < 1e-14, "{held} m at a fifth of the drag");
     assert!(grew > 1e-11, "{grew} m at a tenth of the drag");
+    assert!(
+        capped < 1e-14,
+        "{capped} m at a tenth of the drag with the gain cap"
+    );
 }
 
 /// Fresh water over salt water: the interface under the well rises, and keeps rising.
@@ -489,4 +498,42 @@ fn well_screen_drag_contrast_limits_the_step() {
     let contrast = (1.0 + limit.dt * lambda) / (1.0 + limit.dt * 0.1 * lambda);
     assert!((contrast - 5.0).abs() < 1e-9, "contrast {contrast}");
     assert!(eisph::cpu::timestep::check_fixed(&scene(0.25)).is_ok());
+}
+
+/// A screen deep in fine sand: the water above it presses its particles hard enough that
+/// the paper's full repulsion, integrated explicitly, overshoots (its gain dt^2 s 2 (p /
+/// rho) K / h^2 is 3.3 in the screen here, above the 2 where a displaced particle swings
+/// past its place), and the screen's column jittered at centimetres per second; the gain
+/// cap (numerics.repulsion_gain_max, the default 1.5) holds it near the Darcy speed of the
+/// flow into the well (README, "The repulsion's gain").
+#[test]
+fn screen_deep_in_fine_sand_holds_still_under_the_gain_cap() {
+    let run = |cap: serde_json::Value| {
+        let mut edits = common::deep_screen_edits();
+        edits.push(("/numerics/repulsion_gain_max", cap));
+        let case = case_with("sink_box.json", &edits);
+        let scene = Scene::from_case(&case).unwrap();
+        eisph::cpu::timestep::check_fixed(&scene).expect("dt within the limits");
+        let mut sim = CpuSim::new(scene);
+        let mut speeds = Vec::new();
+        while sim.scene.time < 30.0 {
+            sim.step_with(0.027);
+            if sim.scene.time > 10.0 {
+                speeds.push(eisph::cpu::timestep::max_speed(&sim.scene));
+            }
+        }
+        // the median step: a deletion (one every 2.5 s) is followed by a few steps of its
+        // neighbours' refill at up to 5e-2 m/s, with or without the cap
+        speeds.sort_by(f64::total_cmp);
+        speeds[speeds.len() / 2]
+    };
+    let (capped, full) = (run(json!(1.5)), run(json!(null)));
+    eprintln!(
+        "deep screen, median over 10-30 s of the step's largest speed: {capped:.2e} m/s with the gain cap, {full:.2e} m/s without"
+    );
+    // the flow into the well: Q / (2 pi r eps) at a spacing from it is 5e-4 m/s, and the
+    // capped run measured 9.7e-4; 5e-3 is ten times the flow, and a twentieth of the median
+    // without the cap (measured 0.11 m/s)
+    assert!(capped < 5e-3, "{capped} m/s with the gain cap");
+    assert!(full > 1e-2, "{full} m/s without the gain cap");
 }

@@ -28,9 +28,7 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
                 return (0.0, 0.0, 0.0, 0.0);
             }
             let pi = pr2[i];
-            let capped =
-                prm.repulsion_cap.is_finite() && !(prm.cap_porous_only && w.eps_s[i] >= 1.0);
-            let p_rep = pt.p[i].min(pt.rho[i] * prm.repulsion_cap);
+            let (capped, p_rep) = repulsion(prm, pt.p[i], pt.rho[i], w, i, dt);
             let (mut gx, mut gy) = (0.0, 0.0);
             // grad of the kernel sum, sum_j V_j grad_i W_ij (ghosts included), for the shift
             let shifting = shifts(prm.shifting, w.ksum[i]);
@@ -98,6 +96,35 @@ pub fn shifts(a: f64, ksum: f64) -> bool {
 }
 
 /// The particle shift -A h |u/eps| dt grad C (numerics.shifting), grad C = sum_j V_j
+/// Whether particle i takes the difference form with a capped repulsion, and the
+/// repulsion's pressure. The case's cap (numerics.pressure_gradient) applies where it is
+/// finite (in porous media only under `auto`); in porous media the gain cap also holds the
+/// repulsion's gain dt^2 s 2 (p / rho) K / h^2 at numerics.repulsion_gain_max, so that a
+/// particle with p / rho above rep_stab h*^2 / (dt^2 s) takes the difference form too.
+/// Below both caps the particle keeps eq 29 (or the case's form) unchanged.
+pub(crate) fn repulsion(
+    prm: &crate::scene::Params,
+    p: f64,
+    rho: f64,
+    w: &Work,
+    i: usize,
+    dt: f64,
+) -> (bool, f64) {
+    let porous = w.eps_s[i] < 1.0;
+    let case_cap = prm.repulsion_cap.is_finite() && (porous || !prm.cap_porous_only);
+    let stab = if prm.rep_stab > 0.0 && porous {
+        prm.rep_stab * w.h_s[i] * w.h_s[i] / (dt * dt * w.s[i])
+    } else {
+        f64::INFINITY
+    };
+    let cap = if case_cap {
+        prm.repulsion_cap.min(stab)
+    } else {
+        stab
+    };
+    (case_cap || p > rho * stab, p.min(rho * cap))
+}
+
 /// grad_i W_ij at x*, capped at 0.1 h, for a particle that `shifts`.
 #[inline]
 pub fn shift(a: f64, h: f64, u: [f64; 2], eps: f64, dt: f64, grad_c: [f64; 2]) -> (f64, f64) {

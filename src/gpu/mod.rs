@@ -418,6 +418,7 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
         shift_a: p.shifting as f32,
         kernel: p.kernel.gpu_id(),
         density_relaxation: p.density_relaxation as f32,
+        rep_stab: p.rep_stab as f32,
         ..sea_params(scene)
     }
 }

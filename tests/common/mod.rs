@@ -15,6 +15,29 @@ pub fn case_path(name: &str) -> PathBuf {
         .join(name)
 }
 
+/// `sink_box.json` made a screen deep in fine sand: 0.45 m of water over a 4 cm screen of a
+/// quarter of the drag at 0.1 m, K = 1e-3 m/s, dt = 0.027 s (dt lambda = 104 in the sand).
+/// The paper's full repulsion's gain is 3.3 in the screen, and the gain cap binds there.
+pub fn deep_screen_edits() -> Vec<(&'static str, Value)> {
+    use serde_json::json;
+    vec![
+        ("/domain/max", json!([0.2, 0.5])),
+        (
+            "/media/0/polygon",
+            json!([[0.0, 0.0], [0.2, 0.0], [0.2, 0.5], [0.0, 0.5]]),
+        ),
+        ("/media/0/conductivity_m_s", json!(1e-3)),
+        ("/water/0/box/max", json!([0.2, 0.45])),
+        ("/sinks/0/point", json!([0.1, 0.1])),
+        ("/sinks/0/rate_m2_s", json!(1e-5)),
+        (
+            "/sinks/0/screen",
+            json!({ "length_m": 0.04, "drag_factor": 0.25 }),
+        ),
+        ("/numerics/dt", json!({ "fixed_s": 0.027 })),
+    ]
+}
+
 /// The inflows of `sink_box.json` drawn down and fed from its left side: a head-dependent
 /// zone whose speed follows the head at two probes inside the box.
 pub fn head_dependent_side_zone() -> Value {
