@@ -653,6 +653,10 @@ pub struct Outputs {
     /// Width of the PNG pictures (px). Default 640.
     #[serde(default = "d_png_w")]
     pub png_width_px: u32,
+    /// A checkpoint (checkpoint.json) at each output time, from which `eisph resume`
+    /// goes on. Default true.
+    #[serde(default = "d_true")]
+    pub checkpoint: bool,
 }
 
 fn d_true() -> bool {
@@ -668,6 +672,7 @@ impl Default for Outputs {
             vtk: true,
             png: true,
             png_width_px: d_png_w(),
+            checkpoint: true,
         }
     }
 }

@@ -37,6 +37,8 @@ pub enum Error {
         step: u64,
         reason: String,
     },
+    #[error("cannot resume the run in {dir}: {reason}")]
+    Resume { dir: String, reason: String },
     #[error("GPU: {0}")]
     Gpu(String),
 }

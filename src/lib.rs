@@ -8,6 +8,7 @@
 
 pub mod bench;
 pub mod case;
+pub mod checkpoint;
 pub mod cpu;
 pub mod diagnostics;
 pub mod error;

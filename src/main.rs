@@ -1,4 +1,4 @@
-//! The `eisph` command: run, validate.
+//! The `eisph` command: run, resume, validate, sweep, bench, plot.
 
 use clap::{Parser, Subcommand};
 use eisph::run::{prepare, Backend, Overrides};
@@ -44,6 +44,22 @@ enum Cmd {
         #[arg(long)]
         quiet: bool,
         /// gpu (the default when an adapter is found; falls back to cpu with a message) or cpu.
+        #[arg(long, value_enum)]
+        backend: Option<BackendChoice>,
+    },
+    /// Go on with a run from its last checkpoint (a run that was stopped, or a complete
+    /// one to a later --end-time), appending to its outputs.
+    Resume {
+        /// The run's output directory.
+        dir: PathBuf,
+        /// End time (s): past the run's own to extend it.
+        #[arg(long)]
+        end_time: Option<f64>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// gpu (the default when an adapter is found) or cpu; a checkpoint of either path
+        /// resumes on either.
         #[arg(long, value_enum)]
         backend: Option<BackendChoice>,
     },
@@ -200,8 +216,18 @@ fn make_backend(
     scene: eisph::Scene,
     end_time: f64,
 ) -> eisph::Result<Box<dyn Backend>> {
+    make_resumed(choice, scene, None, end_time)
+}
+
+/// `make_backend` for a scene from a checkpoint, with the CPU path's sort state.
+fn make_resumed(
+    choice: Option<BackendChoice>,
+    scene: eisph::Scene,
+    sort: Option<eisph::checkpoint::SortState>,
+    end_time: f64,
+) -> eisph::Result<Box<dyn Backend>> {
     Ok(match choice {
-        Some(BackendChoice::Cpu) => Box::new(eisph::cpu::CpuSim::new(scene)),
+        Some(BackendChoice::Cpu) => Box::new(eisph::cpu::CpuSim::resume(scene, sort)),
         Some(BackendChoice::Gpu) => {
             let ctx = eisph::gpu::GpuContext::new()?;
             Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?)
@@ -213,7 +239,7 @@ fn make_backend(
                     "{e}; running on the CPU path instead (install mesa-vulkan-drivers \
                      for lavapipe, or pass --backend cpu to skip the search)"
                 );
-                Box::new(eisph::cpu::CpuSim::new(scene))
+                Box::new(eisph::cpu::CpuSim::resume(scene, sort))
             }
         },
     })
@@ -304,6 +330,39 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
             if let Some(p) = backend.profile() {
                 eprintln!("wall time per stage (EISPH_PROFILE):\n{p}");
             }
+            Ok(())
+        }
+        Cmd::Resume {
+            dir,
+            end_time,
+            quiet,
+            backend,
+        } => {
+            let r = eisph::run::prepare_resume(&dir, end_time)?;
+            let (t, end) = (r.scene.time, r.case.run.end_time_s);
+            let n = r.scene.particles.len();
+            let mut b = make_resumed(backend, r.scene.clone(), r.sort.clone(), end)?;
+            eprintln!(
+                "{}: resuming at t = {t} s (output {}, written on {}) to {end} s: {n} particles on the {} backend",
+                r.case.name,
+                r.resume.output,
+                r.backend,
+                b.name()
+            );
+            let bar = progress_bar(quiet);
+            let mut wall0 = Some(std::time::Instant::now());
+            let summary =
+                eisph::run::resume(&r, b.as_mut(), &mut |p| show_progress(&bar, &mut wall0, &p));
+            bar.finish_and_clear();
+            let s = summary?;
+            eprintln!(
+                "done: {} more steps in {:.1} s ({:.0} steps/s) on {}; results in {}",
+                s.steps,
+                s.wall_s,
+                s.steps as f64 / s.wall_s.max(1e-9),
+                s.backend,
+                s.dir.display()
+            );
             Ok(())
         }
         Cmd::Plot { inputs, x, y, out } => {

@@ -50,6 +50,11 @@ pub trait Backend {
     }
     /// The scene's state, brought up to date (a GPU backend reads back here).
     fn scene(&mut self) -> Result<&Scene>;
+    /// The state of the last sort a checkpoint keeps for a resume that takes the same
+    /// steps (the CPU path's; None where the next step sorts anyway).
+    fn sort_state(&self) -> Option<crate::checkpoint::SortState> {
+        None
+    }
 }
 
 impl Backend for CpuSim {
@@ -92,6 +97,9 @@ impl Backend for CpuSim {
     }
     fn scene(&mut self) -> Result<&Scene> {
         Ok(&self.scene)
+    }
+    fn sort_state(&self) -> Option<crate::checkpoint::SortState> {
+        CpuSim::sort_state(self)
     }
 }
 
@@ -241,6 +249,7 @@ fn write_manifest(
     let v = serde_json::json!({
         "program": concat!("eisph ", env!("CARGO_PKG_VERSION")),
         "status": status,
+        "pid": std::process::id(),
         "message": message,
         "backend": backend,
         "steps": steps,
@@ -267,14 +276,36 @@ pub fn run(
     let target = claim_output(dir, &case_json, force)?;
     std::fs::create_dir_all(&target)
         .map_err(io_err(format!("cannot create {}", target.display())))?;
+    drive(case, backend, dir, &target, progress, None)
+}
+
+/// Runs into `target` (the run's directory `dir`, or the staging directory beside it) and
+/// puts the complete run in place: the manifest's status, and `target` moved to `dir`.
+fn drive(
+    case: &Case,
+    backend: &mut dyn Backend,
+    dir: &Path,
+    target: &Path,
+    progress: &mut dyn FnMut(Progress),
+    resume: Option<Resume>,
+) -> Result<Summary> {
     let name = backend.name();
-    write_manifest(&target, case, &name, "running", "", 0, 0.0)?;
+    let (steps0, wall0) = resume.as_ref().map_or((0, 0.0), |r| (r.steps, r.wall_s));
+    write_manifest(target, case, &name, "running", "", steps0, wall0)?;
     let t0 = Instant::now();
-    let result = run_into(case, backend, &target, progress, t0);
+    let result = run_into(case, backend, target, progress, t0, resume);
     let wall = t0.elapsed().as_secs_f64();
     match result {
         Ok((steps, particles)) => {
-            write_manifest(&target, case, &name, "complete", "", steps, wall)?;
+            write_manifest(
+                target,
+                case,
+                &name,
+                "complete",
+                "",
+                steps0 + steps,
+                wall0 + wall,
+            )?;
             if target != dir {
                 let mut old = dir.as_os_str().to_owned();
                 old.push(".old");
@@ -283,14 +314,18 @@ pub fn run(
                     std::fs::remove_dir_all(&old)
                         .map_err(io_err(format!("cannot clear {}", old.display())))?;
                 }
-                std::fs::rename(dir, &old)
-                    .map_err(io_err(format!("cannot move {} aside", dir.display())))?;
-                std::fs::rename(&target, dir).map_err(io_err(format!(
+                if dir.exists() {
+                    std::fs::rename(dir, &old)
+                        .map_err(io_err(format!("cannot move {} aside", dir.display())))?;
+                }
+                std::fs::rename(target, dir).map_err(io_err(format!(
                     "cannot move the new run into {}",
                     dir.display()
                 )))?;
-                std::fs::remove_dir_all(&old)
-                    .map_err(io_err(format!("cannot remove {}", old.display())))?;
+                if old.exists() {
+                    std::fs::remove_dir_all(&old)
+                        .map_err(io_err(format!("cannot remove {}", old.display())))?;
+                }
             }
             Ok(Summary {
                 dir: dir.to_path_buf(),
@@ -310,7 +345,7 @@ pub fn run(
             } else {
                 e.to_string()
             };
-            write_manifest(&target, case, &name, "failed", &msg, 0, wall)?;
+            write_manifest(target, case, &name, "failed", &msg, 0, wall)?;
             Err(match e {
                 Error::Unstable { time, step, reason } => Error::Unstable {
                     time,
@@ -327,45 +362,249 @@ pub fn run(
     }
 }
 
+/// Where a resumed run picks up: the output its checkpoint was written at, the steps and
+/// wall time before it, the .pvd series and diagnostics.csv up to that output.
+#[derive(Debug, Clone)]
+pub struct Resume {
+    pub output: u64,
+    pub steps: u64,
+    pub wall_s: f64,
+    pub frames: Vec<(f64, String)>,
+    pub csv: String,
+}
+
+/// A run to resume, read from its directory: the case (with the end time asked for), its
+/// scene at the checkpoint, the sort's state for the CPU path, and where it picks up.
+pub struct Resumable {
+    pub case: Case,
+    pub scene: Scene,
+    pub sort: Option<crate::checkpoint::SortState>,
+    pub dir: PathBuf,
+    pub resume: Resume,
+    /// The backend the checkpoint was written on.
+    pub backend: String,
+}
+
+/// Reads the run in `dir` and its checkpoint, for `resume`. `end_time_s` extends (or
+/// shortens, not below the checkpoint) the case's end time.
+pub fn prepare_resume(dir: &Path, end_time_s: Option<f64>) -> Result<Resumable> {
+    use crate::checkpoint::{resume_err, Checkpoint};
+    let manifest = std::fs::read_to_string(dir.join(MANIFEST)).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => resume_err(dir, format!("it holds no {MANIFEST}")),
+        _ => Error::Io {
+            what: format!("cannot read {}", dir.join(MANIFEST).display()),
+            source: e,
+        },
+    })?;
+    let v: serde_json::Value = serde_json::from_str(&manifest)
+        .map_err(|e| resume_err(dir, format!("{MANIFEST} is not JSON ({e})")))?;
+    let status = v.get("status").and_then(|s| s.as_str()).unwrap_or("");
+    if status == "running" {
+        if let Some(pid) = v.get("pid").and_then(|p| p.as_u64()) {
+            let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+            if pid != std::process::id() as u64 && String::from_utf8_lossy(&cmd).contains("eisph") {
+                return Err(resume_err(
+                    dir,
+                    format!(
+                        "its manifest says it is running, and process {pid} (an eisph) is;                          stop that process first"
+                    ),
+                ));
+            }
+        }
+    }
+    let as_case = |value: &serde_json::Value, what: &str| {
+        serde_json::from_value::<Case>(value.clone())
+            .map_err(|e| resume_err(dir, format!("the case in {what} does not read ({e})")))
+    };
+    let mut case = as_case(
+        v.get("case")
+            .ok_or_else(|| resume_err(dir, format!("{MANIFEST} holds no case")))?,
+        MANIFEST,
+    )?;
+    let ck = Checkpoint::read(dir)?;
+    let same = |a: &Case, b: &Case| {
+        let strip = |c: &Case| {
+            let mut c = c.clone();
+            c.run.end_time_s = 0.0;
+            serde_json::to_value(c).expect("a case serialises")
+        };
+        strip(a) == strip(b)
+    };
+    if !same(&case, &as_case(&ck.case, crate::checkpoint::FILE)?) {
+        return Err(resume_err(
+            dir,
+            format!(
+                "its {} is of another case than its {MANIFEST}",
+                crate::checkpoint::FILE
+            ),
+        ));
+    }
+    if let Some(t) = end_time_s {
+        case.run.end_time_s = t;
+    }
+    case.validate().map_err(|e| match e {
+        Error::Invalid { field, reason } if field == "run.end_time_s" && end_time_s.is_some() => {
+            Error::Invalid {
+                field: "--end-time".into(),
+                reason,
+            }
+        }
+        e => e,
+    })?;
+    let every = case.run.output_every_s;
+    if ck.scene.time >= case.run.end_time_s - 1e-9 * every {
+        return Err(resume_err(
+            dir,
+            format!(
+                "its checkpoint is at t = {} s and the end time is {} s{}",
+                ck.scene.time,
+                case.run.end_time_s,
+                if end_time_s.is_some() {
+                    ""
+                } else {
+                    "; give --end-time past it to go on"
+                }
+            ),
+        ));
+    }
+    let mut scene = Scene::from_case(&case)?;
+    ck.scene
+        .restore(&mut scene)
+        .map_err(|r| resume_err(dir, format!("its checkpoint does not fit the case: {r}")))?;
+    crate::cpu::timestep::check_fixed(&scene)?;
+    // diagnostics.csv up to the checkpoint's output (a row written after it is written
+    // again)
+    let csv_path = dir.join("diagnostics.csv");
+    let text = std::fs::read_to_string(&csv_path)
+        .map_err(io_err(format!("cannot read {}", csv_path.display())))?;
+    let header = diagnostics::header(&scene).join(",");
+    let mut lines = text.lines();
+    if lines.next() != Some(header.as_str()) {
+        return Err(resume_err(
+            dir,
+            "its diagnostics.csv has other columns than this program writes for the case".into(),
+        ));
+    }
+    let rows: Vec<&str> = lines.take(ck.output as usize + 1).collect();
+    if rows.len() as u64 != ck.output + 1 {
+        return Err(resume_err(
+            dir,
+            format!(
+                "its diagnostics.csv has {} rows, and the checkpoint is at output {}",
+                rows.len(),
+                ck.output
+            ),
+        ));
+    }
+    let mut csv = header + "\n";
+    for r in rows {
+        csv.push_str(r);
+        csv.push('\n');
+    }
+    Ok(Resumable {
+        case,
+        scene,
+        sort: ck.sort,
+        dir: dir.to_path_buf(),
+        resume: Resume {
+            output: ck.output,
+            steps: ck.steps,
+            wall_s: ck.wall_s,
+            frames: ck.frames,
+            csv,
+        },
+        backend: ck.backend,
+    })
+}
+
+/// Goes on with a prepared resumable run on a backend made from its scene, in its own
+/// directory; a run that was being written beside an earlier one (`DIR.new`) replaces
+/// that one (`DIR`) when it completes.
+pub fn resume(
+    r: &Resumable,
+    backend: &mut dyn Backend,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Summary> {
+    let target = &r.dir;
+    let name = target.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    let dir = match name.strip_suffix(".new") {
+        Some(base) if !base.is_empty() => target.with_file_name(base),
+        _ => target.clone(),
+    };
+    drive(
+        &r.case,
+        backend,
+        &dir,
+        target,
+        progress,
+        Some(r.resume.clone()),
+    )
+}
+
+/// The output loop: writes the outputs (and a checkpoint) at each output time and
+/// advances between them; returns the steps this call took and the fluid particles at
+/// the end. A resumed run starts past the output its checkpoint holds.
 fn run_into(
     case: &Case,
     backend: &mut dyn Backend,
     dir: &Path,
     progress: &mut dyn FnMut(Progress),
     t0: Instant,
+    resume: Option<Resume>,
 ) -> Result<(u64, usize)> {
     let (start, end, every) = (
         case.run.start_time_s,
         case.run.end_time_s,
         case.run.output_every_s,
     );
-    let header = diagnostics::header(backend.scene()?);
-    let mut csv = CsvSeries::new(dir.join("diagnostics.csv"), &header);
-    let mut frames: Vec<(f64, String)> = Vec::new();
+    let csv_path = dir.join("diagnostics.csv");
+    let (mut csv, mut frames, mut k, steps0, wall0, mut written) = match resume {
+        None => {
+            let header = diagnostics::header(backend.scene()?);
+            (
+                CsvSeries::new(csv_path, &header),
+                Vec::new(),
+                0,
+                0,
+                0.0,
+                false,
+            )
+        }
+        Some(r) => (
+            CsvSeries::with_text(csv_path, r.csv),
+            r.frames,
+            r.output,
+            r.steps,
+            r.wall_s,
+            true,
+        ),
+    };
     let mut steps = 0u64;
-    let mut k = 0u64;
     let outputs = ((end - start) / every - 1e-9).ceil().max(0.0) as u64;
     let mut particles;
     loop {
+        let sort = backend.sort_state();
+        let name = backend.name();
         let scene = backend.scene()?;
         particles = scene.fluid_count();
-        csv.push(&diagnostics::row(scene))?;
-        if case.outputs.vtk {
-            let f = format!("particles_{k:04}.vtp");
-            vtk::write_vtp(&dir.join(&f), scene)?;
-            frames.push((scene.time, f));
-            vtk::write_pvd(&dir.join("particles.pvd"), &frames)?;
+        if !written {
+            write_outputs(case, dir, scene, k, &mut csv, &mut frames)?;
+            screens_submerged(case, scene)?;
+            if case.outputs.checkpoint {
+                crate::checkpoint::Checkpoint::of(
+                    case,
+                    &name,
+                    k,
+                    steps0 + steps,
+                    wall0 + t0.elapsed().as_secs_f64(),
+                    &frames,
+                    scene,
+                    sort,
+                )
+                .write(dir)?;
+            }
         }
-        if case.outputs.png {
-            let w = case.outputs.png_width_px;
-            png::write_field(&dir.join(format!("pressure_{k:04}.png")), scene, w, |i| {
-                scene.particles.p[i]
-            })?;
-            png::write_field(&dir.join(format!("salinity_{k:04}.png")), scene, w, |i| {
-                scene.particles.c[i]
-            })?;
-        }
-        screens_submerged(case, scene)?;
+        written = false;
         // the last output is the one at the end time (counted, not compared with the
         // clock, which the GPU keeps in f32 batches)
         if k >= outputs || backend.time() >= end - 1e-9 * every {
@@ -401,6 +640,35 @@ fn run_into(
         }
     }
     Ok((steps, particles))
+}
+
+/// The outputs at output time k: a row of diagnostics.csv, the VTK file and the .pvd
+/// series, the pictures.
+fn write_outputs(
+    case: &Case,
+    dir: &Path,
+    scene: &Scene,
+    k: u64,
+    csv: &mut CsvSeries,
+    frames: &mut Vec<(f64, String)>,
+) -> Result<()> {
+    csv.push(&diagnostics::row(scene))?;
+    if case.outputs.vtk {
+        let f = format!("particles_{k:04}.vtp");
+        vtk::write_vtp(&dir.join(&f), scene)?;
+        frames.push((scene.time, f));
+        vtk::write_pvd(&dir.join("particles.pvd"), frames)?;
+    }
+    if case.outputs.png {
+        let w = case.outputs.png_width_px;
+        png::write_field(&dir.join(format!("pressure_{k:04}.png")), scene, w, |i| {
+            scene.particles.p[i]
+        })?;
+        png::write_field(&dir.join(format!("salinity_{k:04}.png")), scene, w, |i| {
+            scene.particles.c[i]
+        })?;
+    }
+    Ok(())
 }
 
 /// At each output, after it is written: a well screen's step limits assume it under water

@@ -24,7 +24,7 @@ pub const BOTTOM: usize = 2;
 pub const TOP: usize = 3;
 
 /// Particle arrays (structure of arrays). Velocity is the Darcy velocity.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct Particles {
     pub x: Vec<f64>,
     pub y: Vec<f64>,
@@ -311,7 +311,7 @@ pub struct Scene {
 }
 
 /// Volumes per unit thickness (m^2) a sea boundary has exchanged, in f64.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SeaBudget {
     /// Integral over the band of the outflow q (V Gamma where Gamma > 0) dt.
     pub int_out: f64,
@@ -357,7 +357,7 @@ impl Default for SeaBudget {
 
 /// A point sink's state: its current rate and its budgets, all fluid volumes per unit
 /// thickness (m^2) in f64.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SinkState {
     pub point: [f64; 2],
     pub method: crate::case::SinkMethod,

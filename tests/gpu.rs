@@ -594,6 +594,32 @@ fn two_hundred_steps(
     x_tol: f64,
     p_tol: f64,
 ) {
+    two_hundred_steps_resumed(name, edits, chunk, x_tol, p_tol, false)
+}
+
+/// A scene through a checkpoint's JSON and back, as `eisph resume` reads it.
+fn through_checkpoint(
+    scene: &Scene,
+    sort: Option<eisph::checkpoint::SortState>,
+) -> (Scene, Option<eisph::checkpoint::SortState>) {
+    let ck = eisph::checkpoint::Checkpoint::of(&scene.case, "test", 0, 0, 0.0, &[], scene, sort);
+    let ck: eisph::checkpoint::Checkpoint =
+        serde_json::from_str(&serde_json::to_string(&ck).unwrap()).unwrap();
+    let mut fresh = Scene::from_case(&scene.case).unwrap();
+    ck.scene.restore(&mut fresh).unwrap();
+    (fresh, ck.sort)
+}
+
+/// `two_hundred_steps`; with `resume`, both paths are rebuilt after 100 steps from their
+/// own state through a checkpoint (`through_checkpoint`), as `eisph resume` does.
+fn two_hundred_steps_resumed(
+    name: &str,
+    edits: &[(&str, serde_json::Value)],
+    chunk: u64,
+    x_tol: f64,
+    p_tol: f64,
+    resume: bool,
+) {
     let Some(ctx) = for_test(name) else { return };
     let case = common::case_with(name, edits);
     // the inflow pool sized for twice the 200 steps
@@ -601,9 +627,16 @@ fn two_hundred_steps(
         eisph::case::TimeStep::FixedS(dt) => 400.0 * dt,
         _ => panic!("{name}: the comparison runs at a fixed dt"),
     };
-    let (mut gpu, mut cpu) = gpu_and_cpu(&case, span, ctx);
+    let (mut gpu, mut cpu) = gpu_and_cpu(&case, span, ctx.clone());
     let mut events = Vec::new();
     for k in 0..200 / chunk {
+        if resume && k == 100 / chunk {
+            gpu.sync().unwrap();
+            let (g, _) = through_checkpoint(&gpu.scene, None);
+            gpu = GpuSim::new(ctx.clone(), g, span).unwrap();
+            let (c, sort) = through_checkpoint(&cpu.scene, cpu.sort_state());
+            cpu = CpuSim::resume(c, sort);
+        }
         gpu.step_n(chunk).unwrap();
         let dt = match cpu.scene.params.dt {
             eisph::case::TimeStep::FixedS(dt) => dt,
@@ -931,6 +964,25 @@ fn sea_boundary_200_steps_agree() {
             2e-3,
         );
     }
+}
+
+#[test]
+fn resumed_runs_agree() {
+    // both paths rebuilt after 100 of the 200 steps from a checkpoint of their own state:
+    // the inflow and deletion counts go on from the checkpoint's (the GPU counts from zero
+    // and adds them), a held deletion zone keeps the start's volume, the sea boundary its
+    // budgets, with the tolerances of the uninterrupted comparisons above
+    let dt = |s: f64| ("/numerics/dt", json!({ "fixed_s": s }));
+    two_hundred_steps_resumed("recharge_box.json", &[dt(0.021)], 1, 1e-3, 2e-3, true);
+    two_hundred_steps_resumed(
+        "recharge_box.json",
+        &[dt(0.021), ("/deletions/0/hold_volume", json!(true))],
+        1,
+        1e-3,
+        2e-3,
+        true,
+    );
+    two_hundred_steps_resumed("sea_drainage.json", &[dt(0.02)], 1, 1e-3, 2e-3, true);
 }
 
 /// The GPU backend through the run loop: outputs at the same times as the CPU.

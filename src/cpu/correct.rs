@@ -95,7 +95,6 @@ pub fn shifts(a: f64, ksum: f64) -> bool {
     a > 0.0 && ksum >= SHIFT_SURFACE
 }
 
-/// The particle shift -A h |u/eps| dt grad C (numerics.shifting), grad C = sum_j V_j
 /// Whether particle i takes the difference form with a capped repulsion, and the
 /// repulsion's pressure. The case's cap (numerics.pressure_gradient) applies where it is
 /// finite (in porous media only under `auto`); in porous media the gain cap also holds the
@@ -125,6 +124,7 @@ pub(crate) fn repulsion(
     (case_cap || p > rho * stab, p.min(rho * cap))
 }
 
+/// The particle shift -A h |u/eps| dt grad C (numerics.shifting), grad C = sum_j V_j
 /// grad_i W_ij at x*, capped at 0.1 h, for a particle that `shifts`.
 #[inline]
 pub fn shift(a: f64, h: f64, u: [f64; 2], eps: f64, dt: f64, grad_c: [f64; 2]) -> (f64, f64) {

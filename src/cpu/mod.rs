@@ -348,6 +348,48 @@ impl CpuSim {
         }
     }
 
+    /// A simulation that goes on from a checkpoint's scene. With the last sort's state
+    /// (`sort`, from `sort_state`), the grid and the neighbour candidates are rebuilt as
+    /// that sort left them, so that the steps that follow are those the uninterrupted run
+    /// takes, bit for bit; without it (or where it does not fit the scene) the first step
+    /// sorts, as it would have anyway.
+    pub fn resume(scene: Scene, sort: Option<crate::checkpoint::SortState>) -> CpuSim {
+        let mut sim = CpuSim::new(scene);
+        let Some(st) = sort else {
+            return sim;
+        };
+        let n = sim.scene.particles.len();
+        if [st.x.len(), st.y.len(), st.hb.len(), st.kind.len()] != [n; 4] {
+            // a particle was added since the sort: the next step sorts (`holds` fails)
+            return sim;
+        }
+        // the particles are in the order that sort left them in, so sorting their
+        // positions at that sort again is the identity (the counting sort is stable)
+        let order = sim.grid.sort(&st.x, &st.y, &st.kind);
+        let identity = order.iter().enumerate().all(|(i, &o)| o as usize == i);
+        if !identity || sim.grid.live() != n {
+            return sim;
+        }
+        sim.work.resize(n);
+        sim.cand.build_hb(
+            &sim.scene.params,
+            &sim.grid,
+            &st.x,
+            &st.y,
+            st.hb,
+            &st.kind,
+            0.0,
+        );
+        sim.binned = (st.x, st.y);
+        sim.must_sort = false;
+        sim
+    }
+
+    /// The last sort's state for a checkpoint (None where the next step sorts anyway).
+    pub fn sort_state(&self) -> Option<crate::checkpoint::SortState> {
+        (!self.must_sort).then(|| self.cand.build_state())
+    }
+
     /// Stage 1: sort particles by cell (dead ones drop off the end), and find the
     /// neighbour candidates.
     pub fn sort(&mut self) {

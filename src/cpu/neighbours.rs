@@ -102,6 +102,34 @@ impl Candidates {
         kind: &[u32],
         spread: f64,
     ) {
+        let hb: Vec<f64> = h.iter().map(|&v| HB_SLACK * v).collect();
+        self.build_hb(params, grid, x, y, hb, kind, spread);
+    }
+
+    /// The positions, hb and kinds of the last build: with the grid sorted at those
+    /// positions, `build_hb` from them gives this list again, entry for entry (a
+    /// checkpoint keeps them so that a resumed run is the run it continues).
+    pub fn build_state(&self) -> crate::checkpoint::SortState {
+        crate::checkpoint::SortState {
+            x: self.xb.clone(),
+            y: self.yb.clone(),
+            hb: self.hb.clone(),
+            kind: self.kind.clone(),
+        }
+    }
+
+    /// `build` with hb given (HB_SLACK h at the build).
+    #[allow(clippy::too_many_arguments)]
+    pub fn build_hb(
+        &mut self,
+        params: &Params,
+        grid: &Grid,
+        x: &[f64],
+        y: &[f64],
+        hb: Vec<f64>,
+        kind: &[u32],
+        spread: f64,
+    ) {
         let n = x.len();
         assert!(
             n <= J_MASK as usize,
@@ -121,8 +149,7 @@ impl Candidates {
         self.xb.extend_from_slice(x);
         self.yb.clear();
         self.yb.extend_from_slice(y);
-        self.hb.clear();
-        self.hb.extend(h.iter().map(|&v| HB_SLACK * v));
+        self.hb = hb;
         self.kind.clear();
         self.kind.extend_from_slice(kind);
         let hb_min = (0..n)

@@ -265,6 +265,9 @@ pub struct GpuSim {
     synced: bool,
     /// Absolute time (f64) at the start of the current batch; the GPU clock is relative.
     time0: f64,
+    /// The scene's budgets at the upload (zero but for a resumed scene), to which the
+    /// GPU's own counts add.
+    base: Budgets,
     /// Steps taken as of the last state read.
     steps0: u64,
     last_dt: f64,
@@ -469,6 +472,15 @@ fn to_gpu_sea(s: &crate::scene::SeaBudget) -> params::SeaHead {
         deleted_count: s.deleted_count as u32,
         inserted_count: s.inserted_count as u32,
     }
+}
+
+/// Inflow and deletion budgets of a scene.
+#[derive(Debug, Clone, Copy)]
+struct Budgets {
+    converted: u64,
+    inflow: f64,
+    deleted_count: u64,
+    deleted: f64,
 }
 
 impl GpuSim {
@@ -685,6 +697,13 @@ impl GpuSim {
                 // the start's volume plus slack in the reduction's units, each particle
                 // rounded as the reduction rounds it (f32 vp over f32 vol_unit)
                 let t = match scene.deletion_hold[k] {
+                    // a resumed scene: its particles are not the start's, whose volume
+                    // the checkpoint kept in f64 (the per-particle rounding below is under
+                    // a unit per particle, far under the slack)
+                    Some((v0, slack)) if scene.step > 0 => {
+                        let units = |v: f64| (v / vol_unit).round() as u64;
+                        units(v0) + units(slack)
+                    }
                     Some((_, slack)) => {
                         let pt = &scene.particles;
                         let units = |v: f64| ((v as f32) / (vol_unit as f32)).round() as u64;
@@ -788,6 +807,13 @@ impl GpuSim {
         });
         let time0 = scene.time;
         let steps0 = scene.step;
+        // the GPU counts inflow and deletion from zero: a resumed scene's budgets so far
+        let base = Budgets {
+            converted: scene.converted_count,
+            inflow: scene.inflow_volume,
+            deleted_count: scene.deleted_count,
+            deleted: scene.deleted_volume,
+        };
         Ok(GpuSim {
             pipes,
             scan,
@@ -814,6 +840,7 @@ impl GpuSim {
             synced: true,
             time0,
             steps0,
+            base,
             last_dt: 0.0,
             batch_target: f64::INFINITY,
             ctx,
@@ -1197,8 +1224,8 @@ impl GpuSim {
         s.next_id = st[state::NEXT_ID];
         s.disp_steps = st[state::DISP_STEPS];
         s.disp_dt = f32::from_bits(st[state::DISP_DT]) as f64;
-        s.converted_count = 0;
-        s.inflow_volume = 0.0;
+        s.converted_count = self.base.converted;
+        s.inflow_volume = self.base.inflow;
         for (z, zone) in s.zones.iter().enumerate() {
             let c = st[state::ZONE0 + z] as u64;
             s.converted_count += c;
@@ -1232,9 +1259,9 @@ impl GpuSim {
             b.deleted_count = h.deleted_count as u64;
             b.inserted_count = h.inserted_count as u64;
         }
-        s.deleted_count = st[state::DEL_COUNT] as u64;
-        s.deleted_volume =
-            ((st[state::DEL_HI] as u64) << 32 | st[state::DEL_LO] as u64) as f64 * self.vol_unit;
+        s.deleted_count = self.base.deleted_count + st[state::DEL_COUNT] as u64;
+        s.deleted_volume = self.base.deleted
+            + ((st[state::DEL_HI] as u64) << 32 | st[state::DEL_LO] as u64) as f64 * self.vol_unit;
         self.synced = true;
         Ok(())
     }

@@ -18,6 +18,12 @@ impl CsvSeries {
         }
     }
 
+    /// A series that goes on from `text` (a header and rows, each ending in a newline),
+    /// as a resumed run continues its diagnostics.csv.
+    pub fn with_text(path: PathBuf, text: String) -> CsvSeries {
+        CsvSeries { path, text }
+    }
+
     pub fn push(&mut self, row: &[f64]) -> Result<()> {
         let cells: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
         self.text.push_str(&cells.join(","));

@@ -1,0 +1,245 @@
+//! Checkpoints: at each output time a run writes `checkpoint.json`, the state it needs to
+//! go on from there, so that `eisph resume DIR` continues a run that was stopped (a killed
+//! process, a machine shut down) or extends a complete one to a later end time.
+//!
+//! The file holds the particles and every budget of the scene in f64 (serde_json's
+//! float_roundtrip reads each number back to its bits), the run's place in its output
+//! series, and on the CPU path the state of the last sort (the positions, hb and kinds the
+//! neighbour candidates were built at): with it the resumed CPU run takes the steps the
+//! uninterrupted run takes, bit for bit. A GPU run's checkpoint holds its f32 state read
+//! back; it resumes on either path.
+
+use crate::case::Case;
+use crate::error::{Error, Result};
+use crate::scene::{Particles, Scene, SeaBudget, SinkState};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The checkpoint's file in a run's directory.
+pub const FILE: &str = "checkpoint.json";
+
+/// The format this program writes and reads.
+const FORMAT: u32 = 1;
+
+/// The state of the CPU path's last sort: positions, hb and kinds at the build of the
+/// neighbour candidates (`cpu::neighbours::Candidates::build_state`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SortState {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub hb: Vec<f64>,
+    pub kind: Vec<u32>,
+}
+
+/// What of a scene changes as it runs (the rest is rebuilt from the case).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SceneState {
+    pub particles: Particles,
+    pub time: f64,
+    pub step: u64,
+    pub next_id: u32,
+    pub inflow_volume: f64,
+    pub deleted_volume: f64,
+    pub deleted_count: u64,
+    pub converted_count: u64,
+    pub initial_volume: f64,
+    pub deletion_hold: Vec<Option<(f64, f64)>>,
+    pub deletion_open: Vec<bool>,
+    pub last_dt: f64,
+    pub sinks: Vec<SinkState>,
+    pub sea: SeaBudget,
+    pub disp_steps: u32,
+    pub disp_dt: f64,
+}
+
+impl SceneState {
+    pub fn of(s: &Scene) -> SceneState {
+        SceneState {
+            particles: s.particles.clone(),
+            time: s.time,
+            step: s.step,
+            next_id: s.next_id,
+            inflow_volume: s.inflow_volume,
+            deleted_volume: s.deleted_volume,
+            deleted_count: s.deleted_count,
+            converted_count: s.converted_count,
+            initial_volume: s.initial_volume,
+            deletion_hold: s.deletion_hold.clone(),
+            deletion_open: s.deletion_open.clone(),
+            last_dt: s.last_dt,
+            sinks: s.sinks.clone(),
+            sea: s.sea.clone(),
+            disp_steps: s.disp_steps,
+            disp_dt: s.disp_dt,
+        }
+    }
+
+    /// Puts this state into `scene`, the case's scene as seeded; fails, naming what does
+    /// not fit, where the state is not of this case.
+    pub fn restore(self, scene: &mut Scene) -> std::result::Result<(), String> {
+        let p = &self.particles;
+        let n = p.x.len();
+        let lens = [
+            p.y.len(),
+            p.ux.len(),
+            p.uy.len(),
+            p.p.len(),
+            p.c.len(),
+            p.rho.len(),
+            p.m.len(),
+            p.vp.len(),
+            p.vp0.len(),
+            p.sea_acc.len(),
+            p.eps.len(),
+            p.inv_kappa.len(),
+            p.h.len(),
+            p.kind.len(),
+            p.zone.len(),
+            p.id.len(),
+        ];
+        if lens.iter().any(|&l| l != n) {
+            return Err("its particle arrays differ in length".into());
+        }
+        if self.sinks.len() != scene.sinks.len() {
+            return Err(format!(
+                "it has {} sinks and the case {}",
+                self.sinks.len(),
+                scene.sinks.len()
+            ));
+        }
+        if self.deletion_hold.len() != scene.deletion_hold.len()
+            || self.deletion_open.len() != scene.case.deletions.len()
+        {
+            return Err("its deletion zones are not the case's".into());
+        }
+        let zones = scene.zones.len() as u32;
+        if let Some(z) = (0..n)
+            .filter(|&i| p.kind[i] == crate::scene::INFLOW)
+            .map(|i| p.zone[i])
+            .find(|&z| z >= zones)
+        {
+            return Err(format!(
+                "a particle of inflow zone {z}, and the case has {zones}"
+            ));
+        }
+        if !(self.time.is_finite() && p.x.iter().chain(&p.y).all(|v| v.is_finite())) {
+            return Err("its time or a position is not a number".into());
+        }
+        scene.particles = self.particles;
+        scene.time = self.time;
+        scene.step = self.step;
+        scene.next_id = self.next_id;
+        scene.inflow_volume = self.inflow_volume;
+        scene.deleted_volume = self.deleted_volume;
+        scene.deleted_count = self.deleted_count;
+        scene.converted_count = self.converted_count;
+        scene.initial_volume = self.initial_volume;
+        scene.deletion_hold = self.deletion_hold;
+        scene.deletion_open = self.deletion_open;
+        scene.last_dt = self.last_dt;
+        scene.sinks = self.sinks;
+        scene.sea = self.sea;
+        scene.disp_steps = self.disp_steps;
+        scene.disp_dt = self.disp_dt;
+        Ok(())
+    }
+}
+
+/// A checkpoint: the run's place in its output series and the state there.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Checkpoint {
+    pub format: u32,
+    pub program: String,
+    /// The case as run (its end time may be extended on resume).
+    pub case: serde_json::Value,
+    /// The backend that wrote it.
+    pub backend: String,
+    /// The output (row of diagnostics.csv, counted from 0) written at this state.
+    pub output: u64,
+    /// Steps and wall time of the run up to here, over all its sessions.
+    pub steps: u64,
+    pub wall_s: f64,
+    /// The .pvd series so far: (time, file).
+    pub frames: Vec<(f64, String)>,
+    pub scene: SceneState,
+    pub sort: Option<SortState>,
+}
+
+impl Checkpoint {
+    /// Writes the checkpoint into `dir` (through a temporary name and a rename).
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        let text = serde_json::to_string(self).map_err(|e| Error::Invalid {
+            field: "checkpoint".into(),
+            reason: format!("the state does not serialise ({e}); a value is not finite"),
+        })?;
+        crate::output::write_atomic(&dir.join(FILE), text.as_bytes())
+    }
+
+    /// Reads the checkpoint of the run in `dir`.
+    pub fn read(dir: &Path) -> Result<Checkpoint> {
+        let path = dir.join(FILE);
+        let text = std::fs::read_to_string(&path).map_err(|e| match e.kind() {
+            std::io::ErrorKind::NotFound => resume_err(
+                dir,
+                format!(
+                    "it holds no {FILE} (the run wrote none: outputs.checkpoint was false, or it \
+                     stopped before its first output)"
+                ),
+            ),
+            _ => Error::Io {
+                what: format!("cannot read {}", path.display()),
+                source: e,
+            },
+        })?;
+        let ck: Checkpoint = serde_json::from_str(&text).map_err(|e| {
+            resume_err(
+                dir,
+                format!("{FILE} is not a checkpoint this program reads ({e})"),
+            )
+        })?;
+        if ck.format != FORMAT {
+            return Err(resume_err(
+                dir,
+                format!(
+                    "{FILE} is of format {} ({}), and this program reads format {FORMAT}",
+                    ck.format, ck.program
+                ),
+            ));
+        }
+        Ok(ck)
+    }
+
+    /// The checkpoint of `scene` at output `output` of `case`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn of(
+        case: &Case,
+        backend: &str,
+        output: u64,
+        steps: u64,
+        wall_s: f64,
+        frames: &[(f64, String)],
+        scene: &Scene,
+        sort: Option<SortState>,
+    ) -> Checkpoint {
+        Checkpoint {
+            format: FORMAT,
+            program: concat!("eisph ", env!("CARGO_PKG_VERSION")).into(),
+            case: serde_json::to_value(case).expect("a case serialises"),
+            backend: backend.into(),
+            output,
+            steps,
+            wall_s,
+            frames: frames.to_vec(),
+            scene: SceneState::of(scene),
+            sort,
+        }
+    }
+}
+
+/// The error of a resume that cannot go on, naming the directory.
+pub fn resume_err(dir: &Path, reason: String) -> Error {
+    Error::Resume {
+        dir: dir.display().to_string(),
+        reason,
+    }
+}

@@ -1,0 +1,153 @@
+//! Checkpoints and `eisph resume`: a run stopped and resumed is the run it continues, bit
+//! for bit on the CPU path, and a run that cannot be resumed says why and is left as it was.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_eisph"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("eisph-resume-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(case: &Path, out: &Path, end: f64) -> Output {
+    let o = bin()
+        .arg("run")
+        .arg(case)
+        .arg("--out")
+        .arg(out)
+        .args([
+            "--quiet",
+            "--backend",
+            "cpu",
+            "--end-time",
+            &format!("{end}"),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+fn resume(dir: &Path, end: Option<f64>) -> Output {
+    let mut c = bin();
+    c.arg("resume")
+        .arg(dir)
+        .args(["--quiet", "--backend", "cpu"]);
+    if let Some(t) = end {
+        c.arg(format!("--end-time={t}"));
+    }
+    c.output().unwrap()
+}
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// The state in a run's checkpoint (particles and budgets), as JSON.
+fn state(dir: &Path) -> serde_json::Value {
+    let v: serde_json::Value = serde_json::from_slice(&read(&dir.join("checkpoint.json"))).unwrap();
+    v["scene"].clone()
+}
+
+#[test]
+fn a_resumed_run_is_the_run_bit_for_bit() {
+    // the 15 mm lens with its sea boundary: recharge by inflow, the band's exchange and
+    // insertions, salinity; 6 minutes with outputs each minute, against 3 minutes, a
+    // resume to 6, where the run had been stopped after writing a row of diagnostics.csv
+    // and before its checkpoint (that row is written again)
+    let d = scratch("bit_for_bit");
+    let case = common::case_path("lens_stoeckl2012_sea_boundary_dx15mm.json");
+    let (full, part) = (d.join("full"), d.join("part"));
+    run(&case, &full, 360.0);
+    run(&case, &part, 180.0);
+    let csv = part.join("diagnostics.csv");
+    let mut text = String::from_utf8(read(&csv)).unwrap();
+    let last = text.lines().last().unwrap().to_string();
+    text.push_str(&last.replace('e', "E"));
+    text.push('\n');
+    std::fs::write(&csv, text).unwrap();
+    let o = resume(&part, Some(360.0));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("resuming at t = 180"), "{err}");
+    assert_eq!(
+        String::from_utf8(read(&full.join("diagnostics.csv"))).unwrap(),
+        String::from_utf8(read(&csv)).unwrap()
+    );
+    // every particle's every value and every budget, to the bit (float_roundtrip)
+    assert!(
+        state(&full) == state(&part),
+        "the states at 6 minutes differ"
+    );
+    for f in ["particles.pvd", "particles_0006.vtp", "salinity_0006.png"] {
+        assert!(read(&full.join(f)) == read(&part.join(f)), "{f} differs");
+    }
+    let m: serde_json::Value = serde_json::from_slice(&read(&part.join("eisph-run.json"))).unwrap();
+    let mf: serde_json::Value =
+        serde_json::from_slice(&read(&full.join("eisph-run.json"))).unwrap();
+    assert_eq!(m["status"], "complete");
+    // the manifest counts the steps of both sessions
+    assert_eq!(m["steps"], mf["steps"]);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_run_that_cannot_be_resumed_says_why_and_is_left_as_it_was() {
+    let d = scratch("refusals");
+    let case = common::case_path("hydrostatic_porous.json");
+    let out = d.join("out");
+    run(&case, &out, 0.2);
+    let before = read(&out.join("diagnostics.csv"));
+    let expect = |o: Output, what: &str| {
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(!o.status.success(), "{what}: resumed");
+        assert!(err.contains(what), "expected '{what}' in: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    };
+    // a complete run, not extended
+    expect(resume(&out, None), "give --end-time past it");
+    // an end time before the checkpoint
+    expect(resume(&out, Some(0.1)), "the end time is 0.1 s");
+    expect(resume(&out, Some(-1.0)), "--end-time");
+    // no run there
+    expect(resume(&d.join("nothing"), None), "holds no eisph-run.json");
+    // a checkpoint of another case
+    let manifest = out.join("eisph-run.json");
+    let m = read(&manifest);
+    let mut v: serde_json::Value = serde_json::from_slice(&m).unwrap();
+    v["case"]["numerics"]["pressure_sweeps"] = serde_json::json!(7);
+    std::fs::write(&manifest, serde_json::to_vec(&v).unwrap()).unwrap();
+    expect(resume(&out, Some(0.4)), "of another case");
+    std::fs::write(&manifest, &m).unwrap();
+    // a torn checkpoint
+    let ck = out.join("checkpoint.json");
+    let c = read(&ck);
+    std::fs::write(&ck, &c[..c.len() / 2]).unwrap();
+    expect(
+        resume(&out, Some(0.4)),
+        "not a checkpoint this program reads",
+    );
+    // none at all
+    std::fs::remove_file(&ck).unwrap();
+    expect(resume(&out, Some(0.4)), "holds no checkpoint.json");
+    assert!(
+        read(&out.join("diagnostics.csv")) == before,
+        "the run was changed"
+    );
+    // the checkpoint back: the run extends
+    std::fs::write(&ck, &c).unwrap();
+    let o = resume(&out, Some(0.4));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(read(&out.join("diagnostics.csv"))).unwrap();
+    // outputs every 0.1 s: 0 to 0.4
+    assert_eq!(text.lines().count(), 1 + 5, "{text}");
+    let _ = std::fs::remove_dir_all(&d);
+}
