@@ -108,3 +108,16 @@ pub fn backends(test: &str, case: &Case, end: f64) -> Vec<Box<dyn Backend>> {
     }
     out
 }
+
+/// The eisph binary of this build.
+pub fn bin() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_eisph"))
+}
+
+/// An empty scratch directory for one test (`prefix` names the test file).
+pub fn scratch(prefix: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("eisph-{prefix}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
