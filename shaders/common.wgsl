@@ -313,6 +313,9 @@ const S_SEA_NEAR_N: u32 = 41u;
 const S_DEL_VOLUME: u32 = 42u;
 // deletion zones that may hold their volume, two of those words each (params.rs twin)
 const MAX_HELD_DELETIONS: u32 = 8u;
+// fluid particles whose repulsion the gain cap held this step (correct.wgsl; reset by
+// step_begin), after the deletion zones' words
+const S_GAIN_CAPPED: u32 = 58u;
 const S_ZONE0: u32 = 64u;
 
 @group(0) @binding(0) var<uniform> P: Params;

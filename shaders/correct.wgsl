@@ -27,6 +27,9 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
         let stab = P.rep_stab * wi.h_s * wi.h_s / (dt * dt * wi.s);
         over = pi.p > pi.rho * stab;
         p_rep = min(p_rep, pi.rho * stab);
+        if (over && !(case_cap && P.repulsion_cap <= stab)) {
+            atomicAdd(&state[S_GAIN_CAPPED], 1u);
+        }
     }
     let capped = case_cap || over;
     var grad = vec2<f32>(0.0, 0.0);

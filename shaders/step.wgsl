@@ -174,6 +174,7 @@ fn step_begin() {
     }
     atomicStore(&state[S_RELISTED_NEW], 0u);
     atomicStore(&state[S_HMIN], bitcast<u32>(1e30));
+    atomicStore(&state[S_GAIN_CAPPED], 0u);
     if (P.has_salt != 0u) {
         atomicAdd(&state[S_DISP_STEPS], 1u);
         let acc = bitcast<f32>(atomicLoad(&state[S_DISP_DT]));

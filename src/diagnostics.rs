@@ -3,6 +3,12 @@
 use crate::case::Diagnostic;
 use crate::scene::{Scene, FLUID};
 
+/// Whether the scene has the column `gain_capped`: porous media, and the repulsion's gain
+/// cap on.
+fn gain_cap_on(scene: &Scene) -> bool {
+    scene.params.has_porous && scene.params.rep_stab > 0.0
+}
+
 /// Column names, in order: the fixed ones, then one or two per requested diagnostic.
 pub fn header(scene: &Scene) -> Vec<String> {
     let mut h: Vec<String> = [
@@ -21,6 +27,9 @@ pub fn header(scene: &Scene) -> Vec<String> {
     .iter()
     .map(|s| s.to_string())
     .collect();
+    if gain_cap_on(scene) {
+        h.push("gain_capped".into());
+    }
     for k in 0..scene.sinks.len() {
         let p = sink_prefix(scene, k);
         for c in [
@@ -264,6 +273,9 @@ pub fn row(scene: &Scene) -> Vec<f64> {
         scene.last_dt,
         scene.salt_volume(),
     ];
+    if gain_cap_on(scene) {
+        r.push(scene.gain_capped as f64);
+    }
     for s in &scene.sinks {
         r.extend([
             s.rate,

@@ -339,6 +339,9 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
             backend,
         } => {
             let r = eisph::run::prepare_resume(&dir, end_time)?;
+            if let Some(note) = &r.note {
+                eprintln!("note: {note}");
+            }
             let (t, end) = (r.scene.time, r.case.run.end_time_s);
             let n = r.scene.particles.len();
             let mut b = make_resumed(backend, r.scene.clone(), r.sort.clone(), end)?;

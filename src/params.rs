@@ -276,6 +276,8 @@ pub mod state {
     /// Fluid volume in each volume-holding deletion zone's x-range at the step's start,
     /// two words (lo, hi) per zone from here (super::MAX_HELD_DELETIONS zones).
     pub const DEL_VOLUME: usize = 42;
+    /// Fluid particles whose repulsion the gain cap held this step.
+    pub const GAIN_CAPPED: usize = 58;
     pub const ZONE0: usize = 64;
     pub const WORDS: usize = 96;
     pub const MAX_ZONES: usize = WORDS - ZONE0;

@@ -371,6 +371,8 @@ pub struct Resume {
     pub wall_s: f64,
     pub frames: Vec<(f64, String)>,
     pub csv: String,
+    /// diagnostics.csv's columns where they are not this program's (`CsvSeries::with_text`).
+    pub columns: Option<Vec<Option<usize>>>,
 }
 
 /// A run to resume, read from its directory: the case (with the end time asked for), its
@@ -383,6 +385,8 @@ pub struct Resumable {
     pub resume: Resume,
     /// The backend the checkpoint was written on.
     pub backend: String,
+    /// What the resume does differently from the run, to tell the user.
+    pub note: Option<String>,
 }
 
 /// Reads the run in `dir` and its checkpoint, for `resume`. `end_time_s` extends (or
@@ -477,14 +481,42 @@ pub fn prepare_resume(dir: &Path, end_time_s: Option<f64>) -> Result<Resumable> 
     let csv_path = dir.join("diagnostics.csv");
     let text = std::fs::read_to_string(&csv_path)
         .map_err(io_err(format!("cannot read {}", csv_path.display())))?;
-    let header = diagnostics::header(&scene).join(",");
+    let header = diagnostics::header(&scene);
     let mut lines = text.lines();
-    if lines.next() != Some(header.as_str()) {
-        return Err(resume_err(
-            dir,
-            "its diagnostics.csv has other columns than this program writes for the case".into(),
-        ));
-    }
+    let old: Vec<String> = lines
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(|c| c.to_string())
+        .collect();
+    // a run written by another version of this program keeps its columns: the ones this
+    // version no longer writes go on as NaN, the new ones are left out
+    let (columns, note) = if old == header {
+        (None, None)
+    } else {
+        let map: Vec<Option<usize>> = old
+            .iter()
+            .map(|c| header.iter().position(|h| h == c))
+            .collect();
+        let gone: Vec<&str> = old
+            .iter()
+            .zip(&map)
+            .filter(|(_, k)| k.is_none())
+            .map(|(c, _)| c.as_str())
+            .collect();
+        let new: Vec<&str> = header
+            .iter()
+            .filter(|h| !old.contains(h))
+            .map(|h| h.as_str())
+            .collect();
+        (
+            Some(map),
+            Some(format!(
+                "diagnostics.csv keeps the columns it was written with: left out {new:?}, \
+                 written as NaN {gone:?}"
+            )),
+        )
+    };
     let rows: Vec<&str> = lines.take(ck.output as usize + 1).collect();
     if rows.len() as u64 != ck.output + 1 {
         return Err(resume_err(
@@ -496,7 +528,7 @@ pub fn prepare_resume(dir: &Path, end_time_s: Option<f64>) -> Result<Resumable> 
             ),
         ));
     }
-    let mut csv = header + "\n";
+    let mut csv = old.join(",") + "\n";
     for r in rows {
         csv.push_str(r);
         csv.push('\n');
@@ -512,8 +544,10 @@ pub fn prepare_resume(dir: &Path, end_time_s: Option<f64>) -> Result<Resumable> 
             wall_s: ck.wall_s,
             frames: ck.frames,
             csv,
+            columns,
         },
         backend: ck.backend,
+        note,
     })
 }
 
@@ -571,7 +605,7 @@ fn run_into(
             )
         }
         Some(r) => (
-            CsvSeries::with_text(csv_path, r.csv),
+            CsvSeries::with_text(csv_path, r.csv, r.columns),
             r.frames,
             r.output,
             r.steps,

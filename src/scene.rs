@@ -308,6 +308,9 @@ pub struct Scene {
     /// Steps, and their summed dt, since the salinity transport last ran.
     pub disp_steps: u32,
     pub disp_dt: f64,
+    /// Fluid particles whose repulsion the gain cap (numerics.repulsion_gain_max) held in
+    /// the last step.
+    pub gain_capped: u64,
 }
 
 /// Volumes per unit thickness (m^2) a sea boundary has exchanged, in f64.
@@ -761,6 +764,7 @@ impl Scene {
             sea: SeaBudget::default(),
             disp_steps: 0,
             disp_dt: 0.0,
+            gain_capped: 0,
         };
         let slack = 0.5
             * fluid_idx

@@ -96,6 +96,7 @@ fn wgsl_state_words_match_their_rust_twins() {
         ("S_MUST_SORT", params::state::MUST_SORT),
         ("S_SEA_LOOPS", params::state::SEA_LOOPS),
         ("S_DEL_VOLUME", params::state::DEL_VOLUME),
+        ("S_GAIN_CAPPED", params::state::GAIN_CAPPED),
         ("S_ZONE0", params::state::ZONE0),
         ("MAX_HELD_DELETIONS", params::MAX_HELD_DELETIONS),
     ] {
@@ -732,6 +733,18 @@ fn two_hundred_steps_resumed(
     let header = eisph::diagnostics::header(c);
     for (k, h) in header.iter().enumerate() {
         if h == "max_speed_m_s" || h == "volume_balance_error_m2" || h == "dt_s" {
+            continue;
+        }
+        if h == "gain_capped" {
+            // a count of the particles past a threshold, which f32 and f64 may put a
+            // particle or two apart on: within 10 % or 2
+            eprintln!("  {h}: gpu {} cpu {}", rg[k], rc[k]);
+            assert!(
+                (rg[k] - rc[k]).abs() <= (0.1 * rc[k]).max(2.0),
+                "{name}: {h} gpu {} cpu {}",
+                rg[k],
+                rc[k]
+            );
             continue;
         }
         if rg[k].is_nan() && rc[k].is_nan() {

@@ -192,12 +192,17 @@ fn stability_limits_are_where_the_runs_fail() {
                 particles_outside(&sim.scene),
                 hydrostatic_error(&sim.scene),
                 max_speed(&sim.scene),
+                sim.scene.gain_capped,
             )),
         }
     };
     let failed = match porous(json!(null)) {
         None => true,
-        Some((out, err, _)) => out > 0 || err > 0.1,
+        Some((out, err, _, capped)) => {
+            // without the cap no particle is counted as held by it
+            assert_eq!(capped, 0);
+            out > 0 || err > 0.1
+        }
     };
     assert!(failed, "porous box at 1.8 dx^2/(K H) stayed at rest");
     let held = porous(json!(1.5));
@@ -205,8 +210,12 @@ fn stability_limits_are_where_the_runs_fail() {
     // the bounds of the rest tests above (rest_checks): 2 % pressure error, 1e-4 m/s; the
     // box measured 0.98 % and 7e-5 m/s at 2 s (settling: 1.5e-6 m/s at 14 s), without the
     // cap 3e-2 m/s
-    let (out, err, speed) = held.expect("the capped box blew up");
+    let (out, err, speed, capped) = held.expect("the capped box blew up");
     assert!(out == 0 && err < 0.02 && speed < 1e-4, "{held:?}");
+    // the cap holds the deep rows' repulsion at 1.8 times the porous limit (a = 5.4 at
+    // the floor without it, 1.49 at the default 0.5): the last step counted some (the
+    // diagnostic gain_capped)
+    assert!(capped > 0, "{held:?}");
 }
 
 #[test]

@@ -148,3 +148,48 @@ fn a_run_that_cannot_be_resumed_says_why_and_is_left_as_it_was() {
     assert_eq!(text.lines().count(), 1 + 5, "{text}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn a_run_of_another_version_keeps_its_columns() {
+    // diagnostics.csv as an older program wrote it: without `gain_capped`, with a column
+    // this one no longer writes; the resumed rows keep that header, the old column NaN
+    let d = scratch("columns");
+    let out = d.join("out");
+    run(&common::case_path("hydrostatic_porous.json"), &out, 0.2);
+    let csv = out.join("diagnostics.csv");
+    let text = String::from_utf8(read(&csv)).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let k = header.iter().position(|c| *c == "gain_capped").unwrap();
+    let edit = |line: &str, extra: &str| {
+        let mut cells: Vec<&str> = line.split(',').collect();
+        cells.remove(k);
+        cells.push(extra);
+        cells.join(",")
+    };
+    let mut lines = text.lines();
+    let mut older = edit(lines.next().unwrap(), "retired_column") + "\n";
+    for l in lines {
+        older += &(edit(l, "1.0e0") + "\n");
+    }
+    std::fs::write(&csv, &older).unwrap();
+    let o = resume(&out, Some(0.4));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("left out [\"gain_capped\"]") && err.contains("NaN [\"retired_column\"]"),
+        "{err}"
+    );
+    let text = String::from_utf8(read(&csv)).unwrap();
+    assert!(
+        text.starts_with(&older),
+        "the rows before the resume changed"
+    );
+    let rows: Vec<&str> = text.lines().collect();
+    assert_eq!(rows.len(), 1 + 5);
+    for r in &rows[4..] {
+        let cells: Vec<&str> = r.split(',').collect();
+        assert_eq!(cells.len(), header.len(), "{r}");
+        assert_eq!(*cells.last().unwrap(), "NaN", "{r}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -25,10 +25,10 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
         let pr2: Vec<f64> = (0..n).map(|j| pt.p[j] * inv_rho[j] * inv_rho[j]).collect();
         super::par_map(n, |i| {
             if pt.kind[i] != FLUID {
-                return (0.0, 0.0, 0.0, 0.0);
+                return (0.0, 0.0, 0.0, 0.0, false);
             }
             let pi = pr2[i];
-            let (capped, p_rep) = repulsion(prm, pt.p[i], pt.rho[i], w, i, dt);
+            let (capped, p_rep, held) = repulsion(prm, pt.p[i], pt.rho[i], w, i, dt);
             let (mut gx, mut gy) = (0.0, 0.0);
             // grad of the kernel sum, sum_j V_j grad_i W_ij (ghosts included), for the shift
             let shifting = shifts(prm.shifting, w.ksum[i]);
@@ -58,14 +58,15 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
             } else {
                 (0.0, 0.0)
             };
-            (ux, uy, sx, sy)
+            (ux, uy, sx, sy, held)
         })
     };
+    scene.gain_capped = new_u.iter().filter(|u| u.4).count() as u64;
     let pt = &mut scene.particles;
     for i in 0..n {
         match pt.kind[i] {
             FLUID => {
-                let (ux, uy, sx, sy) = new_u[i];
+                let (ux, uy, sx, sy, _) = new_u[i];
                 pt.x[i] += 0.5 * dt * (pt.ux[i] / pt.eps[i] + ux / w.eps_s[i]) + sx;
                 pt.y[i] += 0.5 * dt * (pt.uy[i] / pt.eps[i] + uy / w.eps_s[i]) + sy;
                 pt.ux[i] = ux;
@@ -100,7 +101,8 @@ pub fn shifts(a: f64, ksum: f64) -> bool {
 /// finite (in porous media only under `auto`); in porous media the gain cap also holds the
 /// repulsion's gain dt^2 s 2 (p / rho) K / h^2 at numerics.repulsion_gain_max, so that a
 /// particle with p / rho above rep_stab h*^2 / (dt^2 s) takes the difference form too.
-/// Below both caps the particle keeps eq 29 (or the case's form) unchanged.
+/// Below both caps the particle keeps eq 29 (or the case's form) unchanged. The third
+/// value: whether the gain cap held the repulsion (it bound, and below the case's cap).
 pub(crate) fn repulsion(
     prm: &crate::scene::Params,
     p: f64,
@@ -108,7 +110,7 @@ pub(crate) fn repulsion(
     w: &Work,
     i: usize,
     dt: f64,
-) -> (bool, f64) {
+) -> (bool, f64, bool) {
     let porous = w.eps_s[i] < 1.0;
     let case_cap = prm.repulsion_cap.is_finite() && (porous || !prm.cap_porous_only);
     let stab = if prm.rep_stab > 0.0 && porous {
@@ -121,7 +123,8 @@ pub(crate) fn repulsion(
     } else {
         stab
     };
-    (case_cap || p > rho * stab, p.min(rho * cap))
+    let held = p > rho * stab && !(case_cap && prm.repulsion_cap <= stab);
+    (case_cap || p > rho * stab, p.min(rho * cap), held)
 }
 
 /// The particle shift -A h |u/eps| dt grad C (numerics.shifting), grad C = sum_j V_j

@@ -1224,6 +1224,7 @@ impl GpuSim {
         s.next_id = st[state::NEXT_ID];
         s.disp_steps = st[state::DISP_STEPS];
         s.disp_dt = f32::from_bits(st[state::DISP_DT]) as f64;
+        s.gain_capped = st[state::GAIN_CAPPED] as u64;
         s.converted_count = self.base.converted;
         s.inflow_volume = self.base.inflow;
         for (z, zone) in s.zones.iter().enumerate() {

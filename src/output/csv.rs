@@ -8,6 +8,9 @@ use std::path::PathBuf;
 pub struct CsvSeries {
     path: PathBuf,
     text: String,
+    /// For a series that keeps another program's columns (a resumed run's): each of its
+    /// columns' index in the rows pushed, or None for a column they lack (written NaN).
+    columns: Option<Vec<Option<usize>>>,
 }
 
 impl CsvSeries {
@@ -15,17 +18,33 @@ impl CsvSeries {
         CsvSeries {
             path,
             text: header.join(",") + "\n",
+            columns: None,
         }
     }
 
     /// A series that goes on from `text` (a header and rows, each ending in a newline),
-    /// as a resumed run continues its diagnostics.csv.
-    pub fn with_text(path: PathBuf, text: String) -> CsvSeries {
-        CsvSeries { path, text }
+    /// as a resumed run continues its diagnostics.csv; `columns` maps its columns to those
+    /// of the rows pushed where the two differ (`CsvSeries::columns`).
+    pub fn with_text(
+        path: PathBuf,
+        text: String,
+        columns: Option<Vec<Option<usize>>>,
+    ) -> CsvSeries {
+        CsvSeries {
+            path,
+            text,
+            columns,
+        }
     }
 
     pub fn push(&mut self, row: &[f64]) -> Result<()> {
-        let cells: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
+        let cells: Vec<String> = match &self.columns {
+            None => row.iter().map(|v| format!("{v:.9e}")).collect(),
+            Some(map) => map
+                .iter()
+                .map(|k| format!("{:.9e}", k.map_or(f64::NAN, |k| row[k])))
+                .collect(),
+        };
         self.text.push_str(&cells.join(","));
         self.text.push('\n');
         write_atomic(&self.path, self.text.as_bytes())
