@@ -53,6 +53,76 @@ pub struct SceneState {
 }
 
 impl SceneState {
+    /// The first value of the state that is not finite, named.
+    fn not_finite(&self) -> Option<String> {
+        let p = &self.particles;
+        let arrays: [(&str, &Vec<f64>); 14] = [
+            ("x", &p.x),
+            ("y", &p.y),
+            ("ux", &p.ux),
+            ("uy", &p.uy),
+            ("p", &p.p),
+            ("c", &p.c),
+            ("rho", &p.rho),
+            ("m", &p.m),
+            ("vp", &p.vp),
+            ("vp0", &p.vp0),
+            ("sea_acc", &p.sea_acc),
+            ("eps", &p.eps),
+            ("inv_kappa", &p.inv_kappa),
+            ("h", &p.h),
+        ];
+        for (name, v) in arrays {
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Some(format!("the {name} of particle {} (id {})", i, p.id[i]));
+            }
+        }
+        let sea = &self.sea;
+        let mut scalars = vec![
+            ("the time", self.time),
+            ("the inflow volume", self.inflow_volume),
+            ("the deleted volume", self.deleted_volume),
+            ("the initial volume", self.initial_volume),
+            ("the last dt", self.last_dt),
+            ("the dispersion's summed dt", self.disp_dt),
+        ];
+        for v in [
+            sea.int_out,
+            sea.int_in,
+            sea.deleted,
+            sea.inserted,
+            sea.salt_out,
+            sea.salt_in,
+            sea.held,
+            sea.held_salt,
+            sea.ppe_in,
+            sea.ppe_out,
+        ] {
+            scalars.push(("a sea budget", v));
+        }
+        for s in &self.sinks {
+            for v in [
+                s.rate,
+                s.zeta,
+                s.int_q,
+                s.extracted,
+                s.salt,
+                s.cycle,
+                s.salinity,
+            ] {
+                scalars.push(("a sink budget", v));
+            }
+        }
+        for h in self.deletion_hold.iter().flatten() {
+            scalars.push(("a deletion zone's volume", h.0));
+            scalars.push(("a deletion zone's slack", h.1));
+        }
+        scalars
+            .into_iter()
+            .find(|(_, v)| !v.is_finite())
+            .map(|(n, _)| n.to_string())
+    }
+
     pub fn of(s: &Scene) -> SceneState {
         SceneState {
             particles: s.particles.clone(),
@@ -109,8 +179,19 @@ impl SceneState {
         }
         if self.deletion_hold.len() != scene.deletion_hold.len()
             || self.deletion_open.len() != scene.case.deletions.len()
+            || self
+                .deletion_hold
+                .iter()
+                .zip(&scene.deletion_hold)
+                .any(|(a, b)| a.is_some() != b.is_some())
         {
             return Err("its deletion zones are not the case's".into());
+        }
+        if let Some(i) = p.kind.iter().position(|&k| k > crate::scene::DEAD) {
+            return Err(format!(
+                "particle {i} is of kind {}, no kind there is",
+                p.kind[i]
+            ));
         }
         let zones = scene.zones.len() as u32;
         if let Some(z) = (0..n)
@@ -166,11 +247,22 @@ pub struct Checkpoint {
 }
 
 impl Checkpoint {
-    /// Writes the checkpoint into `dir` (through a temporary name and a rename).
+    /// Writes the checkpoint into `dir` (through a temporary name and a rename). A state
+    /// with a value that is not a number (JSON would write it as null, which no resume
+    /// reads) is refused, and the last checkpoint is kept.
     pub fn write(&self, dir: &Path) -> Result<()> {
+        if let Some(what) = self.scene.not_finite() {
+            return Err(Error::Unstable {
+                time: self.scene.time,
+                step: self.scene.step,
+                reason: format!(
+                    "{what} is not a number, so no checkpoint was written (the last one is kept)"
+                ),
+            });
+        }
         let text = serde_json::to_string(self).map_err(|e| Error::Invalid {
             field: "checkpoint".into(),
-            reason: format!("the state does not serialise ({e}); a value is not finite"),
+            reason: format!("the state does not serialise ({e})"),
         })?;
         crate::output::write_atomic(&dir.join(FILE), text.as_bytes())
     }

@@ -280,5 +280,8 @@ pub mod state {
     pub const GAIN_CAPPED: usize = 58;
     pub const ZONE0: usize = 64;
     pub const WORDS: usize = 96;
+    // the deletion zones' words, the gain cap's count and the zones' counts do not overlap
+    const _: () =
+        assert!(DEL_VOLUME + 2 * super::MAX_HELD_DELETIONS <= GAIN_CAPPED && GAIN_CAPPED < ZONE0);
     pub const MAX_ZONES: usize = WORDS - ZONE0;
 }

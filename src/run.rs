@@ -237,6 +237,9 @@ pub fn claim_output(dir: &Path, case_json: &str, force: bool) -> Result<PathBuf>
     Ok(staging)
 }
 
+/// The manifest of the run in `dir`; `replaces`, the run directory that a run written
+/// beside it (`DIR.new`) replaces when it completes.
+#[allow(clippy::too_many_arguments)]
 fn write_manifest(
     dir: &Path,
     case: &Case,
@@ -245,8 +248,9 @@ fn write_manifest(
     message: &str,
     steps: u64,
     wall: f64,
+    replaces: Option<&Path>,
 ) -> Result<()> {
-    let v = serde_json::json!({
+    let mut v = serde_json::json!({
         "program": concat!("eisph ", env!("CARGO_PKG_VERSION")),
         "status": status,
         "pid": std::process::id(),
@@ -256,6 +260,9 @@ fn write_manifest(
         "wall_s": wall,
         "case": serde_json::to_value(case).expect("a case serialises"),
     });
+    if let Some(d) = replaces {
+        v["replaces"] = serde_json::json!(d.display().to_string());
+    }
     write_atomic(
         &dir.join(MANIFEST),
         serde_json::to_string_pretty(&v).expect("json").as_bytes(),
@@ -291,7 +298,8 @@ fn drive(
 ) -> Result<Summary> {
     let name = backend.name();
     let (steps0, wall0) = resume.as_ref().map_or((0, 0.0), |r| (r.steps, r.wall_s));
-    write_manifest(target, case, &name, "running", "", steps0, wall0)?;
+    let replaces = (target != dir).then_some(dir);
+    write_manifest(target, case, &name, "running", "", steps0, wall0, replaces)?;
     let t0 = Instant::now();
     let result = run_into(case, backend, target, progress, t0, resume);
     let wall = t0.elapsed().as_secs_f64();
@@ -305,6 +313,7 @@ fn drive(
                 "",
                 steps0 + steps,
                 wall0 + wall,
+                replaces,
             )?;
             if target != dir {
                 let mut old = dir.as_os_str().to_owned();
@@ -345,7 +354,16 @@ fn drive(
             } else {
                 e.to_string()
             };
-            write_manifest(target, case, &name, "failed", &msg, 0, wall)?;
+            write_manifest(
+                target,
+                case,
+                &name,
+                "failed",
+                &msg,
+                steps0,
+                wall0 + wall,
+                replaces,
+            )?;
             Err(match e {
                 Error::Unstable { time, step, reason } => Error::Unstable {
                     time,
@@ -387,6 +405,9 @@ pub struct Resumable {
     pub backend: String,
     /// What the resume does differently from the run, to tell the user.
     pub note: Option<String>,
+    /// The run directory this one replaces when it completes (a run written beside an
+    /// earlier one, `DIR.new`).
+    pub replaces: Option<PathBuf>,
 }
 
 /// Reads the run in `dir` and its checkpoint, for `resume`. `end_time_s` extends (or
@@ -405,12 +426,20 @@ pub fn prepare_resume(dir: &Path, end_time_s: Option<f64>) -> Result<Resumable> 
     let status = v.get("status").and_then(|s| s.as_str()).unwrap_or("");
     if status == "running" {
         if let Some(pid) = v.get("pid").and_then(|p| p.as_u64()) {
-            let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
-            if pid != std::process::id() as u64 && String::from_utf8_lossy(&cmd).contains("eisph") {
+            // the process's program, where this system shows it (Linux's /proc)
+            let exe = std::fs::read_link(format!("/proc/{pid}/exe")).ok();
+            let eisph = exe
+                .as_ref()
+                .and_then(|e| e.file_name())
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("eisph"));
+            if pid != std::process::id() as u64 && eisph {
                 return Err(resume_err(
                     dir,
                     format!(
-                        "its manifest says it is running, and process {pid} (an eisph) is;                          stop that process first"
+                        "its manifest says it is running, and process {pid} ({}) is; stop \
+                         that process first",
+                        exe.map(|e| e.display().to_string()).unwrap_or_default()
                     ),
                 ));
             }
@@ -517,8 +546,17 @@ pub fn prepare_resume(dir: &Path, end_time_s: Option<f64>) -> Result<Resumable> 
             )),
         )
     };
-    let rows: Vec<&str> = lines.take(ck.output as usize + 1).collect();
-    if rows.len() as u64 != ck.output + 1 {
+    let want = usize::try_from(ck.output)
+        .ok()
+        .and_then(|k| k.checked_add(1))
+        .ok_or_else(|| {
+            resume_err(
+                dir,
+                format!("its checkpoint's output {} is not a row", ck.output),
+            )
+        })?;
+    let rows: Vec<&str> = lines.take(want).collect();
+    if rows.len() != want {
         return Err(resume_err(
             dir,
             format!(
@@ -548,23 +586,23 @@ pub fn prepare_resume(dir: &Path, end_time_s: Option<f64>) -> Result<Resumable> 
         },
         backend: ck.backend,
         note,
+        replaces: v
+            .get("replaces")
+            .and_then(|d| d.as_str())
+            .map(PathBuf::from),
     })
 }
 
 /// Goes on with a prepared resumable run on a backend made from its scene, in its own
-/// directory; a run that was being written beside an earlier one (`DIR.new`) replaces
-/// that one (`DIR`) when it completes.
+/// directory; a run that was being written beside an earlier one (`DIR.new`, its manifest
+/// naming `DIR` in `replaces`) replaces that one when it completes.
 pub fn resume(
     r: &Resumable,
     backend: &mut dyn Backend,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Summary> {
     let target = &r.dir;
-    let name = target.file_name().and_then(|n| n.to_str()).unwrap_or("");
-    let dir = match name.strip_suffix(".new") {
-        Some(base) if !base.is_empty() => target.with_file_name(base),
-        _ => target.clone(),
-    };
+    let dir = r.replaces.clone().unwrap_or_else(|| target.clone());
     drive(
         &r.case,
         backend,
@@ -615,6 +653,14 @@ fn run_into(
     };
     let mut steps = 0u64;
     let outputs = ((end - start) / every - 1e-9).ceil().max(0.0) as u64;
+    // the output time slot, start + slot every: the file index k but where a resumed run
+    // ended off the grid (at an end time that was no multiple of the interval), which the
+    // next slot follows (a fixed step lands up to a step past its slot)
+    let mut slot = if written {
+        (((backend.time() - start) / every) + 1e-6).floor().max(0.0) as u64
+    } else {
+        0
+    };
     let mut particles;
     loop {
         let sort = backend.sort_state();
@@ -641,11 +687,12 @@ fn run_into(
         written = false;
         // the last output is the one at the end time (counted, not compared with the
         // clock, which the GPU keeps in f32 batches)
-        if k >= outputs || backend.time() >= end - 1e-9 * every {
+        if slot >= outputs || backend.time() >= end - 1e-9 * every {
             break;
         }
         k += 1;
-        let next = (start + k as f64 * every).min(end);
+        slot += 1;
+        let next = (start + slot as f64 * every).min(end);
         while backend.time() < next - 1e-9 * every {
             // a fixed step may overshoot `next`: the output is then written at the first
             // step past it

@@ -193,3 +193,51 @@ fn a_run_of_another_version_keeps_its_columns() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+fn times(dir: &Path) -> Vec<f64> {
+    let text = String::from_utf8(read(&dir.join("diagnostics.csv"))).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn an_extended_run_keeps_its_output_times_and_its_neighbours() {
+    // outputs every 0.1 s: a run that ended at 0.25 s, off that grid, extends to 0.5 s
+    // with outputs at 0.3, 0.4 and 0.5 s
+    let d = scratch("extend");
+    let case = common::case_path("hydrostatic_porous.json");
+    let out = d.join("out");
+    run(&case, &out, 0.25);
+    let o = resume(&out, Some(0.5));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t = times(&out);
+    let want = [0.0, 0.1, 0.2, 0.25, 0.3, 0.4, 0.5];
+    assert_eq!(t.len(), want.len(), "{t:?}");
+    for (a, b) in t.iter().zip(want) {
+        assert!((a - b).abs() < 1e-9, "{t:?}");
+    }
+    // a directory named like a staging one (`X.new`) but not one: its neighbour X, another
+    // run, is left alone
+    let (x, xnew) = (d.join("x"), d.join("x.new"));
+    run(&case, &x, 0.1);
+    run(&case, &xnew, 0.1);
+    let before = read(&x.join("diagnostics.csv"));
+    let o = resume(&xnew, Some(0.2));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(read(&x.join("diagnostics.csv")) == before, "x was replaced");
+    assert_eq!(times(&xnew).len(), 3);
+    // a staging directory proper (its manifest names the run it replaces) replaces it when
+    // the resumed run completes
+    let m = xnew.join("eisph-run.json");
+    let mut v: serde_json::Value = serde_json::from_slice(&read(&m)).unwrap();
+    v["replaces"] = serde_json::json!(x.display().to_string());
+    v["status"] = serde_json::json!("running");
+    std::fs::write(&m, serde_json::to_vec(&v).unwrap()).unwrap();
+    let o = resume(&xnew, Some(0.3));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!xnew.exists(), "x.new is still there");
+    assert_eq!(times(&x).len(), 4);
+    let _ = std::fs::remove_dir_all(&d);
+}

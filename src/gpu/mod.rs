@@ -688,6 +688,16 @@ impl GpuSim {
                 }
             })
             .collect();
+        // a resumed scene's particles are not the start's, whose volume a held deletion
+        // zone keeps: the start's particles are seeded again, so that the threshold is
+        // the uninterrupted run's, rounded as it rounds it
+        let seeded;
+        let start_pt = if scene.step > 0 && scene.deletion_hold.iter().any(|h| h.is_some()) {
+            seeded = Scene::from_case(&scene.case)?;
+            &seeded.particles
+        } else {
+            &scene.particles
+        };
         let dels: Vec<Deletion> = scene
             .case
             .deletions
@@ -697,15 +707,8 @@ impl GpuSim {
                 // the start's volume plus slack in the reduction's units, each particle
                 // rounded as the reduction rounds it (f32 vp over f32 vol_unit)
                 let t = match scene.deletion_hold[k] {
-                    // a resumed scene: its particles are not the start's, whose volume
-                    // the checkpoint kept in f64 (the per-particle rounding below is under
-                    // a unit per particle, far under the slack)
-                    Some((v0, slack)) if scene.step > 0 => {
-                        let units = |v: f64| (v / vol_unit).round() as u64;
-                        units(v0) + units(slack)
-                    }
                     Some((_, slack)) => {
-                        let pt = &scene.particles;
+                        let pt = start_pt;
                         let units = |v: f64| ((v as f32) / (vol_unit as f32)).round() as u64;
                         let v0: u64 = (0..pt.len())
                             .filter(|&i| {
