@@ -56,22 +56,7 @@ impl SceneState {
     /// The first value of the state that is not finite, named.
     fn not_finite(&self) -> Option<String> {
         let p = &self.particles;
-        let arrays: [(&str, &Vec<f64>); 14] = [
-            ("x", &p.x),
-            ("y", &p.y),
-            ("ux", &p.ux),
-            ("uy", &p.uy),
-            ("p", &p.p),
-            ("c", &p.c),
-            ("rho", &p.rho),
-            ("m", &p.m),
-            ("vp", &p.vp),
-            ("vp0", &p.vp0),
-            ("sea_acc", &p.sea_acc),
-            ("eps", &p.eps),
-            ("inv_kappa", &p.inv_kappa),
-            ("h", &p.h),
-        ];
+        let arrays = p.f64_arrays();
         for (name, v) in arrays {
             if let Some(i) = v.iter().position(|x| !x.is_finite()) {
                 return Some(format!("the {name} of particle {} (id {})", i, p.id[i]));
@@ -149,25 +134,12 @@ impl SceneState {
     pub fn restore(self, scene: &mut Scene) -> std::result::Result<(), String> {
         let p = &self.particles;
         let n = p.x.len();
-        let lens = [
-            p.y.len(),
-            p.ux.len(),
-            p.uy.len(),
-            p.p.len(),
-            p.c.len(),
-            p.rho.len(),
-            p.m.len(),
-            p.vp.len(),
-            p.vp0.len(),
-            p.sea_acc.len(),
-            p.eps.len(),
-            p.inv_kappa.len(),
-            p.h.len(),
+        let lens = p.f64_arrays().map(|(_, v)| v.len()).into_iter().chain([
             p.kind.len(),
             p.zone.len(),
             p.id.len(),
-        ];
-        if lens.iter().any(|&l| l != n) {
+        ]);
+        if lens.into_iter().any(|l| l != n) {
             return Err("its particle arrays differ in length".into());
         }
         if self.sinks.len() != scene.sinks.len() {

@@ -338,13 +338,13 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
             quiet,
             backend,
         } => {
-            let r = eisph::run::prepare_resume(&dir, end_time)?;
+            let (r, (scene, sort)) = eisph::run::prepare_resume(&dir, end_time)?;
             if let Some(note) = &r.note {
                 eprintln!("note: {note}");
             }
-            let (t, end) = (r.scene.time, r.case.run.end_time_s);
-            let n = r.scene.particles.len();
-            let mut b = make_resumed(backend, r.scene.clone(), r.sort.clone(), end)?;
+            let (t, end) = (scene.time, r.case.run.end_time_s);
+            let n = scene.particles.len();
+            let mut b = make_resumed(backend, scene, sort, end)?;
             eprintln!(
                 "{}: resuming at t = {t} s (output {}, written on {}) to {end} s: {n} particles on the {} backend",
                 r.case.name,

@@ -119,6 +119,15 @@ pub fn prepare(path: &Path, ov: Overrides) -> Result<(Case, Scene)> {
     if let Some(dx) = ov.dx_m {
         case.numerics.dx_m = dx;
     }
+    validate_overridden(&case, ov)?;
+    let scene = Scene::from_case(&case)?;
+    crate::cpu::timestep::check_fixed(&scene)?;
+    Ok((case, scene))
+}
+
+/// Validates a case with the command line's overrides in it, an error in an overridden
+/// field naming the option (`--end-time`, `--dx`) instead.
+fn validate_overridden(case: &Case, ov: Overrides) -> Result<()> {
     case.validate().map_err(|e| match e {
         Error::Invalid { field, reason } => Error::Invalid {
             field: match field.as_str() {
@@ -129,10 +138,7 @@ pub fn prepare(path: &Path, ov: Overrides) -> Result<(Case, Scene)> {
             reason,
         },
         e => e,
-    })?;
-    let scene = Scene::from_case(&case)?;
-    crate::cpu::timestep::check_fixed(&scene)?;
-    Ok((case, scene))
+    })
 }
 
 /// What the progress callback is told after each batch of steps.
@@ -393,12 +399,11 @@ pub struct Resume {
     pub columns: Option<Vec<Option<usize>>>,
 }
 
-/// A run to resume, read from its directory: the case (with the end time asked for), its
-/// scene at the checkpoint, the sort's state for the CPU path, and where it picks up.
+/// A run to resume, read from its directory: the case (with the end time asked for) and
+/// where it picks up (`prepare_resume` hands its scene and sort state beside it, for the
+/// backend to take).
 pub struct Resumable {
     pub case: Case,
-    pub scene: Scene,
-    pub sort: Option<crate::checkpoint::SortState>,
     pub dir: PathBuf,
     pub resume: Resume,
     /// The backend the checkpoint was written on.
@@ -410,9 +415,13 @@ pub struct Resumable {
     pub replaces: Option<PathBuf>,
 }
 
-/// Reads the run in `dir` and its checkpoint, for `resume`. `end_time_s` extends (or
-/// shortens, not below the checkpoint) the case's end time.
-pub fn prepare_resume(dir: &Path, end_time_s: Option<f64>) -> Result<Resumable> {
+/// A checkpoint's scene and the CPU path's sort state, for the backend a resume runs on.
+pub type Restored = (Scene, Option<crate::checkpoint::SortState>);
+
+/// Reads the run in `dir` and its checkpoint, for `resume`: the run, and its scene and
+/// sort state at the checkpoint. `end_time_s` extends (or shortens, not below the
+/// checkpoint) the case's end time.
+pub fn prepare_resume(dir: &Path, end_time_s: Option<f64>) -> Result<(Resumable, Restored)> {
     use crate::checkpoint::{resume_err, Checkpoint};
     let manifest = std::fs::read_to_string(dir.join(MANIFEST)).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => resume_err(dir, format!("it holds no {MANIFEST}")),
@@ -475,15 +484,13 @@ pub fn prepare_resume(dir: &Path, end_time_s: Option<f64>) -> Result<Resumable> 
     if let Some(t) = end_time_s {
         case.run.end_time_s = t;
     }
-    case.validate().map_err(|e| match e {
-        Error::Invalid { field, reason } if field == "run.end_time_s" && end_time_s.is_some() => {
-            Error::Invalid {
-                field: "--end-time".into(),
-                reason,
-            }
-        }
-        e => e,
-    })?;
+    validate_overridden(
+        &case,
+        Overrides {
+            end_time_s,
+            dx_m: None,
+        },
+    )?;
     let every = case.run.output_every_s;
     if ck.scene.time >= case.run.end_time_s - 1e-9 * every {
         return Err(resume_err(
@@ -571,10 +578,8 @@ pub fn prepare_resume(dir: &Path, end_time_s: Option<f64>) -> Result<Resumable> 
         csv.push_str(r);
         csv.push('\n');
     }
-    Ok(Resumable {
+    let resumable = Resumable {
         case,
-        scene,
-        sort: ck.sort,
         dir: dir.to_path_buf(),
         resume: Resume {
             output: ck.output,
@@ -590,7 +595,8 @@ pub fn prepare_resume(dir: &Path, end_time_s: Option<f64>) -> Result<Resumable> 
             .get("replaces")
             .and_then(|d| d.as_str())
             .map(PathBuf::from),
-    })
+    };
+    Ok((resumable, (scene, ck.sort)))
 }
 
 /// Goes on with a prepared resumable run on a backend made from its scene, in its own
@@ -662,9 +668,14 @@ fn run_into(
         0
     };
     let mut particles;
+    let name = backend.name();
     loop {
-        let sort = backend.sort_state();
-        let name = backend.name();
+        // the sort's state is copied only for a checkpoint this output writes
+        let sort = if case.outputs.checkpoint && !written {
+            backend.sort_state()
+        } else {
+            None
+        };
         let scene = backend.scene()?;
         particles = scene.fluid_count();
         if !written {

@@ -61,6 +61,26 @@ impl Particles {
         self.x.is_empty()
     }
 
+    /// The f64 arrays, named.
+    pub fn f64_arrays(&self) -> [(&'static str, &Vec<f64>); 14] {
+        [
+            ("x", &self.x),
+            ("y", &self.y),
+            ("ux", &self.ux),
+            ("uy", &self.uy),
+            ("p", &self.p),
+            ("c", &self.c),
+            ("rho", &self.rho),
+            ("m", &self.m),
+            ("vp", &self.vp),
+            ("vp0", &self.vp0),
+            ("sea_acc", &self.sea_acc),
+            ("eps", &self.eps),
+            ("inv_kappa", &self.inv_kappa),
+            ("h", &self.h),
+        ]
+    }
+
     #[allow(clippy::too_many_arguments)]
     pub fn push(
         &mut self,
