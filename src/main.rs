@@ -18,6 +18,9 @@ struct Cli {
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum BackendChoice {
+    /// The GPU path on a hardware adapter; the CPU path where the only adapter is a
+    /// software rasteriser on the CPU (lavapipe), or where none is found.
+    Auto,
     Gpu,
     Cpu,
 }
@@ -43,7 +46,8 @@ enum Cmd {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
-        /// gpu (the default when an adapter is found; falls back to cpu with a message) or cpu.
+        /// auto (the default: the GPU path on a hardware GPU, the CPU path where the only
+        /// adapter is a CPU rasteriser such as lavapipe or none is found), gpu or cpu.
         #[arg(long, value_enum)]
         backend: Option<BackendChoice>,
     },
@@ -209,8 +213,7 @@ fn sweep_jobs(
     }
 }
 
-/// The backend a run asked for: the GPU when an adapter is found (falling back to the CPU
-/// path with a message), or the one named.
+/// The backend a run asked for (see `BackendChoice`).
 fn make_backend(
     choice: Option<BackendChoice>,
     scene: eisph::Scene,
@@ -226,27 +229,71 @@ fn make_resumed(
     sort: Option<eisph::checkpoint::SortState>,
     end_time: f64,
 ) -> eisph::Result<Box<dyn Backend>> {
-    Ok(match choice {
-        Some(BackendChoice::Cpu) => Box::new(eisph::cpu::CpuSim::resume(scene, sort)),
-        Some(BackendChoice::Gpu) => {
+    let cpu =
+        |scene, sort| -> Box<dyn Backend> { Box::new(eisph::cpu::CpuSim::resume(scene, sort)) };
+    Ok(match choice.unwrap_or(BackendChoice::Auto) {
+        BackendChoice::Cpu => cpu(scene, sort),
+        BackendChoice::Gpu => {
             let ctx = eisph::gpu::GpuContext::new()?;
+            if ctx.is_software() {
+                eprintln!(
+                    "note: {} is a software rasteriser on the CPU; the CPU path is \
+                     usually faster here (--backend auto takes it)",
+                    ctx.info.name
+                );
+            }
             Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?)
         }
-        None => match eisph::gpu::GpuContext::new() {
-            Ok(ctx) => Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?),
+        BackendChoice::Auto => match eisph::gpu::GpuContext::new() {
+            Ok(ctx) if ctx.is_software() => {
+                eprintln!(
+                    "backend: the CPU path, since the only adapter, {}, is a software \
+                     rasteriser on the CPU (--backend gpu forces it)",
+                    ctx.info.name
+                );
+                cpu(scene, sort)
+            }
+            Ok(ctx) => {
+                eprintln!("backend: the GPU path on {}", ctx.describe());
+                Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?)
+            }
             Err(e) => {
                 eprintln!(
-                    "{e}; running on the CPU path instead (install mesa-vulkan-drivers \
-                     for lavapipe, or pass --backend cpu to skip the search)"
+                    "backend: the CPU path, since {e} (install a Vulkan driver for the GPU \
+                     path; --backend cpu skips the search)"
                 );
-                Box::new(eisph::cpu::CpuSim::resume(scene, sort))
+                cpu(scene, sort)
             }
         },
     })
 }
 
+/// Gives the Vulkan loader a private runtime directory when the environment names none
+/// (a headless shell, a batch job): without one, the first thing a run prints is the
+/// loader's "XDG_RUNTIME_DIR is invalid or not set". A directory that is set is kept.
+fn private_runtime_dir() {
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt};
+    let set =
+        std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir());
+    if set {
+        return;
+    }
+    let uid = std::fs::metadata("/proc/self")
+        .map(|m| m.uid())
+        .unwrap_or(0);
+    let dir = std::env::temp_dir().join(format!("eisph-runtime-{uid}"));
+    // an existing directory is used only where it is this user's own
+    let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+    let ours = std::fs::metadata(&dir).is_ok_and(|m| m.is_dir() && m.uid() == uid);
+    if ours {
+        // before any thread is started: nothing else reads the environment concurrently
+        std::env::set_var("XDG_RUNTIME_DIR", &dir);
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    private_runtime_dir();
     match real_main(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -305,12 +352,6 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                 n,
                 backend.name()
             );
-            if backend.name().contains("Cpu)") {
-                eprintln!(
-                    "note: this adapter is a software rasteriser on the CPU; \
-                     for small scenes --backend cpu may be faster"
-                );
-            }
             let bar = progress_bar(quiet);
             let mut wall0 = Some(std::time::Instant::now());
             let summary = eisph::run::run(&c, backend.as_mut(), &out, force, &mut |p| {

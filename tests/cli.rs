@@ -652,3 +652,48 @@ fn sink_schedule_lands_on_its_times() {
         }
     }
 }
+
+/// The default backend (`auto`) says which path it took and why, and a run in an
+/// environment without XDG_RUNTIME_DIR prints no "error:" line: lavapipe (a CPU
+/// rasteriser) or no adapter at all both give the CPU path, a hardware GPU the GPU path.
+#[test]
+fn the_default_backend_names_its_choice_and_prints_no_error() {
+    let dir = scratch("auto-backend");
+    let text = serde_json::to_string(&edit(base(), "/run/end_time_s", json!(0.05))).unwrap();
+    let file = dir.join("case.json");
+    std::fs::write(&file, text).unwrap();
+    let out = bin()
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .arg("--quiet")
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        !err.contains("error"),
+        "a normal run printed an error line:\n{err}"
+    );
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("backend: "))
+        .unwrap_or_else(|| panic!("no backend line:\n{err}"));
+    // the CPU path gives its reason (a software rasteriser, or no usable adapter); the GPU
+    // path names the adapter it runs on
+    if line.starts_with("backend: the CPU path") {
+        assert!(line.contains(", since "), "no reason given: {line}");
+    } else {
+        assert!(line.starts_with("backend: the GPU path on "), "{line}");
+        assert!(
+            !line.contains("Cpu"),
+            "a software adapter was taken: {line}"
+        );
+    }
+    if std::env::var("EISPH_REQUIRE_GPU").is_ok() {
+        // CI has lavapipe: auto must have found it and left it for the CPU path
+        assert!(line.contains("software rasteriser"), "{line}");
+    }
+}

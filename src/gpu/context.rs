@@ -50,6 +50,12 @@ impl GpuContext {
         })
     }
 
+    /// Whether the adapter is a software rasteriser running on the CPU (lavapipe,
+    /// SwiftShader, WARP), where the CPU path is the faster choice.
+    pub fn is_software(&self) -> bool {
+        self.info.device_type == wgpu::DeviceType::Cpu
+    }
+
     /// "llvmpipe (LLVM 15.0.6, 256 bits), Vulkan, Cpu"
     pub fn describe(&self) -> String {
         format!(
