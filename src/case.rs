@@ -721,6 +721,12 @@ pub enum Diagnostic {
     /// Mean Darcy velocity (m/s) of the fluid particles inside a box. Columns
     /// `mean_u_m_s_<i>`, `mean_v_m_s_<i>`.
     MeanVelocity { min: [f64; 2], max: [f64; 2] },
+    /// An isochlor: the x (m) where the salinity, interpolated with the kernel along the
+    /// horizontal line y (so that it does not jump with single particles), first reaches
+    /// `level`, walking from the `from` wall (the land side: `left` for a sea on the
+    /// right) in steps of a tenth of dx; NaN where the line never reaches it. The toe of a
+    /// salt wedge is the isochlor along the floor. Column `isochlor_x_m_c<LEVEL>_y<Y>`.
+    Isochlor { y_m: f64, level: f64, from: Side },
 }
 
 impl Case {
@@ -1177,6 +1183,17 @@ impl Case {
                 | Diagnostic::FreshMinX { y_m } => {
                     if !(y_m >= d.min[1] && y_m <= d.max[1]) {
                         return bad(&format!("{f}.y_m"), "lies outside the domain".into());
+                    }
+                }
+                Diagnostic::Isochlor { y_m, level, .. } => {
+                    if !(y_m >= d.min[1] && y_m <= d.max[1]) {
+                        return bad(&format!("{f}.y_m"), "lies outside the domain".into());
+                    }
+                    if !(level > 0.0 && level < 1.0) {
+                        return bad(
+                            &format!("{f}.level"),
+                            format!("{level} is not a salinity strictly between 0 and 1"),
+                        );
                     }
                 }
                 Diagnostic::InterfaceDepth { x_m, .. }

@@ -84,6 +84,9 @@ pub fn header(scene: &Scene) -> Vec<String> {
                 h.push(format!("mean_u_m_s_{k}"));
                 h.push(format!("mean_v_m_s_{k}"));
             }
+            Diagnostic::Isochlor { y_m, level, .. } => {
+                h.push(format!("isochlor_x_m_c{level}_y{y_m}"))
+            }
         }
     }
     h
@@ -228,6 +231,37 @@ pub fn salt_top(scene: &Scene, x: f64) -> f64 {
     y
 }
 
+/// The isochlor `level` along the horizontal line y: walking from the `from` wall in
+/// steps of dx / 10, the first x where the interpolated salinity reaches the level (linear
+/// between the two samples), NaN if it never does. Samples no particle reaches are
+/// skipped, so a gap neither starts nor ends the walk.
+pub fn isochlor(scene: &Scene, y: f64, level: f64, from: crate::case::Side) -> f64 {
+    let p = &scene.params;
+    let (x0, x1) = (p.domain_min[0], p.domain_max[0]);
+    let step = 0.1 * p.dx;
+    let n = ((x1 - x0) / step).ceil() as usize;
+    let at = |k: usize| match from {
+        crate::case::Side::Left => (x0 + k as f64 * step).min(x1),
+        crate::case::Side::Right => (x1 - k as f64 * step).max(x0),
+    };
+    let mut prev: Option<(f64, f64)> = None;
+    for k in 0..=n {
+        let x = at(k);
+        let c = interpolate(scene, [x, y], |i| scene.particles.c[i]);
+        if c.is_nan() {
+            continue;
+        }
+        if c >= level {
+            return match prev {
+                Some((xp, cp)) if c > cp => xp + (x - xp) * (level - cp) / (c - cp),
+                _ => x,
+            };
+        }
+        prev = Some((x, c));
+    }
+    f64::NAN
+}
+
 /// Height (m) of the highest fluid particle with C >= 0.5 whose x lies within 0.6 of the
 /// lattice's spacing across `x` at mid-depth (the column of particles nearest the
 /// line), NaN if there is
@@ -369,6 +403,9 @@ pub fn row(scene: &Scene) -> Vec<f64> {
                 let n = n.max(1) as f64;
                 r.push(su / n);
                 r.push(sv / n);
+            }
+            Diagnostic::Isochlor { y_m, level, from } => {
+                r.push(isochlor(scene, y_m, level, from));
             }
         }
     }

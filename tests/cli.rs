@@ -77,6 +77,24 @@ fn broken_scenes_get_clear_errors() {
         .collect();
     let cases: Vec<(&str, String, Vec<&str>)> = vec![
         (
+            "isochlor level outside (0, 1)",
+            pretty(edit(
+                base(),
+                "/diagnostics",
+                json!([{ "kind": "isochlor", "y_m": 0.01, "level": 1.0, "from": "left" }]),
+            )),
+            vec!["diagnostics[0].level", "strictly between 0 and 1"],
+        ),
+        (
+            "isochlor line outside the domain",
+            pretty(edit(
+                base(),
+                "/diagnostics",
+                json!([{ "kind": "isochlor", "y_m": -0.5, "level": 0.5, "from": "left" }]),
+            )),
+            vec!["diagnostics[0].y_m", "outside the domain"],
+        ),
+        (
             "sink without a rate",
             pretty(sink(json!({ "point": [0.05, 0.03], "method": "spr" }))),
             vec!["sinks[0]", "needs a rate"],

@@ -538,3 +538,75 @@ fn sweep_writes_runs_csv_and_plot() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The isochlor diagnostic on fields set by hand in the stratified box: a step in C at x0
+/// reads its 0.5 isochlor at x0 (the kernel is symmetric, so the interpolated step crosses
+/// 0.5 half-way between the columns on either side), its 0.25 and 0.75 isochlors symmetric
+/// about x0; a linear ramp reads each level where the ramp has it (Shepard interpolation of
+/// a linear field is exact on the symmetric interior lattice); from the other wall the
+/// mirrored step reads the same x0; a fresh line reads NaN. Tolerance 3 % of a column
+/// (0.24 mm): the walk samples every dx / 10 (0.5 mm) and interpolates linearly between
+/// samples, so a walk that returned its sample would be off by up to twice that.
+#[test]
+fn the_isochlor_lies_where_the_salinity_crosses_its_level() {
+    use eisph::case::Side;
+    use eisph::diagnostics::isochlor;
+    let case = case_with("salt_rest.json", &[]);
+    let mut scene = Scene::from_case(&case).unwrap();
+    let spacing = scene.materials.lattice_at([0.1, 0.025])[0];
+    let n = scene.particles.len();
+    // a step between two columns of particles near x = 0.1
+    let cols: Vec<f64> = {
+        let mut v: Vec<f64> = (0..n).map(|i| scene.particles.x[i]).collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        v
+    };
+    let k = cols.iter().position(|&x| x > 0.1).unwrap();
+    let x0 = 0.5 * (cols[k - 1] + cols[k]);
+    let y = 0.025;
+    for i in 0..n {
+        scene.particles.c[i] = if scene.particles.x[i] > x0 { 1.0 } else { 0.0 };
+    }
+    let x50 = isochlor(&scene, y, 0.5, Side::Left);
+    assert!(
+        (x50 - x0).abs() < 0.03 * spacing,
+        "step at {x0}: 0.5 isochlor at {x50}"
+    );
+    let (x25, x75) = (
+        isochlor(&scene, y, 0.25, Side::Left),
+        isochlor(&scene, y, 0.75, Side::Left),
+    );
+    assert!(x25 < x50 && x50 < x75, "{x25} {x50} {x75}");
+    assert!(
+        ((x25 + x75) / 2.0 - x0).abs() < 0.03 * spacing,
+        "{x25} {x75} about {x0}"
+    );
+    // the mirrored step, walked from the right
+    for i in 0..n {
+        scene.particles.c[i] = 1.0 - scene.particles.c[i];
+    }
+    let xr = isochlor(&scene, y, 0.5, Side::Right);
+    assert!(
+        (xr - x0).abs() < 0.03 * spacing,
+        "from the right: {xr} against {x0}"
+    );
+    // a ramp from 0 at x = 0.04 to 1 at x = 0.16
+    let (xa, xb) = (0.04, 0.16);
+    for i in 0..n {
+        scene.particles.c[i] = ((scene.particles.x[i] - xa) / (xb - xa)).clamp(0.0, 1.0);
+    }
+    for level in [0.25, 0.5, 0.75] {
+        let x = isochlor(&scene, y, level, Side::Left);
+        let want = xa + level * (xb - xa);
+        assert!(
+            (x - want).abs() < 0.03 * spacing,
+            "ramp level {level}: {x} against {want}"
+        );
+    }
+    // a fresh line has no isochlor
+    for i in 0..n {
+        scene.particles.c[i] = 0.0;
+    }
+    assert!(isochlor(&scene, y, 0.5, Side::Left).is_nan());
+}
