@@ -732,7 +732,8 @@ fn image_of(code: u32) -> Image {
 
 // Position of neighbour j at the predicted positions: the ghost of image `code` is
 // mirrored in the frame that falls with dt^2 s_j g (src/cpu/mod.rs, At::fall), and g_off
-// is g . (x_ghost - x_j), the hydrostatic continuation of its pressure.
+// is g . (x_ghost - x_j), the hydrostatic continuation of its pressure, never below its
+// particle's own (a ghost above a closed top keeps the top row's pressure).
 struct Seen {
     x: vec2<f32>,
     g_off: f32,
@@ -745,7 +746,7 @@ fn seen_at_predicted(code: u32, wj: Pred, dt: f32) -> Seen {
     let fall = dt * dt * wj.s * P.gravity;
     let base = wj.xs - fall;
     let m = img_point(image_of(code), base);
-    return Seen(m + fall, dot(P.gravity, m - base));
+    return Seen(m + fall, max(dot(P.gravity, m - base), 0.0));
 }
 
 // A pair (i, j) at x_i - x_j = d with the mean smoothing length h_ij: `ok` when j is

@@ -563,6 +563,7 @@ pub struct Numerics {
     /// keeps the repulsion that holds particles apart without letting a slight compression
     /// hold back a density-driven flow: with eq 29 a porous lock exchange stalled after
     /// 6 mm), or `auto` (the default): eq 29 where salinity is uniform, and where it varies
+    /// or the aquifer is confined (a closed top with the water filling the domain to it)
     /// k = 1 in porous media and eq 29 in open water (where the cap let water at rest ring).
     #[serde(default)]
     pub pressure_gradient: PressureGradient,

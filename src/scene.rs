@@ -267,6 +267,11 @@ pub struct Params {
     /// Whether the scene has open water (eps = 1) or porous particles at the start.
     pub has_open_water: bool,
     pub has_porous: bool,
+    /// A confined aquifer: the top wall is closed and the water fills the domain to it
+    /// (a fluid particle within one row spacing of the top). It has no water table, and
+    /// `auto` takes the capped repulsion in its porous media (eq 29 let the columns of a
+    /// confined box slide: docs/notebook/2026-12-22-confined-box.md).
+    pub confined: bool,
     /// Whether salinity varies (initial water or inflows of different salinity): only then
     /// does the salinity transport stage run.
     pub has_salt: bool,
@@ -704,6 +709,10 @@ impl Scene {
             }
         }
         let water_depth = (ymax - ymin + dx).max(dx);
+        let confined = case.walls.top != crate::case::WallKind::Open
+            && fluid_idx.iter().any(|&i| {
+                parts.y[i] + materials.lattice_at([parts.x[i], parts.y[i]])[1] > d.max[1]
+            });
         let c0 = parts.c.first().copied().unwrap_or(0.0);
         let has_salt = parts.c.iter().any(|&c| c != c0)
             || zones.iter().any(|z| z.salinity != c0)
@@ -743,13 +752,14 @@ impl Scene {
             water_depth,
             has_open_water,
             has_porous,
+            confined,
             has_salt,
             molecular_diffusion: case.fluids.molecular_diffusion_m2_s,
             salt_weight: n.salt_weight,
             dispersion_form: n.dispersion_form,
             repulsion_cap: match n.pressure_gradient {
                 crate::case::PressureGradient::Symmetric => f64::INFINITY,
-                crate::case::PressureGradient::Auto if !has_salt => f64::INFINITY,
+                crate::case::PressureGradient::Auto if !has_salt && !confined => f64::INFINITY,
                 crate::case::PressureGradient::Auto => AUTO_REPULSION_CAP * g_abs * dx,
                 crate::case::PressureGradient::CappedRepulsion(k) => k * g_abs * dx,
             },

@@ -1516,3 +1516,13 @@ fn wendland_kernel_200_steps_agree() {
         2e-3,
     );
 }
+
+#[test]
+fn confined_box_200_steps_agree() {
+    // the confined aquifer at rest (closed top, capped repulsion, top ghosts at the top
+    // row's pressure): as the open box at rest, positions within 1e-4 of a spacing and
+    // pressures within 1e-3 of the largest
+    let mut edits = common::confined_box_edits();
+    edits.push(("/numerics/dt", json!({ "fixed_s": 0.02 })));
+    two_hundred_steps("hydrostatic_porous.json", &edits, 50, 1e-4, 1e-3);
+}

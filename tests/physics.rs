@@ -873,3 +873,41 @@ fn wendland_open_water_settles_where_the_cubic_spline_keeps_moving() {
     // 2 %: the bound for water at rest
     assert!(wendland.2 < 0.02, "Wendland pressure error {}", wendland.2);
 }
+
+/// A confined aquifer at rest: a porous box filled to a closed top. Before the ghosts above
+/// a closed top kept the top row's pressure and `auto` took the capped repulsion there,
+/// its columns slid past each other and it blew up at 26 s (with the capped repulsion
+/// alone at 1 158 s; docs/notebook/2026-12-22-confined-box.md). Now it settles: the
+/// largest speed falls under 1e-8 m/s by 60 s (it was 4.5e-10 there when measured, and
+/// 5e-16 by 600 s), and the pressure rises with depth at rho g within 2.5 % between two
+/// probes 5 cm apart. The level of a closed box's pressure is set by its start and drift
+/// alone, so only the gradient is physics; the capped repulsion's difference form reads
+/// a linear field times the arrangement's second moment B_yy, and the settled box reads
+/// slopes of 0.981-0.984 rho g between probes 0.012-0.084 m (a B_yy of 1.016-1.019).
+#[test]
+fn a_confined_porous_box_stays_at_rest() {
+    let case = common::case_with("hydrostatic_porous.json", &common::confined_box_edits());
+    let scene = Scene::from_case(&case).unwrap();
+    assert!(scene.params.confined, "the box is not read as confined");
+    let mut sim = CpuSim::new(scene);
+    let mut peak_late: f64 = 0.0;
+    while sim.time() < 60.0 - 1e-9 {
+        sim.step(60.0 - sim.time()).unwrap();
+        if sim.time() > 30.0 {
+            peak_late = peak_late.max(eisph::cpu::timestep::max_speed(&sim.scene));
+        }
+    }
+    let s = &sim.scene;
+    let speed = eisph::cpu::timestep::max_speed(s);
+    assert!(speed < 1e-8, "largest speed {speed:.3e} m/s at 60 s");
+    assert!(
+        peak_late < 1e-6,
+        "largest speed {peak_late:.3e} m/s after 30 s"
+    );
+    let (lo, hi) = (
+        eisph::diagnostics::pressure_at(s, [0.1, 0.025]),
+        eisph::diagnostics::pressure_at(s, [0.1, 0.075]),
+    );
+    let slope = (lo - hi) / (s.params.rho_fresh * s.params.g_abs * 0.05);
+    assert!((slope - 1.0).abs() < 0.025, "dp/dy / (rho g) = {slope}");
+}

@@ -640,7 +640,12 @@ pub fn pair<'a>(params: &Params, at: At, i: usize, j: usize, img: &'a Image) -> 
         };
         let (bx, by) = (xs[j] - fx, ys[j] - fy);
         let (mx, my) = img.point(bx, by);
-        (mx + fx, my + fy, g[0] * (mx - bx) + g[1] * (my - by))
+        // the hydrostatic continuation of the ghost's pressure, never below its
+        // particle's own: a ghost above a closed top would otherwise carry a pressure
+        // under the top row's, and the top rows' pairs with it a tension that let the
+        // columns of a confined box slide (docs/notebook/2026-12-22-confined-box.md)
+        let off = g[0] * (mx - bx) + g[1] * (my - by);
+        (mx + fx, my + fy, off.max(0.0))
     };
     let (dx, dy) = (xs[i] - xj, ys[i] - yj);
     let hij = 0.5 * (hs[i] + hs[j]);

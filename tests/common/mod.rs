@@ -121,3 +121,18 @@ pub fn scratch(prefix: &str, name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// `hydrostatic_porous.json` made a confined aquifer: the box 0.2 m x 0.1 m, the sand and
+/// the water filling it, the top wall closed (no-slip).
+pub fn confined_box_edits() -> Vec<(&'static str, Value)> {
+    use serde_json::json;
+    vec![
+        ("/domain/max", json!([0.2, 0.1])),
+        (
+            "/media/0/polygon",
+            json!([[0.0, 0.0], [0.2, 0.0], [0.2, 0.1], [0.0, 0.1]]),
+        ),
+        ("/water/0/box/max", json!([0.2, 0.1])),
+        ("/walls/top", json!("no_slip")),
+    ]
+}
