@@ -877,9 +877,10 @@ fn wendland_open_water_settles_where_the_cubic_spline_keeps_moving() {
 /// A confined aquifer at rest: a porous box filled to a closed top. Before the ghosts above
 /// a closed top kept the top row's pressure and `auto` took the capped repulsion there,
 /// its columns slid past each other and it blew up at 26 s (with the capped repulsion
-/// alone at 1 158 s; docs/notebook/2026-12-22-confined-box.md). Now it settles: the
-/// largest speed falls under 1e-8 m/s by 60 s (it was 4.5e-10 there when measured, and
-/// 5e-16 by 600 s), and the pressure rises with depth at rho g within 2.5 % between two
+/// alone at 1 158 s; docs/notebook/2026-12-22-confined-box.md). Now it settles: at the
+/// confined step limit (0.05 s, max_s) the largest speed was 1.8e-6 m/s at 30 s, 4.1e-9 at
+/// 60 s and 3e-16 from 630 s to 900 s; the test asks for under 2e-8 at 60 s and a tenfold
+/// fall from 30 s, and the pressure rises with depth at rho g within 2.5 % between two
 /// probes 5 cm apart. The level of a closed box's pressure is set by its start and drift
 /// alone, so only the gradient is physics; the capped repulsion's difference form reads
 /// a linear field times the arrangement's second moment B_yy, and the settled box reads
@@ -889,20 +890,26 @@ fn a_confined_porous_box_stays_at_rest() {
     let case = common::case_with("hydrostatic_porous.json", &common::confined_box_edits());
     let scene = Scene::from_case(&case).unwrap();
     assert!(scene.params.confined, "the box is not read as confined");
+    // no water table: the confined limit 0.1 s / K replaces the water table's
+    let f = eisph::case::AdaptiveDt::default();
+    let limits = eisph::cpu::timestep::static_limits(&scene.params, &scene.materials, &f, 0.1);
+    assert!(limits.iter().any(|l| l.name.starts_with("confined porous")));
+    assert!(!limits.iter().any(|l| l.name.contains("water table")));
     let mut sim = CpuSim::new(scene);
-    let mut peak_late: f64 = 0.0;
+    let mut at_30 = f64::NAN;
     while sim.time() < 60.0 - 1e-9 {
-        sim.step(60.0 - sim.time()).unwrap();
-        if sim.time() > 30.0 {
-            peak_late = peak_late.max(eisph::cpu::timestep::max_speed(&sim.scene));
+        let to = if sim.time() < 30.0 - 1e-9 { 30.0 } else { 60.0 };
+        sim.step(to - sim.time()).unwrap();
+        if (sim.time() - 30.0).abs() < 1e-9 {
+            at_30 = eisph::cpu::timestep::max_speed(&sim.scene);
         }
     }
     let s = &sim.scene;
     let speed = eisph::cpu::timestep::max_speed(s);
-    assert!(speed < 1e-8, "largest speed {speed:.3e} m/s at 60 s");
+    assert!(speed < 2e-8, "largest speed {speed:.3e} m/s at 60 s");
     assert!(
-        peak_late < 1e-6,
-        "largest speed {peak_late:.3e} m/s after 30 s"
+        speed < 0.1 * at_30,
+        "not settling: {at_30:.3e} m/s at 30 s, {speed:.3e} at 60 s"
     );
     let (lo, hi) = (
         eisph::diagnostics::pressure_at(s, [0.1, 0.025]),

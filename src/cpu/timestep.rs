@@ -51,6 +51,15 @@ pub const SCREEN_DARCY: f64 = 0.075;
 /// for 4 s, 6.7 did not.
 pub const SCREEN_CONTRAST: f64 = 5.0;
 
+/// A confined aquifer's limit (`Params::confined`), dt <= porous CONFINED s / K (s the
+/// medium's lattice spacing, K its conductivity, `porous` the adaptive factor, 0.5 by
+/// default): no water table limits it. Measured in the confined porous box (0.2 m x 0.1 m,
+/// K = 4.5e-3 m/s, s = 8 mm; docs/notebook/2026-12-22-confined-box.md): at dt K / s = 0.079
+/// and 0.1 it settled to 1e-15 m/s; at 0.15 it jittered at 3e-4 m/s; at 0.2 and above it blew
+/// up within 7 s. So the default (0.05) is half of what held, and the fixed-step check
+/// (`HARD`, 0.9) refuses steps above 0.09.
+pub const CONFINED: f64 = 0.1;
+
 #[derive(Debug, Clone, Copy)]
 pub struct Limit {
     pub name: &'static str,
@@ -108,6 +117,15 @@ pub fn static_limits(
                         dt: (SCREEN_CONTRAST - 1.0) / excess,
                     });
                 }
+                continue;
+            }
+            // a confined aquifer has no water table; its limit is the overdamped explicit
+            // update of the capped repulsion's lattice stiffness, of the well screen's form
+            if p.confined {
+                out.push(Limit {
+                    name: "confined porous (0.1 s/K)",
+                    dt: f.porous * CONFINED * m.lattice[0].min(m.lattice[1]) / k,
+                });
                 continue;
             }
             out.push(Limit {
