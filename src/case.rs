@@ -1043,10 +1043,29 @@ impl Case {
                     "the sea lies behind a wall: that side must be no_slip or free_slip".into(),
                 );
             }
-            if !(sea.level_m > d.min[1] && sea.level_m < d.max[1]) {
+            // under a closed top (a confined aquifer) the sea may stand at or above the top,
+            // up to the domain's own height above it; under an open top it must lie inside
+            let height = d.max[1] - d.min[1];
+            let closed_top = self.walls.top != WallKind::Open;
+            if closed_top && sea.level_m >= d.max[1] {
+                if !(sea.level_m <= d.max[1] + height) {
+                    return bad(
+                        "sea.level_m",
+                        format!(
+                            "{} m stands more than the domain's height ({height} m) above \
+                             the closed top at {} m",
+                            sea.level_m, d.max[1]
+                        ),
+                    );
+                }
+            } else if !(sea.level_m > d.min[1] && sea.level_m < d.max[1]) {
                 return bad(
                     "sea.level_m",
-                    format!("{} m lies outside the domain", sea.level_m),
+                    format!(
+                        "{} m lies outside the domain (at or above the top only under a \
+                         closed top wall)",
+                        sea.level_m
+                    ),
                 );
             }
             unit_interval("sea.salinity", sea.salinity)?;

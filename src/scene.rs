@@ -485,6 +485,9 @@ impl Scene {
 
         let materials = MaterialMap::from_case(case);
         crate::material::check_screens(case, &materials)?;
+        if let Some(sea) = &case.sea {
+            check_sea_medium(case, sea, &materials)?;
+        }
         let rho_f = case.fluids.fresh.density;
         let rho_s = case.fluids.salt.density;
         let density = |c: f64| rho_f + c * (rho_s - rho_f);
@@ -874,6 +877,34 @@ impl Scene {
             .map(|i| p.vp[i])
             .sum()
     }
+}
+
+/// A sea boundary exchanges through the porous medium along its wall: open water there
+/// (eps = 1, no conductivity) could exchange nothing, so such a scene is refused. The wall's
+/// first half spacing is sampled every spacing from the floor to the sea level (or the top).
+fn check_sea_medium(case: &Case, sea: &crate::case::Sea, materials: &MaterialMap) -> Result<()> {
+    let d = &case.domain;
+    let dx = case.numerics.dx_m;
+    let x = match sea.side {
+        crate::case::Side::Left => d.min[0] + 0.5 * dx,
+        crate::case::Side::Right => d.max[0] - 0.5 * dx,
+    };
+    let top = sea.level_m.min(d.max[1]);
+    let mut y = d.min[1] + 0.5 * dx;
+    while y < top {
+        if materials.at([x, y]).eps >= 1.0 {
+            return Err(Error::Invalid {
+                field: "sea.side".into(),
+                reason: format!(
+                    "the sea's wall has open water beside it at y = {y:.4} m: a sea boundary \
+                     exchanges through a porous medium along its wall (model the open sea as \
+                     water, or put the medium against the wall)"
+                ),
+            });
+        }
+        y += dx;
+    }
+    Ok(())
 }
 
 /// Height of the highest fluid particle per column of width dx, for the initial pressure and

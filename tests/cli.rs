@@ -77,6 +77,37 @@ fn broken_scenes_get_clear_errors() {
         .collect();
     let cases: Vec<(&str, String, Vec<&str>)> = vec![
         (
+            "sea level above an open top",
+            pretty(edit(
+                base(),
+                "/sea",
+                json!({ "side": "right", "level_m": 0.2 }),
+            )),
+            vec!["sea.level_m", "outside the domain", "closed top"],
+        ),
+        (
+            "sea level far above a closed top",
+            pretty(edit(
+                edit(base(), "/walls/top", json!("no_slip")),
+                "/sea",
+                json!({ "side": "right", "level_m": 0.5 }),
+            )),
+            vec!["sea.level_m", "more than the domain's height"],
+        ),
+        (
+            "sea beside open water",
+            pretty(edit(
+                edit(
+                    base(),
+                    "/media/0/polygon",
+                    json!([[0.0, 0.0], [0.06, 0.0], [0.06, 0.15], [0.0, 0.15]]),
+                ),
+                "/sea",
+                json!({ "side": "right", "level_m": 0.08 }),
+            )),
+            vec!["sea.side", "open water beside it"],
+        ),
+        (
             "isochlor level outside (0, 1)",
             pretty(edit(
                 base(),
