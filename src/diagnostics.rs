@@ -45,9 +45,6 @@ pub fn header(scene: &Scene) -> Vec<String> {
             h.push(format!("{p}_{c}"));
         }
     }
-    if scene.zones.iter().any(|z| z.head.is_some()) {
-        h.push("drawdown_m".into());
-    }
     if scene.case.sea.is_some() {
         for c in [
             "sea_out_integral_m2",
@@ -60,6 +57,10 @@ pub fn header(scene: &Scene) -> Vec<String> {
         ] {
             h.push(c.into());
         }
+    }
+    // after the sea's, as the row has them
+    if scene.zones.iter().any(|z| z.head.is_some()) {
+        h.push("drawdown_m".into());
     }
     for (k, d) in scene.case.diagnostics.iter().enumerate() {
         match d {

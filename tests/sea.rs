@@ -286,3 +286,44 @@ fn salt_island_band_books_little_exchange_at_rest() {
     assert!((n - n0).abs() <= 0.01 * n0, "particles {n0} -> {n}");
     assert_eq!(particles_outside(s), 0);
 }
+
+/// The diagnostics row has its columns in the header's order where a scene has both a sea
+/// and a head-dependent inflow: the header put `drawdown_m` before the sea's seven columns
+/// and the row after them, so every one of those eight columns read another's value.
+#[test]
+fn the_drawdown_and_sea_columns_keep_their_order() {
+    let case = case_with(
+        "sink_box.json",
+        &[
+            ("/sinks", json!([])),
+            ("/inflows", common::head_dependent_side_zone()),
+            ("/sea", json!({ "side": "right", "level_m": 0.12 })),
+        ],
+    );
+    let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
+    // a few steps, so that the columns hold values that differ from one another
+    for _ in 0..50 {
+        sim.step(f64::INFINITY).unwrap();
+    }
+    let scene = &sim.scene;
+    let (h, r) = (
+        eisph::diagnostics::header(scene),
+        eisph::diagnostics::row(scene),
+    );
+    assert_eq!(h.len(), r.len());
+    let z = scene.zones.iter().find(|z| z.head.is_some()).unwrap();
+    let hd = z.head.as_ref().unwrap();
+    let want = hd.boundary_head_m - eisph::cpu::boundary::internal_head(scene, hd, z.head_offset);
+    assert!(
+        want != 0.0 && scene.sea.int_out != want,
+        "the columns do not differ"
+    );
+    let k = h.iter().position(|c| c == "drawdown_m").unwrap();
+    assert_eq!(r[k].to_bits(), want.to_bits(), "drawdown_m reads {}", r[k]);
+    let k = h.iter().position(|c| c == "sea_out_integral_m2").unwrap();
+    assert_eq!(
+        r[k], scene.sea.int_out,
+        "sea_out_integral_m2 reads {}",
+        r[k]
+    );
+}
