@@ -1,17 +1,22 @@
 //! `eisph plot`: one column of several runs' diagnostics.csv against another, as curves of
-//! one PNG (the upconing apex of the four sink methods against time, say).
+//! one PNG (the upconing apex of the four sink methods against time, say). The axes are
+//! labelled from the column names ("apex_height_m" reads "apex height (m)"), the legend
+//! names each run (its directory, or a CSV file's name), and the title is the name of the
+//! case the runs ran (from their eisph-run.json), when they say.
 
 use crate::error::{Error, Result};
 use crate::output::png;
 use std::path::{Path, PathBuf};
 
-const COLOURS: [[u8; 3]; 6] = [
-    [200, 30, 30],
-    [30, 30, 200],
-    [20, 140, 40],
-    [200, 120, 0],
-    [130, 30, 160],
-    [0, 150, 160],
+/// Okabe and Ito's colours, told apart with any colour vision.
+const COLOURS: [[u8; 3]; 7] = [
+    [0, 114, 178],
+    [213, 94, 0],
+    [0, 158, 115],
+    [204, 121, 167],
+    [230, 159, 0],
+    [86, 180, 233],
+    [0, 0, 0],
 ];
 
 /// The diagnostics file of a run directory, or the file itself.
@@ -23,8 +28,77 @@ fn csv_of(p: &Path) -> PathBuf {
     }
 }
 
+/// The units a column name may end with (its tokens split at '_'), longest first.
+const UNITS: [(&[&str], &str); 6] = [
+    (&["m2", "s"], "m\u{b2}/s"),
+    (&["m", "s"], "m/s"),
+    (&["m2"], "m\u{b2}"),
+    (&["m"], "m"),
+    (&["s"], "s"),
+    (&["pa"], "Pa"),
+];
+
+/// A position qualifier at a column's end: "x0.25", "y0.1" or a number.
+fn qualifier(tok: &str) -> bool {
+    let num = |s: &str| !s.is_empty() && s.parse::<f64>().is_ok();
+    num(tok) || ((tok.starts_with('x') || tok.starts_with('y')) && num(&tok[1..]))
+}
+
+/// An axis label for a diagnostics column: its words, where it is measured and its unit,
+/// as in "apex height (m)", "max speed (m/s)", "pressure at (0.05, 0.025) m (Pa)",
+/// "water table at x = 0.25 m (m)". A name it cannot read is given as it is.
+pub fn axis_label(column: &str) -> String {
+    let toks: Vec<&str> = column.split('_').collect();
+    if toks.iter().any(|t| t.is_empty()) {
+        return column.to_string();
+    }
+    let mut end = toks.len();
+    while end > 1 && qualifier(toks[end - 1]) {
+        end -= 1;
+    }
+    let quals = &toks[end..];
+    let mut name_end = end;
+    let mut unit = "";
+    for (pat, u) in UNITS {
+        if end > pat.len() && toks[end - pat.len()..end] == *pat {
+            name_end = end - pat.len();
+            unit = u;
+            break;
+        }
+    }
+    let words = toks[..name_end].join(" ");
+    let words = match words.as_str() {
+        "dt" => "time step".to_string(),
+        "max speed" => "maximum speed".to_string(),
+        _ => words,
+    };
+    let at = match quals {
+        [] => String::new(),
+        [a, b] if !qualifier_xy(a) && !qualifier_xy(b) => format!(" at ({a}, {b}) m"),
+        [q] if qualifier_xy(q) => format!(" at {} = {} m", &q[..1], &q[1..]),
+        qs => format!(" {}", qs.join(" ")),
+    };
+    if unit.is_empty() {
+        format!("{words}{at}")
+    } else {
+        format!("{words}{at} ({unit})")
+    }
+}
+
+fn qualifier_xy(tok: &str) -> bool {
+    tok.starts_with('x') || tok.starts_with('y')
+}
+
+/// The case name a run's manifest gives, if `dir` holds one.
+fn case_name(dir: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(dir.join("eisph-run.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let name = v.get("case")?.get("name")?.as_str()?.trim().to_string();
+    (!name.is_empty()).then_some(name)
+}
+
 /// Plots column `y` against column `x` of each input (a run directory or a CSV), labelled by
-/// the directory's name, into `out`.
+/// the directory's name (a CSV other than diagnostics.csv by its own name), into `out`.
 pub fn run(inputs: &[PathBuf], x: &str, y: &str, out: &Path) -> Result<()> {
     if inputs.is_empty() {
         return Err(Error::Invalid {
@@ -34,6 +108,7 @@ pub fn run(inputs: &[PathBuf], x: &str, y: &str, out: &Path) -> Result<()> {
     }
     let mut labels = Vec::new();
     let mut curves = Vec::new();
+    let mut cases: Vec<String> = Vec::new();
     for p in inputs {
         let f = csv_of(p);
         let (header, rows) = crate::output::csv::read(&f).map_err(|e| Error::Io {
@@ -61,11 +136,29 @@ pub fn run(inputs: &[PathBuf], x: &str, y: &str, out: &Path) -> Result<()> {
         } else {
             p.parent().unwrap_or(p)
         };
-        labels.push(
-            dir.file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_else(|| p.display().to_string()),
-        );
+        let own_name = !p.is_dir() && f.file_name().is_some_and(|n| n != "diagnostics.csv");
+        let label = if own_name {
+            f.file_stem().map(|n| n.to_string_lossy().into_owned())
+        } else {
+            dir.file_name().map(|n| n.to_string_lossy().into_owned())
+        };
+        labels.push(label.unwrap_or_else(|| p.display().to_string()));
+        if let Some(name) = case_name(dir) {
+            if !cases.contains(&name) {
+                cases.push(name);
+            }
+        }
+    }
+    // runs of the same name in different places are told apart by their paths
+    for k in 0..labels.len() {
+        if labels.iter().filter(|l| **l == labels[k]).count() > 1 {
+            let same: Vec<usize> = (0..labels.len())
+                .filter(|&j| labels[j] == labels[k])
+                .collect();
+            for j in same {
+                labels[j] = inputs[j].display().to_string();
+            }
+        }
     }
     let series: Vec<png::Series> = curves
         .into_iter()
@@ -78,5 +171,44 @@ pub fn run(inputs: &[PathBuf], x: &str, y: &str, out: &Path) -> Result<()> {
             markers: false,
         })
         .collect();
-    png::write_plot(out, &format!("{y} against {x}"), x, y, &series)
+    let title = if cases.len() <= 3 {
+        cases.join(" / ")
+    } else {
+        String::new()
+    };
+    png::write_plot(out, &title, &axis_label(x), &axis_label(y), &series)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::axis_label;
+
+    #[test]
+    fn columns_read_as_axis_labels() {
+        assert_eq!(axis_label("time_s"), "time (s)");
+        assert_eq!(axis_label("apex_height_m"), "apex height (m)");
+        assert_eq!(axis_label("max_speed_m_s"), "maximum speed (m/s)");
+        assert_eq!(axis_label("fluid_volume_m2"), "fluid volume (m\u{b2})");
+        assert_eq!(
+            axis_label("sink_well_rate_m2_s"),
+            "sink well rate (m\u{b2}/s)"
+        );
+        assert_eq!(
+            axis_label("pressure_pa_0.05_0.025"),
+            "pressure at (0.05, 0.025) m (Pa)"
+        );
+        assert_eq!(
+            axis_label("water_table_m_x0.25"),
+            "water table at x = 0.25 m (m)"
+        );
+        assert_eq!(
+            axis_label("salt_max_x_m_y0.1"),
+            "salt max x at y = 0.1 m (m)"
+        );
+        assert_eq!(axis_label("mean_u_m_s_3"), "mean u 3 (m/s)");
+        assert_eq!(axis_label("dt_s"), "time step (s)");
+        assert_eq!(axis_label("step"), "step");
+        assert_eq!(axis_label("sink0_salinity"), "sink0 salinity");
+        assert_eq!(axis_label("odd__name"), "odd__name");
+    }
 }

@@ -753,12 +753,8 @@ fn write_outputs(
     }
     if case.outputs.png {
         let w = case.outputs.png_width_px;
-        png::write_field(&dir.join(format!("pressure_{k:04}.png")), scene, w, |i| {
-            scene.particles.p[i]
-        })?;
-        png::write_field(&dir.join(format!("salinity_{k:04}.png")), scene, w, |i| {
-            scene.particles.c[i]
-        })?;
+        png::write_pressure(&dir.join(format!("pressure_{k:04}.png")), scene, w)?;
+        png::write_salinity(&dir.join(format!("salinity_{k:04}.png")), scene, w)?;
     }
     Ok(())
 }
