@@ -745,7 +745,7 @@ impl Case {
     /// Parses JSON text (no validation), naming the field path, line and column on error.
     pub fn parse(text: &str, origin: &str) -> Result<Case> {
         let de = &mut serde_json::Deserializer::from_str(text);
-        serde_path_to_error::deserialize(de).map_err(|e| {
+        let case = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
             Error::Json {
@@ -753,9 +753,19 @@ impl Case {
                 field: if path == "." { String::new() } else { path },
                 line: inner.line(),
                 column: inner.column(),
-                message: strip_position(&inner.to_string()),
+                message: cut(&strip_position(&inner.to_string())),
             }
-        })
+        })?;
+        // text after the scene's closing brace (a second object, junk) is an error, not
+        // silently ignored
+        de.end().map_err(|e| Error::Json {
+            file: origin.to_string(),
+            field: String::new(),
+            line: e.line(),
+            column: e.column(),
+            message: "text after the scene's closing brace".into(),
+        })?;
+        Ok(case)
     }
 
     /// Checks every physical and geometric constraint; the first violation is returned.
@@ -770,16 +780,29 @@ impl Case {
             );
         }
         finite("gravity", &self.gravity)?;
-        let g = (self.gravity[0].powi(2) + self.gravity[1].powi(2)).sqrt();
-        if g <= 0.0 {
+        // the scene is a vertical section with y up: the free surface, the water table,
+        // the hydrostatic start and the sea's head all measure depth along -y
+        if self.gravity[0] != 0.0 || self.gravity[1] >= 0.0 {
             return bad(
                 "gravity",
-                "must not be zero (the scheme is gravity-driven)".into(),
+                format!(
+                    "{:?} must point down the y axis, [0, -g] (y is up in a scene)",
+                    self.gravity
+                ),
             );
         }
         for (name, f) in [("fresh", &self.fluids.fresh), ("salt", &self.fluids.salt)] {
             positive(&format!("fluids.{name}.density"), f.density)?;
             positive(&format!("fluids.{name}.viscosity"), f.viscosity)?;
+            if !(LIQUID_DENSITY.0..=LIQUID_DENSITY.1).contains(&f.density) {
+                return bad(
+                    &format!("fluids.{name}.density"),
+                    format!(
+                        "{} kg/m^3 is not a liquid's density ({}-{} kg/m^3)",
+                        f.density, LIQUID_DENSITY.0, LIQUID_DENSITY.1
+                    ),
+                );
+            }
         }
         non_negative(
             "fluids.molecular_diffusion_m2_s",
@@ -848,6 +871,22 @@ impl Case {
         }
         let n = &self.numerics;
         positive("numerics.dx_m", n.dx_m)?;
+        // the seeding's per-column arrays and the grid are sized by the domain in spacings:
+        // a domain corner at 1e30 m overflowed an allocation (a panic), at 1e9-1e15 m it
+        // aborted the process
+        for (axis, k) in [("x", 0), ("y", 1)] {
+            let spans = (d.max[k] - d.min[k]) / n.dx_m;
+            if spans > MAX_SPANS {
+                return bad(
+                    "numerics.dx_m",
+                    format!(
+                        "the domain spans {spans:.3e} spacings of {} m in {axis}; at most \
+                         {MAX_SPANS:.0e}: give a larger dx or a smaller domain",
+                        n.dx_m
+                    ),
+                );
+            }
+        }
         if !(1.0..=2.0).contains(&n.h_factor) {
             return bad(
                 "numerics.h_factor",
@@ -930,6 +969,32 @@ impl Case {
             );
         }
         positive("run.output_every_s", r.output_every_s)?;
+        let outputs = (r.end_time_s - r.start_time_s) / r.output_every_s;
+        if outputs > MAX_OUTPUTS {
+            return bad(
+                "run.output_every_s",
+                format!(
+                    "{} s gives {outputs:.3e} outputs over {} s; at most {MAX_OUTPUTS:.0e} \
+                     (each writes a row and, by default, a VTK file and two pictures): give a \
+                     longer interval",
+                    r.output_every_s,
+                    r.end_time_s - r.start_time_s
+                ),
+            );
+        }
+        if let TimeStep::FixedS(dt) = n.dt {
+            let steps = (r.end_time_s - r.start_time_s) / dt;
+            if steps > MAX_STEPS {
+                return bad(
+                    "numerics.dt.fixed_s",
+                    format!(
+                        "{dt} s takes {steps:.3e} steps to {} s; at most {MAX_STEPS:.0e}: give \
+                         a longer step or the adaptive one",
+                        r.end_time_s
+                    ),
+                );
+            }
+        }
         if self.outputs.png_width_px < 16 || self.outputs.png_width_px > 8192 {
             return bad(
                 "outputs.png_width_px",
@@ -1048,7 +1113,7 @@ impl Case {
             let height = d.max[1] - d.min[1];
             let closed_top = self.walls.top != WallKind::Open;
             if closed_top && sea.level_m >= d.max[1] {
-                if !(sea.level_m <= d.max[1] + height) {
+                if sea.level_m.is_nan() || sea.level_m > d.max[1] + height {
                     return bad(
                         "sea.level_m",
                         format!(
@@ -1085,6 +1150,23 @@ impl Case {
         }
         for (k, sk) in self.sinks.iter().enumerate() {
             let f = format!("sinks[{k}]");
+            // the name goes into diagnostics.csv's header (sink_<name>_...)
+            if !plain_name(&sk.name) {
+                return bad(
+                    &format!("{f}.name"),
+                    format!(
+                        "{:?} may hold only letters, digits, '_', '-' and '.' (it names \
+                         columns of diagnostics.csv)",
+                        cut(&sk.name)
+                    ),
+                );
+            }
+            if !sk.name.is_empty() && self.sinks[..k].iter().any(|o| o.name == sk.name) {
+                return bad(
+                    &format!("{f}.name"),
+                    format!("{:?} names an earlier sink too", sk.name),
+                );
+            }
             finite(&format!("{f}.point"), &sk.point)?;
             if !d.contains(sk.point, tol) {
                 return bad(&format!("{f}.point"), "lies outside the domain".into());
@@ -1256,11 +1338,41 @@ impl Case {
     }
 }
 
+/// At most this many characters of a message that echoes the input: a 200 000-character
+/// string was printed whole.
+const MESSAGE_MAX: usize = 240;
+
+/// `msg` cut to MESSAGE_MAX characters, saying how much was left out.
+fn cut(msg: &str) -> String {
+    let n = msg.chars().count();
+    if n <= MESSAGE_MAX {
+        return msg.to_string();
+    }
+    let head: String = msg.chars().take(MESSAGE_MAX).collect();
+    format!("{head}... ({} more characters)", n - MESSAGE_MAX)
+}
+
 fn strip_position(msg: &str) -> String {
     match msg.rfind(" at line ") {
         Some(i) => msg[..i].to_string(),
         None => msg.to_string(),
     }
+}
+
+/// Densities (kg/m^3) a scene's fluids may have: from light oils to dense brines; a salt
+/// density of 1e30 was accepted and hung its run.
+const LIQUID_DENSITY: (f64, f64) = (500.0, 3000.0);
+/// Spacings a domain may span along either axis.
+const MAX_SPANS: f64 = 1e6;
+/// Outputs a run may write: 1e-12 s between outputs wrote 7 105 files (1.2 GB) in 60 s.
+const MAX_OUTPUTS: f64 = 1e5;
+/// Fixed steps a run may take (about a day at 1e5 steps per second).
+const MAX_STEPS: f64 = 1e10;
+
+/// Whether a name may go into a file's column or name: letters, digits, `_`, `-`, `.`.
+fn plain_name(name: &str) -> bool {
+    name.chars()
+        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
 }
 
 fn bad(field: &str, reason: String) -> Result<()> {

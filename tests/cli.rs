@@ -361,6 +361,72 @@ fn broken_scenes_get_clear_errors() {
             vec!["sea.lattice_factor", "wendland_c2", "cubic spline"],
         ),
         (
+            "text after the closing brace",
+            pretty(base()) + "garbage",
+            vec!["text after the scene's closing brace"],
+        ),
+        (
+            "a second object after the first",
+            pretty(base()) + "{\"name\": 5}",
+            vec!["text after the scene's closing brace"],
+        ),
+        (
+            "gravity sideways",
+            pretty(edit(base(), "/gravity", json!([9.81, 0.0]))),
+            vec!["gravity", "must point down the y axis"],
+        ),
+        (
+            "gravity up",
+            pretty(edit(base(), "/gravity", json!([0.0, 9.81]))),
+            vec!["gravity", "must point down the y axis"],
+        ),
+        (
+            "a salt density no liquid has",
+            pretty(edit(base(), "/fluids/salt/density", json!(1e30))),
+            vec!["fluids.salt.density", "not a liquid's density"],
+        ),
+        (
+            "outputs every picosecond",
+            pretty(edit(base(), "/run/output_every_s", json!(1e-12))),
+            vec!["run.output_every_s", "outputs over", "longer interval"],
+        ),
+        (
+            "a fixed step of 1e-300 s",
+            pretty(edit(base(), "/numerics/dt", json!({ "fixed_s": 1e-300 }))),
+            vec!["numerics.dt.fixed_s", "steps to", "at most"],
+        ),
+        (
+            "a domain corner at 1e30 m",
+            pretty(edit(base(), "/domain/max", json!([1e30, 0.15]))),
+            vec!["numerics.dx_m", "spacings", "larger dx"],
+        ),
+        (
+            "a sink name with a comma",
+            pretty(sink(
+                json!({ "name": "a,b", "point": [0.05, 0.03], "method": "spr", "rate_m2_s": 1e-6 }),
+            )),
+            vec!["sinks[0].name", "letters, digits"],
+        ),
+        (
+            "a sink name with a newline",
+            pretty(sink(
+                json!({ "name": "a\nb", "point": [0.05, 0.03], "method": "spr", "rate_m2_s": 1e-6 }),
+            )),
+            vec!["sinks[0].name", "letters, digits"],
+        ),
+        (
+            "two sinks of one name",
+            pretty(edit(
+                base(),
+                "/sinks",
+                json!([
+                    { "name": "w", "point": [0.03, 0.03], "method": "spr", "rate_m2_s": 1e-6 },
+                    { "name": "w", "point": [0.07, 0.03], "method": "spr", "rate_m2_s": 1e-6 }
+                ]),
+            )),
+            vec!["sinks[1].name", "names an earlier sink"],
+        ),
+        (
             "missing field",
             pretty({
                 let mut v = base();
@@ -371,6 +437,20 @@ fn broken_scenes_get_clear_errors() {
         ),
     ];
     assert!(cases.len() >= 15);
+    // a message that echoes a long value is cut
+    let long = "x".repeat(200_000);
+    let (out, _) = run_case(
+        &dir,
+        &pretty(edit(base(), "/numerics/kernel", json!(long))),
+        &[],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.len() < 1_000 && err.contains("more characters"),
+        "a {}-character message",
+        err.len()
+    );
     for (what, text, needles) in &cases {
         let (out, outdir) = run_case(&dir, text, &[]);
         let err = String::from_utf8_lossy(&out.stderr);
