@@ -197,6 +197,88 @@ pub fn completed(dir: &Path, case: &Case) -> Option<String> {
     }
 }
 
+/// Whether process `pid` runs an eisph program (its program as Linux's /proc shows it),
+/// and that program's path.
+fn eisph_process(pid: u64) -> (bool, Option<PathBuf>) {
+    let exe = std::fs::read_link(format!("/proc/{pid}/exe")).ok();
+    let eisph = exe
+        .as_ref()
+        .and_then(|e| e.file_name())
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| n.starts_with("eisph"));
+    (eisph, exe)
+}
+
+/// A lock on a run's output directory, `DIR.lock` beside it (a run writes into a staging
+/// directory and renames it, so the lock cannot live inside): a second run or resume into
+/// the directory is refused while the first runs. The file holds the owner's process id;
+/// a lock whose process is gone or is no eisph (a killed run's) is stale and taken over.
+/// Released when dropped.
+pub struct DirLock {
+    path: PathBuf,
+}
+
+impl DirLock {
+    pub fn take(dir: &Path) -> Result<DirLock> {
+        let mut name = dir.as_os_str().to_owned();
+        name.push(".lock");
+        let path = PathBuf::from(name);
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)
+                .map_err(io_err(format!("cannot create {}", parent.display())))?;
+        }
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    use std::io::Write;
+                    write!(f, "{}", std::process::id())
+                        .map_err(io_err(format!("cannot write {}", path.display())))?;
+                    return Ok(DirLock { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let owner = std::fs::read_to_string(&path)
+                        .ok()
+                        .and_then(|t| t.trim().parse::<u64>().ok());
+                    if let Some(pid) = owner {
+                        if pid != std::process::id() as u64 && eisph_process(pid).0 {
+                            return Err(Error::OutputExists {
+                                dir: dir.display().to_string(),
+                                reason: format!(
+                                    "another eisph (process {pid}) is writing to it now ({} \
+                                     is its lock)",
+                                    path.display()
+                                ),
+                            });
+                        }
+                    }
+                    // stale: its process is gone
+                    let _ = std::fs::remove_file(&path);
+                }
+                Err(e) => {
+                    return Err(Error::Io {
+                        what: format!("cannot create the lock {}", path.display()),
+                        source: e,
+                    })
+                }
+            }
+        }
+        Err(Error::OutputExists {
+            dir: dir.display().to_string(),
+            reason: format!("its lock {} could not be taken", path.display()),
+        })
+    }
+}
+
+impl Drop for DirLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
 /// Decides where a run writes: `dir` itself when it is new or empty, or a staging
 /// directory beside it when it holds an earlier run that may be replaced.
 pub fn claim_output(dir: &Path, case_json: &str, force: bool) -> Result<PathBuf> {
@@ -204,9 +286,10 @@ pub fn claim_output(dir: &Path, case_json: &str, force: bool) -> Result<PathBuf>
         return Ok(dir.to_path_buf());
     }
     if !dir.is_dir() {
-        return Err(Error::OutputExists {
-            dir: dir.display().to_string(),
-            reason: "it is a file, not a directory".into(),
+        // not a run that --force could replace
+        return Err(Error::Invalid {
+            field: "--out".into(),
+            reason: format!("{} is a file, not a directory", dir.display()),
         });
     }
     let empty = std::fs::read_dir(dir)
@@ -286,6 +369,7 @@ pub fn run(
     let case_json = serde_json::to_value(case)
         .expect("a case serialises")
         .to_string();
+    let _lock = DirLock::take(dir)?;
     let target = claim_output(dir, &case_json, force)?;
     std::fs::create_dir_all(&target)
         .map_err(io_err(format!("cannot create {}", target.display())))?;
@@ -435,13 +519,7 @@ pub fn prepare_resume(dir: &Path, end_time_s: Option<f64>) -> Result<(Resumable,
     let status = v.get("status").and_then(|s| s.as_str()).unwrap_or("");
     if status == "running" {
         if let Some(pid) = v.get("pid").and_then(|p| p.as_u64()) {
-            // the process's program, where this system shows it (Linux's /proc)
-            let exe = std::fs::read_link(format!("/proc/{pid}/exe")).ok();
-            let eisph = exe
-                .as_ref()
-                .and_then(|e| e.file_name())
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("eisph"));
+            let (eisph, exe) = eisph_process(pid);
             if pid != std::process::id() as u64 && eisph {
                 return Err(resume_err(
                     dir,
@@ -609,6 +687,7 @@ pub fn resume(
 ) -> Result<Summary> {
     let target = &r.dir;
     let dir = r.replaces.clone().unwrap_or_else(|| target.clone());
+    let _lock = DirLock::take(&dir)?;
     drive(
         &r.case,
         backend,

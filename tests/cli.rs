@@ -826,3 +826,72 @@ fn the_default_backend_names_its_choice_and_prints_no_error() {
         assert!(line.contains("software rasteriser"), "{line}");
     }
 }
+
+/// A lock on the output directory: a second run into a directory that a first run is
+/// writing is refused (naming the first's process), a stale lock of a process that is gone
+/// is taken over, the lock goes when the run ends, and `--out` naming a file is refused
+/// with or without --force.
+#[test]
+fn one_run_at_a_time_writes_a_directory() {
+    let dir = scratch("lock");
+    let out = dir.join("out");
+    let lock = dir.join("out.lock");
+    // long enough that the second run starts while the first still runs
+    let slow = serde_json::to_string(&edit(base(), "/run/end_time_s", json!(3000.0))).unwrap();
+    std::fs::write(dir.join("slow.json"), &slow).unwrap();
+    let mut first = bin()
+        .arg("run")
+        .arg(dir.join("slow.json"))
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--backend", "cpu"])
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while !lock.exists() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(lock.exists(), "the first run took no lock");
+    let second = bin()
+        .arg("run")
+        .arg(dir.join("slow.json"))
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--backend", "cpu", "--force"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&second.stderr);
+    let still = first.try_wait().unwrap().is_none();
+    first.kill().ok();
+    first.wait().unwrap();
+    // 3 000 s of the box is some 100 000 steps: the first is still running
+    assert!(still, "the first run ended before the second started");
+    assert!(!second.status.success(), "a second run was let in");
+    assert!(err.contains("another eisph (process"), "{err}");
+    // the killed run left its lock: stale, since its process is gone
+    std::fs::write(&lock, format!("{}", first.id())).unwrap();
+    let short = serde_json::to_string(&edit(base(), "/run/end_time_s", json!(0.05))).unwrap();
+    let (o, _) = run_case(&dir, &short, &["--force", "--backend", "cpu"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!lock.exists(), "the lock outlived its run");
+    // --out naming a file
+    let file = dir.join("a_file");
+    std::fs::write(&file, "x").unwrap();
+    for extra in [&[][..], &["--force"][..]] {
+        let o = bin()
+            .arg("run")
+            .arg(dir.join("case.json"))
+            .arg("--out")
+            .arg(&file)
+            .arg("--quiet")
+            .args(extra)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success());
+        assert!(
+            err.contains("is a file, not a directory") && !err.contains("--force"),
+            "{err}"
+        );
+    }
+}
