@@ -733,9 +733,22 @@ pub enum Diagnostic {
 impl Case {
     /// Reads and validates a case file.
     pub fn load(path: &Path) -> Result<Case> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        let bytes = std::fs::read(path).map_err(|e| Error::Io {
             what: format!("cannot read case file {}", path.display()),
             source: e,
+        })?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            // where the first byte that is not UTF-8 stands, as a line and column
+            let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+            let line = 1 + good.iter().filter(|&&b| b == b'\n').count();
+            let column = 1 + good.iter().rev().take_while(|&&b| b != b'\n').count();
+            Error::Json {
+                file: path.display().to_string(),
+                field: String::new(),
+                line,
+                column,
+                message: "the file is not UTF-8 text here".into(),
+            }
         })?;
         let case = Case::parse(&text, &path.display().to_string())?;
         case.validate()?;
@@ -748,12 +761,24 @@ impl Case {
         let case = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
+            // the path's last segment is `?` where the parser stood between fields (a
+            // trailing comma): the field is its parent
+            let path = path.strip_suffix(".?").unwrap_or(&path).to_string();
+            let mut message = strip_position(&inner.to_string());
+            if message == "trailing characters" && !path.is_empty() {
+                // serde's word for an array with more values than the field takes
+                message = "more values than the field takes (a point is [x, y])".into();
+            }
             Error::Json {
                 file: origin.to_string(),
-                field: if path == "." { String::new() } else { path },
+                field: if path == "." || path == "?" {
+                    String::new()
+                } else {
+                    path
+                },
                 line: inner.line(),
                 column: inner.column(),
-                message: cut(&strip_position(&inner.to_string())),
+                message: cut(&message),
             }
         })?;
         // text after the scene's closing brace (a second object, junk) is an error, not

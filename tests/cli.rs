@@ -361,6 +361,25 @@ fn broken_scenes_get_clear_errors() {
             vec!["sea.lattice_factor", "wendland_c2", "cubic spline"],
         ),
         (
+            "a trailing comma",
+            {
+                let t = serde_json::to_string(&base()).unwrap();
+                assert!(t.contains("\"min\":[0.0,0.0]}"), "{t}");
+                t.replacen("\"min\":[0.0,0.0]}", "\"min\":[0.0,0.0],}", 1)
+            },
+            vec!["field `domain`", "trailing comma"],
+        ),
+        (
+            "a point with three coordinates",
+            pretty(edit(
+                base(),
+                "/sinks",
+                json!([{ "point": [0.05, 0.03, 0.0],
+                "method": "spr", "rate_m2_s": 1e-6 }]),
+            )),
+            vec!["sinks[0].point", "more values than the field takes"],
+        ),
+        (
             "text after the closing brace",
             pretty(base()) + "garbage",
             vec!["text after the scene's closing brace"],
@@ -437,6 +456,21 @@ fn broken_scenes_get_clear_errors() {
         ),
     ];
     assert!(cases.len() >= 15);
+    // a file that is not UTF-8: the place of the first bad byte
+    let mut bytes = pretty(base()).into_bytes();
+    let at = bytes.iter().position(|&b| b == b'h').unwrap();
+    bytes[at] = 0xff;
+    std::fs::write(dir.join("bad_utf8.json"), &bytes).unwrap();
+    let o = bin()
+        .arg("validate")
+        .arg(dir.join("bad_utf8.json"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("not UTF-8") && err.contains(".json:"),
+        "{err}"
+    );
     // a message that echoes a long value is cut
     let long = "x".repeat(200_000);
     let (out, _) = run_case(
