@@ -145,6 +145,27 @@ pub fn particles_outside(scene: &Scene) -> usize {
         .count()
 }
 
+/// The closed wall fluid particle i has passed by more than half the virtual particles'
+/// spacing (dx / 4; the wall force holds particles about 0.2 dx inside), if any: a leak,
+/// which stops the run at that step.
+pub fn through_wall(scene: &Scene, i: usize) -> Option<&'static str> {
+    use crate::case::WallKind::Open;
+    let p = &scene.params;
+    let pt = &scene.particles;
+    let tol = 0.5 * p.wall_spacing;
+    if p.walls[0] != Open && pt.x[i] < p.domain_min[0] - tol {
+        Some("left")
+    } else if p.walls[1] != Open && pt.x[i] > p.domain_max[0] + tol {
+        Some("right")
+    } else if p.walls[2] != Open && pt.y[i] < p.domain_min[1] - tol {
+        Some("bottom")
+    } else if p.walls[3] != Open && pt.y[i] > p.domain_max[1] + tol {
+        Some("top")
+    } else {
+        None
+    }
+}
+
 /// Free-surface height near x: the top of the contiguous water column within one
 /// smoothing length of x, walking up from its lowest particle while the gaps stay under two
 /// spacings, plus half a spacing (the lattice's surface lies half a row above the top row).

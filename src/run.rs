@@ -444,13 +444,18 @@ fn drive(
             } else {
                 e.to_string()
             };
+            // the steps it took: a blow-up names its step (counted from the run's start)
+            let steps = match &e {
+                Error::Unstable { step, .. } => (*step).max(steps0),
+                _ => steps0,
+            };
             write_manifest(
                 target,
                 case,
                 &name,
                 "failed",
                 &msg,
-                steps0,
+                steps,
                 wall0 + wall,
                 replaces,
             )?;

@@ -929,3 +929,47 @@ fn one_run_at_a_time_writes_a_directory() {
         );
     }
 }
+
+/// A run that blows up stops at the first bad step, naming the step and the time, records
+/// its steps in the manifest, and leaves no row written after its last good state (before,
+/// a closed box wrote rows with particles_outside climbing to every particle, with NaN
+/// pressures, and a manifest of 0 steps). Open water at three times its step limit.
+#[test]
+fn a_blow_up_stops_at_its_first_bad_step() {
+    let dir = scratch("blow-up");
+    let v: Value = serde_json::from_str(
+        &std::fs::read_to_string(common::case_path("hydrostatic_free.json")).unwrap(),
+    )
+    .unwrap();
+    let v = edit(v, "/walls/top", json!("no_slip"));
+    let v = edit(
+        v,
+        "/numerics/dt",
+        json!({ "adaptive": { "open_water": 3.0 } }),
+    );
+    let v = edit(v, "/run/output_every_s", json!(0.01));
+    let (out, outdir) = run_case(&dir, &v.to_string(), &["--backend", "cpu"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "it did not blow up: {err}");
+    assert!(
+        err.contains("unstable at t = ") && err.contains("(step "),
+        "{err}"
+    );
+    let manifest: Value =
+        serde_json::from_str(&std::fs::read_to_string(outdir.join("eisph-run.json")).unwrap())
+            .unwrap();
+    assert_eq!(manifest["status"], "failed");
+    assert!(manifest["steps"].as_u64().unwrap() > 0, "{manifest}");
+    let (header, rows) = eisph::output::csv::read(&outdir.join("diagnostics.csv")).unwrap();
+    let k = header
+        .iter()
+        .position(|c| c == "particles_outside")
+        .unwrap();
+    for r in &rows {
+        assert_eq!(r[k], 0.0, "a row with particles outside: {r:?}");
+        assert!(
+            r.iter().all(|x| x.is_finite()),
+            "a row that is not finite: {r:?}"
+        );
+    }
+}

@@ -584,6 +584,16 @@ impl CpuSim {
                     ),
                 });
             }
+            if let Some(wall) = crate::diagnostics::through_wall(s, i) {
+                return Err(Error::Unstable {
+                    time: s.time,
+                    step: s.step,
+                    reason: format!(
+                        "particle {} left the domain through the {wall} wall, at ({:.4}, {:.4}) m",
+                        pt.id[i], pt.x[i], pt.y[i]
+                    ),
+                });
+            }
         }
         Ok(())
     }
