@@ -241,3 +241,33 @@ fn an_extended_run_keeps_its_output_times_and_its_neighbours() {
     assert_eq!(times(&x).len(), 4);
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A long resume chain: the upconing box (a pumping well, salt) run to 10 s in ten pieces,
+/// each a resume that extends the last to the next second, is the uninterrupted run bit for
+/// bit: every particle value and budget, diagnostics.csv, and the manifest's step count.
+#[test]
+fn ten_resumes_are_the_run_bit_for_bit() {
+    let d = scratch("chain");
+    let case = common::case_path("upconing_box.json");
+    let (full, part) = (d.join("full"), d.join("part"));
+    run(&case, &full, 10.0);
+    run(&case, &part, 1.0);
+    for k in 2..=10 {
+        let o = resume(&part, Some(k as f64));
+        assert!(
+            o.status.success(),
+            "resume {k}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    assert_eq!(
+        String::from_utf8(read(&full.join("diagnostics.csv"))).unwrap(),
+        String::from_utf8(read(&part.join("diagnostics.csv"))).unwrap()
+    );
+    assert!(state(&full) == state(&part), "the states at 10 s differ");
+    let m: serde_json::Value = serde_json::from_slice(&read(&part.join("eisph-run.json"))).unwrap();
+    let mf: serde_json::Value =
+        serde_json::from_slice(&read(&full.join("eisph-run.json"))).unwrap();
+    assert_eq!(m["steps"], mf["steps"]);
+    let _ = std::fs::remove_dir_all(&d);
+}
