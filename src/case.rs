@@ -853,6 +853,19 @@ impl Case {
                     format!("{} is outside (0, 1]", m.porosity),
                 );
             }
+            // a medium smaller than a quarter of its lattice cell holds no particle's worth
+            // of sand: a polygon shrunk to a speck is an error, not an empty medium
+            let cell = self.numerics.dx_m * self.numerics.dx_m / m.porosity;
+            let area = crate::geometry::polygon_area(&m.polygon).abs();
+            if area < 0.25 * cell {
+                return bad(
+                    &format!("{f}.polygon"),
+                    format!(
+                        "encloses {area:.3e} m^2, under a quarter of one lattice cell of the \
+                         medium ({cell:.3e} m^2): it would hold no particle"
+                    ),
+                );
+            }
             match (m.conductivity_m_s, m.permeability_m2) {
                 (Some(_), Some(_)) => {
                     return bad(

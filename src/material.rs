@@ -66,6 +66,12 @@ pub struct MaterialMap {
 /// Lattice spacing close to s that fits a whole number of spacings into the length l, so
 /// that the first and last rows both sit half a spacing from the walls.
 pub fn fitted(s: f64, l: f64) -> f64 {
+    // an extent under half a spacing (a medium shrunk to a sliver, a fill level a hair over
+    // the floor) keeps the spacing: fitted to it, a 1e-9 m fill level made a lattice of
+    // 1e-9 m rows whose calibration sums hung the validation
+    if !(l >= 0.5 * s) {
+        return s;
+    }
     l / (l / s).round().max(1.0)
 }
 

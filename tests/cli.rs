@@ -380,6 +380,20 @@ fn broken_scenes_get_clear_errors() {
             vec!["sinks[0].point", "more values than the field takes"],
         ),
         (
+            "a fill level a hair over the floor (it hung the validation)",
+            pretty(edit(base(), "/water/0/fill_level_m", json!(1e-9))),
+            vec!["seeds no fluid particle"],
+        ),
+        (
+            "a medium shrunk to a speck",
+            pretty(edit(
+                base(),
+                "/media/0/polygon",
+                json!([[0.05, 0.05], [0.051, 0.05], [0.05, 0.051]]),
+            )),
+            vec!["media[0].polygon", "under a quarter of one lattice cell"],
+        ),
+        (
             "text after the closing brace",
             pretty(base()) + "garbage",
             vec!["text after the scene's closing brace"],
