@@ -291,6 +291,9 @@ fn private_runtime_dir() {
     }
 }
 
+/// Particles above which `eisph validate` does not seed the scene (about a second).
+const VALIDATE_SEED_MAX: f64 = 1e6;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     private_runtime_dir();
@@ -306,13 +309,23 @@ fn main() -> ExitCode {
 fn real_main(cli: Cli) -> eisph::Result<()> {
     match cli.cmd {
         Cmd::Validate { case, dx } => {
-            let (c, scene) = prepare(
-                &case,
-                Overrides {
-                    end_time_s: None,
-                    dx_m: dx,
-                },
-            )?;
+            let ov = Overrides {
+                end_time_s: None,
+                dx_m: dx,
+            };
+            // a scene too large to seed in a moment is checked without seeding: at dx =
+            // 1e-4 m the lens took 22 s and 3 GB only to say it was valid
+            let c = eisph::run::prepare_case(&case, ov)?;
+            let estimate = eisph::Scene::particle_estimate(&c);
+            if estimate > VALIDATE_SEED_MAX {
+                println!(
+                    "{}: valid as far as checked without seeding it (at most {estimate:.3e} \
+                     particles, dx = {} m; a run seeds it and checks the rest)",
+                    c.name, c.numerics.dx_m
+                );
+                return Ok(());
+            }
+            let (c, scene) = prepare(&case, ov)?;
             for note in scene.notes() {
                 println!("{note}");
             }

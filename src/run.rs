@@ -112,6 +112,14 @@ pub struct Overrides {
 
 /// Loads, overrides and validates a case, and builds its scene. Nothing is written.
 pub fn prepare(path: &Path, ov: Overrides) -> Result<(Case, Scene)> {
+    let case = prepare_case(path, ov)?;
+    let scene = Scene::from_case(&case)?;
+    crate::cpu::timestep::check_fixed(&scene)?;
+    Ok((case, scene))
+}
+
+/// Loads, overrides and validates a case, without seeding it.
+pub fn prepare_case(path: &Path, ov: Overrides) -> Result<Case> {
     let mut case = Case::load(path)?;
     if let Some(t) = ov.end_time_s {
         case.run.end_time_s = t;
@@ -120,9 +128,7 @@ pub fn prepare(path: &Path, ov: Overrides) -> Result<(Case, Scene)> {
         case.numerics.dx_m = dx;
     }
     validate_overridden(&case, ov)?;
-    let scene = Scene::from_case(&case)?;
-    crate::cpu::timestep::check_fixed(&scene)?;
-    Ok((case, scene))
+    Ok(case)
 }
 
 /// Validates a case with the command line's overrides in it, an error in an overridden

@@ -455,12 +455,10 @@ impl Scene {
         Self::from_case_with_memory(case, available_memory())
     }
 
-    pub fn from_case_with_memory(case: &Case, available: u64) -> Result<Scene> {
-        let n = &case.numerics;
-        let dx = n.dx_m;
-        let g_abs = (case.gravity[0].powi(2) + case.gravity[1].powi(2)).sqrt();
-        let d = case.domain;
-        // Upper bound of the particle count: water area / dx^2 (porous media hold fewer).
+    /// An upper bound of the particle count, before anything is allocated: the water's
+    /// area (and twice the inflow zones') over dx^2 (porous media hold fewer).
+    pub fn particle_estimate(case: &Case) -> f64 {
+        let dx = case.numerics.dx_m;
         let mut area = 0.0;
         for w in &case.water {
             area += match (&w.box_, &w.polygon) {
@@ -473,7 +471,15 @@ impl Scene {
             let [a, b] = z.segment;
             area += ((b[0] - a[0]).hypot(b[1] - a[1])) * z.thickness_m * 2.0;
         }
-        let estimate = (area / (dx * dx)).ceil();
+        (area / (dx * dx)).ceil()
+    }
+
+    pub fn from_case_with_memory(case: &Case, available: u64) -> Result<Scene> {
+        let n = &case.numerics;
+        let dx = n.dx_m;
+        let g_abs = (case.gravity[0].powi(2) + case.gravity[1].powi(2)).sqrt();
+        let d = case.domain;
+        let estimate = Self::particle_estimate(case);
         let needed = estimate * BYTES_PER_PARTICLE as f64;
         if estimate > u32::MAX as f64 / 2.0 || needed > 0.8 * available as f64 {
             return Err(Error::TooLarge {

@@ -987,3 +987,26 @@ fn a_blow_up_stops_at_its_first_bad_step() {
         );
     }
 }
+
+/// `eisph validate` of a scene too large to seed in a moment checks it without seeding
+/// (the lens at dx = 1e-4 m, some 4e7 particles, took 22 s and 3 GB to be called valid),
+/// and says so; one it can seed it seeds and counts.
+#[test]
+fn validate_does_not_seed_a_huge_scene() {
+    let lens = common::case_path("lens_stoeckl2012.json");
+    let t0 = std::time::Instant::now();
+    let o = bin()
+        .arg("validate")
+        .arg(&lens)
+        .args(["--dx", "1e-4"])
+        .output()
+        .unwrap();
+    let secs = t0.elapsed().as_secs_f64();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("without seeding"), "{out}");
+    // generous against a loaded machine: the seeding took 22 s
+    assert!(secs < 5.0, "validate took {secs:.1} s");
+    let o = bin().arg("validate").arg(&lens).output().unwrap();
+    assert!(String::from_utf8_lossy(&o.stdout).contains("fluid particles"));
+}
