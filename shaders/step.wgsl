@@ -73,7 +73,13 @@ fn reduce(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
     }
     let speed = length(q.vel) / q.eps;
     let finite = speed == speed && abs(q.pos.x) < 1e30 && abs(q.pos.y) < 1e30 && abs(q.p) < 1e30 && speed < 1e30;
-    if (!finite || speed > P.speed_limit) {
+    // through a closed wall by more than dx / 4 (src/diagnostics.rs, through_wall)
+    let tol = 0.5 * P.wall_spacing;
+    let through = (P.walls.x != 2u && q.pos.x < P.domain_min.x - tol)
+        || (P.walls.y != 2u && q.pos.x > P.domain_max.x + tol)
+        || (P.walls.z != 2u && q.pos.y < P.domain_min.y - tol)
+        || (P.walls.w != 2u && q.pos.y > P.domain_max.y + tol);
+    if (!finite || speed > P.speed_limit || through) {
         atomicStore(&state[S_UNSTABLE], 1u);
         atomicStore(&state[S_UNSTABLE_ID], q.id);
         return;

@@ -129,19 +129,12 @@ pub fn sink_spacing(scene: &Scene, c: [f64; 2]) -> (f64, f64) {
     }
 }
 
-/// Number of fluid particles outside the closed walls of the domain.
+/// Number of fluid particles beyond a closed wall of the domain by more than dx / 4.
 pub fn particles_outside(scene: &Scene) -> usize {
-    use crate::case::WallKind::Open;
-    let p = &scene.params;
+    // the same test that stops a run (`through_wall`), so that a run that goes on reads 0
     let pt = &scene.particles;
     (0..pt.len())
-        .filter(|&i| pt.kind[i] == FLUID)
-        .filter(|&i| {
-            (p.walls[0] != Open && pt.x[i] < p.domain_min[0])
-                || (p.walls[1] != Open && pt.x[i] > p.domain_max[0])
-                || (p.walls[2] != Open && pt.y[i] < p.domain_min[1])
-                || (p.walls[3] != Open && pt.y[i] > p.domain_max[1])
-        })
+        .filter(|&i| pt.kind[i] == FLUID && through_wall(scene, i).is_some())
         .count()
 }
 

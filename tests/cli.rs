@@ -947,7 +947,8 @@ fn one_run_at_a_time_writes_a_directory() {
 /// A run that blows up stops at the first bad step, naming the step and the time, records
 /// its steps in the manifest, and leaves no row written after its last good state (before,
 /// a closed box wrote rows with particles_outside climbing to every particle, with NaN
-/// pressures, and a manifest of 0 steps). Open water at three times its step limit.
+/// pressures, and a manifest of 0 steps). Open water at three times its step limit, on
+/// both paths (the GPU path stops its batch at the flagged step).
 #[test]
 fn a_blow_up_stops_at_its_first_bad_step() {
     let dir = scratch("blow-up");
@@ -962,29 +963,43 @@ fn a_blow_up_stops_at_its_first_bad_step() {
         json!({ "adaptive": { "open_water": 3.0 } }),
     );
     let v = edit(v, "/run/output_every_s", json!(0.01));
-    let (out, outdir) = run_case(&dir, &v.to_string(), &["--backend", "cpu"]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "it did not blow up: {err}");
-    assert!(
-        err.contains("unstable at t = ") && err.contains("(step "),
-        "{err}"
-    );
-    let manifest: Value =
-        serde_json::from_str(&std::fs::read_to_string(outdir.join("eisph-run.json")).unwrap())
-            .unwrap();
-    assert_eq!(manifest["status"], "failed");
-    assert!(manifest["steps"].as_u64().unwrap() > 0, "{manifest}");
-    let (header, rows) = eisph::output::csv::read(&outdir.join("diagnostics.csv")).unwrap();
-    let k = header
-        .iter()
-        .position(|c| c == "particles_outside")
-        .unwrap();
-    for r in &rows {
-        assert_eq!(r[k], 0.0, "a row with particles outside: {r:?}");
+    for backend in ["cpu", "gpu"] {
+        let d = dir.join(backend);
+        std::fs::create_dir_all(&d).unwrap();
+        let (out, outdir) = run_case(&d, &v.to_string(), &["--backend", backend]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        if backend == "gpu" && err.contains("GPU") && std::env::var("EISPH_REQUIRE_GPU").is_err() {
+            eprintln!("gpu: skipped ({err})");
+            continue;
+        }
         assert!(
-            r.iter().all(|x| x.is_finite()),
-            "a row that is not finite: {r:?}"
+            !out.status.success(),
+            "{backend}: it did not blow up: {err}"
         );
+        assert!(
+            err.contains("unstable at t = ") && err.contains("(step "),
+            "{backend}: {err}"
+        );
+        let manifest: Value =
+            serde_json::from_str(&std::fs::read_to_string(outdir.join("eisph-run.json")).unwrap())
+                .unwrap();
+        assert_eq!(manifest["status"], "failed");
+        assert!(
+            manifest["steps"].as_u64().unwrap() > 0,
+            "{backend}: {manifest}"
+        );
+        let (header, rows) = eisph::output::csv::read(&outdir.join("diagnostics.csv")).unwrap();
+        let k = header
+            .iter()
+            .position(|c| c == "particles_outside")
+            .unwrap();
+        for r in &rows {
+            assert_eq!(r[k], 0.0, "{backend}: a row with particles outside: {r:?}");
+            assert!(
+                r.iter().all(|x| x.is_finite()),
+                "{backend}: a row that is not finite: {r:?}"
+            );
+        }
     }
 }
 
