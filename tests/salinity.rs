@@ -401,7 +401,12 @@ fn sweep_without_a_shoreline_stops_before_running() {
         "--quiet",
     ];
     let (ok, log) = eisph(&args);
-    assert!(!ok && log.contains("media[0].polygon"), "{log}");
+    // the sea level above the island's sand at the sea's wall is refused either by the
+    // sweep's shoreline check or, first, by the sea's own (open water beside its wall)
+    assert!(
+        !ok && (log.contains("media[0].polygon") || log.contains("open water beside it")),
+        "{log}"
+    );
     assert!(!out.exists(), "a rate ran before the error");
     let _ = std::fs::remove_dir_all(&dir);
 }
