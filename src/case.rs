@@ -1125,12 +1125,12 @@ impl Case {
                 );
             }
             finite(&format!("{f}.above_y_m"), &[del.above_y_m])?;
-            if del.hold_volume && k >= crate::params::MAX_HELD_DELETIONS {
+            if del.hold_volume && k >= MAX_HELD_DELETIONS {
                 return bad(
                     &format!("{f}.hold_volume"),
                     format!(
                         "at most the first {} deletion zones can hold their volume (the GPU path keeps two state words for each)",
-                        crate::params::MAX_HELD_DELETIONS
+                        MAX_HELD_DELETIONS
                     ),
                 );
             }
@@ -1400,6 +1400,9 @@ fn strip_position(msg: &str) -> String {
 /// Densities (kg/m^3) a scene's fluids may have: from light oils to dense brines; a salt
 /// density of 1e30 was accepted and hung its run.
 const LIQUID_DENSITY: (f64, f64) = (500.0, 3000.0);
+/// Deletion zones that hold their volume a scene may have: the GPU keeps each one's volume
+/// in two state words (params::state::DEL_VOLUME).
+pub const MAX_HELD_DELETIONS: usize = 8;
 /// Spacings a domain may span along either axis.
 const MAX_SPANS: f64 = 1e6;
 /// Outputs a run may write: 1e-12 s between outputs wrote 7 105 files (1.2 GB) in 60 s.

@@ -1,6 +1,7 @@
 //! Diagnostics: one row of diagnostics.csv per output time.
 
 use crate::case::Diagnostic;
+pub use crate::probe::{interpolate, pressure_at, through_wall};
 use crate::scene::{Scene, FLUID};
 
 /// Whether the scene has the column `gain_capped`: porous media, and the repulsion's gain
@@ -138,27 +139,6 @@ pub fn particles_outside(scene: &Scene) -> usize {
         .count()
 }
 
-/// The closed wall fluid particle i has passed by more than half the virtual particles'
-/// spacing (dx / 4; the wall force holds particles about 0.2 dx inside), if any: a leak,
-/// which stops the run at that step.
-pub fn through_wall(scene: &Scene, i: usize) -> Option<&'static str> {
-    use crate::case::WallKind::Open;
-    let p = &scene.params;
-    let pt = &scene.particles;
-    let tol = 0.5 * p.wall_spacing;
-    if p.walls[0] != Open && pt.x[i] < p.domain_min[0] - tol {
-        Some("left")
-    } else if p.walls[1] != Open && pt.x[i] > p.domain_max[0] + tol {
-        Some("right")
-    } else if p.walls[2] != Open && pt.y[i] < p.domain_min[1] - tol {
-        Some("bottom")
-    } else if p.walls[3] != Open && pt.y[i] > p.domain_max[1] + tol {
-        Some("top")
-    } else {
-        None
-    }
-}
-
 /// Free-surface height near x: the top of the contiguous water column within one
 /// smoothing length of x, walking up from its lowest particle while the gaps stay under two
 /// spacings, plus half a spacing (the lattice's surface lies half a row above the top row).
@@ -180,31 +160,6 @@ pub fn water_table(scene: &Scene, x: f64) -> f64 {
         top = (y, s);
     }
     top.0 + 0.5 * top.1
-}
-
-/// Shepard-normalised SPH pressure at a point.
-pub fn pressure_at(scene: &Scene, q: [f64; 2]) -> f64 {
-    interpolate(scene, q, |i| scene.particles.p[i])
-}
-
-/// Shepard interpolation of a particle field at a point (NaN where no particle reaches).
-pub fn interpolate(scene: &Scene, q: [f64; 2], f: impl Fn(usize) -> f64) -> f64 {
-    let pt = &scene.particles;
-    let (mut num, mut den) = (0.0, 0.0);
-    for i in 0..pt.len() {
-        if pt.kind[i] != FLUID {
-            continue;
-        }
-        let r = (pt.x[i] - q[0]).hypot(pt.y[i] - q[1]);
-        let w = scene.params.kernel.w(r, pt.h[i]) * pt.m[i] / (pt.eps[i] * pt.rho[i]);
-        num += w * f(i);
-        den += w;
-    }
-    if den > 0.0 {
-        num / den
-    } else {
-        f64::NAN
-    }
 }
 
 /// Depth below sea level of the top of the salt water (C >= 0.5) within one smoothing
@@ -311,7 +266,7 @@ pub fn row(scene: &Scene) -> Vec<f64> {
         scene.time,
         scene.step as f64,
         scene.fluid_count() as f64,
-        crate::cpu::timestep::max_speed(scene),
+        crate::probe::max_speed(scene),
         vol,
         scene.inflow_volume,
         scene.deleted_volume,
@@ -350,7 +305,7 @@ pub fn row(scene: &Scene) -> Vec<f64> {
     // H_b - H_t of the first head-dependent zone
     if let Some(z) = scene.zones.iter().find(|z| z.head.is_some()) {
         let hd = z.head.as_ref().expect("found");
-        r.push(hd.boundary_head_m - crate::cpu::boundary::internal_head(scene, hd, z.head_offset));
+        r.push(hd.boundary_head_m - crate::probe::internal_head(scene, hd, z.head_offset));
     }
     for d in &scene.case.diagnostics {
         match *d {

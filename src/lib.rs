@@ -6,6 +6,7 @@
 // as the GPU kernels index it by invocation; loops over that index read clearer than zips.
 #![allow(clippy::needless_range_loop)]
 
+pub mod backend;
 pub mod bench;
 pub mod case;
 pub mod checkpoint;
@@ -19,6 +20,7 @@ pub mod material;
 pub mod output;
 pub mod params;
 pub mod plot;
+pub mod probe;
 pub mod run;
 
 pub mod scene;

@@ -317,6 +317,7 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
             // 1e-4 m the lens took 22 s and 3 GB only to say it was valid
             let c = eisph::run::prepare_case(&case, ov)?;
             let estimate = eisph::Scene::particle_estimate(&c);
+            eisph::Scene::check_memory(&c, eisph::scene::available_memory())?;
             if estimate > VALIDATE_SEED_MAX {
                 println!(
                     "{}: valid as far as checked without seeding it (at most {estimate:.3e} \

@@ -69,7 +69,7 @@ pub fn fitted(s: f64, l: f64) -> f64 {
     // an extent under half a spacing (a medium shrunk to a sliver, a fill level a hair over
     // the floor) keeps the spacing: fitted to it, a 1e-9 m fill level made a lattice of
     // 1e-9 m rows whose calibration sums hung the validation
-    if !(l >= 0.5 * s) {
+    if l.is_nan() || l < 0.5 * s {
         return s;
     }
     l / (l / s).round().max(1.0)

@@ -215,7 +215,7 @@ pub struct Sink {
 }
 
 /// Deletion zones that may hold their volume (the first ones; two state words each).
-pub const MAX_HELD_DELETIONS: usize = 8;
+pub use crate::case::MAX_HELD_DELETIONS;
 // their words (state::DEL_VOLUME on) end before the inflow zones' (state::ZONE0 on)
 const _: () = assert!(state::DEL_VOLUME + 2 * MAX_HELD_DELETIONS <= state::ZONE0);
 

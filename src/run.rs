@@ -8,100 +8,14 @@
 //! and replaces it only once it completes, so a failing run never destroys results already
 //! written.
 
-use crate::case::{Case, TimeStep};
-use crate::cpu::CpuSim;
+pub use crate::backend::{before, Backend};
+use crate::case::Case;
 use crate::diagnostics;
 use crate::error::{Error, Result};
 use crate::output::{csv::CsvSeries, png, vtk, write_atomic};
 use crate::scene::Scene;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// Whether `time` is short of the target `until` by more than `rel` of it (of 1 s at
-/// least); an infinite target is never reached (`until - rel until` would be NaN there,
-/// and no step would run).
-pub fn before(time: f64, until: f64, rel: f64) -> bool {
-    if until.is_infinite() {
-        return until > time;
-    }
-    time < until - rel * until.abs().max(1.0)
-}
-
-/// A backend advances a scene by steps and hands back its state at output times.
-pub trait Backend {
-    /// A short name, with the adapter for the GPU: "cpu", "gpu (llvmpipe ...)".
-    fn name(&self) -> String;
-    /// Advances one step; returns dt. `max_dt` caps it (to land on output times).
-    fn step(&mut self, max_dt: f64) -> Result<f64>;
-    /// Advances whole steps up to (not past) time `until`, at most `max_steps`; returns
-    /// the steps taken. A GPU backend does this in one submission.
-    fn advance(&mut self, until: f64, max_steps: u64) -> Result<u64> {
-        let mut n = 0;
-        while n < max_steps && before(self.time(), until, 1e-12) {
-            self.step(until - self.time())?;
-            n += 1;
-        }
-        Ok(n)
-    }
-    fn time(&self) -> f64;
-    /// Wall time per stage, when EISPH_PROFILE is set and the backend keeps one.
-    fn profile(&self) -> Option<String> {
-        None
-    }
-    /// The scene's state, brought up to date (a GPU backend reads back here).
-    fn scene(&mut self) -> Result<&Scene>;
-    /// The state of the last sort a checkpoint keeps for a resume that takes the same
-    /// steps (the CPU path's; None where the next step sorts anyway).
-    fn sort_state(&self) -> Option<crate::checkpoint::SortState> {
-        None
-    }
-}
-
-impl Backend for CpuSim {
-    fn name(&self) -> String {
-        "cpu".into()
-    }
-    fn step(&mut self, max_dt: f64) -> Result<f64> {
-        let t0 = std::time::Instant::now();
-        let natural = crate::cpu::timestep::dt(&self.scene);
-        if let Some(c) = self.clock.as_mut() {
-            c.add("time step", t0);
-        }
-        let dt = if matches!(self.scene.params.dt, TimeStep::Adaptive(_)) {
-            crate::cpu::timestep::landing(natural, max_dt.max(1e-12))
-        } else {
-            natural
-        };
-        self.step_with(dt);
-        // report the step the limits allow, not one shortened to land on an output time
-        self.scene.last_dt = natural;
-        let t0 = std::time::Instant::now();
-        self.check()?;
-        if let Some(c) = self.clock.as_mut() {
-            c.add("check", t0);
-        }
-        Ok(dt)
-    }
-    fn time(&self) -> f64 {
-        self.scene.time
-    }
-    fn profile(&self) -> Option<String> {
-        self.clock.as_ref().map(|c| {
-            format!(
-                "{}\n  {} sorts, {} rebuilds of the neighbour list within a step",
-                c.report().trim_end(),
-                self.sorts,
-                self.rebuilds
-            )
-        })
-    }
-    fn scene(&mut self) -> Result<&Scene> {
-        Ok(&self.scene)
-    }
-    fn sort_state(&self) -> Option<crate::checkpoint::SortState> {
-        CpuSim::sort_state(self)
-    }
-}
 
 /// Overrides from the command line.
 #[derive(Debug, Clone, Copy, Default)]

@@ -474,11 +474,9 @@ impl Scene {
         (area / (dx * dx)).ceil()
     }
 
-    pub fn from_case_with_memory(case: &Case, available: u64) -> Result<Scene> {
-        let n = &case.numerics;
-        let dx = n.dx_m;
-        let g_abs = (case.gravity[0].powi(2) + case.gravity[1].powi(2)).sqrt();
-        let d = case.domain;
+    /// Refuses a scene whose particle estimate would not fit `available` bytes (or the
+    /// GPU's u32 indices), before anything is allocated.
+    pub fn check_memory(case: &Case, available: u64) -> Result<()> {
         let estimate = Self::particle_estimate(case);
         let needed = estimate * BYTES_PER_PARTICLE as f64;
         if estimate > u32::MAX as f64 / 2.0 || needed > 0.8 * available as f64 {
@@ -488,6 +486,15 @@ impl Scene {
                 available_gib: available as f64 / (1u64 << 30) as f64,
             });
         }
+        Ok(())
+    }
+
+    pub fn from_case_with_memory(case: &Case, available: u64) -> Result<Scene> {
+        let n = &case.numerics;
+        let dx = n.dx_m;
+        let g_abs = (case.gravity[0].powi(2) + case.gravity[1].powi(2)).sqrt();
+        let d = case.domain;
+        Self::check_memory(case, available)?;
 
         let materials = MaterialMap::from_case(case);
         crate::material::check_screens(case, &materials)?;
@@ -818,7 +825,7 @@ impl Scene {
         for k in 0..scene.zones.len() {
             if let Some(hd) = scene.zones[k].head.clone() {
                 scene.zones[k].head_offset =
-                    hd.boundary_head_m - crate::cpu::boundary::internal_head(&scene, &hd, 0.0);
+                    hd.boundary_head_m - crate::probe::internal_head(&scene, &hd, 0.0);
             }
         }
         Ok(scene)

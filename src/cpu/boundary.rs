@@ -8,24 +8,9 @@
 //! have left the domain through an open side, are removed (marked dead; the next sort
 //! drops them). Both keep f64 budgets of the fluid volume.
 
+pub use crate::probe::internal_head;
+use crate::probe::probe_head;
 use crate::scene::{Scene, BOTTOM, DEAD, FLUID, INFLOW, LEFT, RIGHT, TOP};
-
-/// The internal head H_t of a head-dependent zone: the mean over its probes of
-/// y + p / (rho_fresh |g|), the pressure interpolated with the kernel, plus the zone's
-/// calibration offset.
-pub fn internal_head(scene: &Scene, hd: &crate::case::HeadDependent, offset: f64) -> f64 {
-    offset + probe_head(scene, &hd.probes)
-}
-
-/// The mean over the probes of y + p / (rho_fresh |g|), uncalibrated.
-fn probe_head(scene: &Scene, probes: &[[f64; 2]]) -> f64 {
-    let rg = scene.params.rho_fresh * scene.params.g_abs;
-    probes
-        .iter()
-        .map(|&q| q[1] + crate::diagnostics::pressure_at(scene, q) / rg)
-        .sum::<f64>()
-        / probes.len() as f64
-}
 
 /// Sets the speed of each head-dependent zone from the current heads (before the step).
 /// Zones that share their probes (the Werner tank's four) read them once.

@@ -584,7 +584,7 @@ impl CpuSim {
                     ),
                 });
             }
-            if let Some(wall) = crate::diagnostics::through_wall(s, i) {
+            if let Some(wall) = crate::probe::through_wall(s, i) {
                 return Err(Error::Unstable {
                     time: s.time,
                     step: s.step,
@@ -700,5 +700,51 @@ pub fn for_neighbours(params: &Params, grid: &Grid, i: usize, at: At, mut f: imp
                 }
             }
         });
+    }
+}
+
+impl crate::backend::Backend for CpuSim {
+    fn name(&self) -> String {
+        "cpu".into()
+    }
+    fn step(&mut self, max_dt: f64) -> Result<f64> {
+        let t0 = std::time::Instant::now();
+        let natural = crate::cpu::timestep::dt(&self.scene);
+        if let Some(c) = self.clock.as_mut() {
+            c.add("time step", t0);
+        }
+        let dt = if matches!(self.scene.params.dt, crate::case::TimeStep::Adaptive(_)) {
+            crate::cpu::timestep::landing(natural, max_dt.max(1e-12))
+        } else {
+            natural
+        };
+        self.step_with(dt);
+        // report the step the limits allow, not one shortened to land on an output time
+        self.scene.last_dt = natural;
+        let t0 = std::time::Instant::now();
+        self.check()?;
+        if let Some(c) = self.clock.as_mut() {
+            c.add("check", t0);
+        }
+        Ok(dt)
+    }
+    fn time(&self) -> f64 {
+        self.scene.time
+    }
+    fn profile(&self) -> Option<String> {
+        self.clock.as_ref().map(|c| {
+            format!(
+                "{}\n  {} sorts, {} rebuilds of the neighbour list within a step",
+                c.report().trim_end(),
+                self.sorts,
+                self.rebuilds
+            )
+        })
+    }
+    fn scene(&mut self) -> Result<&Scene> {
+        Ok(&self.scene)
+    }
+    fn sort_state(&self) -> Option<crate::checkpoint::SortState> {
+        CpuSim::sort_state(self)
     }
 }

@@ -13,6 +13,7 @@
 //! 4 cm beach, ran 200 minutes at 1.8.
 
 use crate::case::{AdaptiveDt, Drag, TimeStep};
+pub use crate::probe::max_speed;
 use crate::scene::{Params, Scene, FLUID};
 
 /// The blow-up thresholds, as factors on each scale, against which a fixed dt is refused.
@@ -175,15 +176,6 @@ pub fn dispersion_limit(
     let d = p.molecular_diffusion + max_dispersivity(media) * u;
     let h = p.h_factor * p.dx;
     (d > 0.0).then(|| f.dispersion * h * h / d / p.disp_every as f64)
-}
-
-/// Largest intrinsic speed |u|/eps of the fluid particles.
-pub fn max_speed(scene: &Scene) -> f64 {
-    let pt = &scene.particles;
-    (0..pt.len())
-        .filter(|&i| pt.kind[i] == FLUID)
-        .map(|i| pt.ux[i].hypot(pt.uy[i]) / pt.eps[i])
-        .fold(0.0, f64::max)
 }
 
 /// The time step for the next step.

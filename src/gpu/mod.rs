@@ -1271,7 +1271,7 @@ impl GpuSim {
     }
 }
 
-impl crate::run::Backend for GpuSim {
+impl crate::backend::Backend for GpuSim {
     fn name(&self) -> String {
         format!("gpu ({})", self.ctx.describe())
     }
@@ -1306,7 +1306,7 @@ impl crate::run::Backend for GpuSim {
 
     fn advance(&mut self, until: f64, max_steps: u64) -> Result<u64> {
         let mut taken = 0u64;
-        while taken < max_steps && crate::run::before(self.time0, until, 1e-9) {
+        while taken < max_steps && crate::backend::before(self.time0, until, 1e-9) {
             // batch size from the last step; the GPU stops by itself at the target (in f64,
             // where an infinite target saturates instead of overflowing)
             let guess = match self.scene.params.dt {
