@@ -1111,8 +1111,22 @@ impl Case {
                     }
                 }
             }
-            if let InflowPressure::Fixed { pa } = inf.pressure {
-                finite(&format!("{f}.pressure.fixed.pa"), &[pa])?;
+            match inf.pressure {
+                InflowPressure::Fixed { pa } => finite(&format!("{f}.pressure.fixed.pa"), &[pa])?,
+                InflowPressure::Hydrostatic { level_m } => {
+                    // a level that makes rho g (level - y) overflow gave the zone p = inf,
+                    // and nothing said so; a head of more than 10 km of water is no aquifer's
+                    let g = format!("{f}.pressure.hydrostatic.level_m");
+                    finite(&g, &[level_m])?;
+                    if (level_m - d.min[1]).abs() > MAX_HEAD_M {
+                        return bad(
+                            &g,
+                            format!(
+                                "{level_m} m stands more than {MAX_HEAD_M} m from the domain's floor"
+                            ),
+                        );
+                    }
+                }
             }
         }
         for (k, del) in self.deletions.iter().enumerate() {
@@ -1403,6 +1417,8 @@ const LIQUID_DENSITY: (f64, f64) = (500.0, 3000.0);
 /// Deletion zones that hold their volume a scene may have: the GPU keeps each one's volume
 /// in two state words (params::state::DEL_VOLUME).
 pub const MAX_HELD_DELETIONS: usize = 8;
+/// The largest distance (m) of an inflow's hydrostatic level from the domain's floor.
+const MAX_HEAD_M: f64 = 1e4;
 /// Spacings a domain may span along either axis.
 const MAX_SPANS: f64 = 1e6;
 /// Outputs a run may write: 1e-12 s between outputs wrote 7 105 files (1.2 GB) in 60 s.

@@ -21,9 +21,10 @@ pub enum Error {
     },
     #[error("field `{field}`: {reason}")]
     Invalid { field: String, reason: String },
-    #[error("the scene is too large: {particles} particles would need about {needed_gib:.1} GiB of memory, and {available_gib:.1} GiB is available; use a larger dx")]
+    #[error("the scene is too large: {particles} particles and a neighbour grid of {cells} cells over the domain would need about {needed_gib:.1} GiB of memory, and {available_gib:.1} GiB is available; use a larger dx, or a domain no larger than the water needs")]
     TooLarge {
         particles: u64,
+        cells: u64,
         needed_gib: f64,
         available_gib: f64,
     },

@@ -309,9 +309,28 @@ impl MaterialMap {
                 // ramp from the medium's values at the edge to open water
                 let mut best: Option<(f64, &Medium)> = None;
                 for m in self.media.iter().filter(|m| m.ramp_width > 0.0) {
+                    // only the media and the edges whose box, widened by the ramp, holds p:
+                    // each point measured every edge before, and a medium of 3 000 vertices
+                    // took seconds to seed
+                    let w = m.ramp_width;
+                    let near = |lo: [f64; 2], hi: [f64; 2]| {
+                        p[0] >= lo[0] - w
+                            && p[0] <= hi[0] + w
+                            && p[1] >= lo[1] - w
+                            && p[1] <= hi[1] + w
+                    };
+                    if !near([m.bbox[0], m.bbox[1]], [m.bbox[2], m.bbox[3]]) {
+                        continue;
+                    }
                     let d = m
                         .ramp_edges
                         .iter()
+                        .filter(|e| {
+                            near(
+                                [e[0][0].min(e[1][0]), e[0][1].min(e[1][1])],
+                                [e[0][0].max(e[1][0]), e[0][1].max(e[1][1])],
+                            )
+                        })
                         .map(|e| segment_distance(p, e[0], e[1]))
                         .fold(f64::INFINITY, f64::min);
                     if d < m.ramp_width && best.map(|b| d < b.0).unwrap_or(true) {

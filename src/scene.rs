@@ -427,6 +427,9 @@ impl SinkState {
 /// Bytes per particle the CPU path needs: the state arrays, the step's work arrays and the
 /// sort's copies (about 40 f64 in all, rounded up).
 pub const BYTES_PER_PARTICLE: u64 = 400;
+/// Memory per cell of the neighbour grid: the CPU's cell starts and the GPU's counts,
+/// starts and scan (u32 each), with room.
+pub const BYTES_PER_CELL: u64 = 16;
 
 /// Memory the machine has available (bytes), from /proc/meminfo; 8 GiB when unknown.
 pub fn available_memory() -> u64 {
@@ -478,10 +481,19 @@ impl Scene {
     /// GPU's u32 indices), before anything is allocated.
     pub fn check_memory(case: &Case, available: u64) -> Result<()> {
         let estimate = Self::particle_estimate(case);
-        let needed = estimate * BYTES_PER_PARTICLE as f64;
+        // and the neighbour grid, which covers the whole domain whatever the water fills:
+        // cells of at least 2 h_max (a bound from above on the count); a domain of 1e6
+        // spacings each way with a little water in a corner asked 640 GB of grid
+        let n = &case.numerics;
+        let eps_min = case.media.iter().map(|m| m.porosity).fold(1.0, f64::min);
+        let cell = 2.0 * n.h_factor * n.dx_m / eps_min.sqrt();
+        let d = &case.domain;
+        let cells = ((d.max[0] - d.min[0]) / cell + 3.0) * ((d.max[1] - d.min[1]) / cell + 3.0);
+        let needed = estimate * BYTES_PER_PARTICLE as f64 + cells * BYTES_PER_CELL as f64;
         if estimate > u32::MAX as f64 / 2.0 || needed > 0.8 * available as f64 {
             return Err(Error::TooLarge {
                 particles: estimate.min(u64::MAX as f64) as u64,
+                cells: cells.min(u64::MAX as f64) as u64,
                 needed_gib: needed / (1u64 << 30) as f64,
                 available_gib: available as f64 / (1u64 << 30) as f64,
             });

@@ -27,7 +27,7 @@ pub mod timestep;
 pub mod walls;
 
 use crate::error::{Error, Result};
-use crate::scene::{Params, Scene, DEAD, FLUID};
+use crate::scene::{Params, Scene, DEAD, FLUID, INFLOW};
 use grid::Grid;
 use walls::{images, Image};
 
@@ -559,6 +559,14 @@ impl CpuSim {
         let pt = &s.particles;
         let limit = 10.0 * (s.params.g_abs * s.params.water_depth).sqrt();
         for i in 0..pt.len() {
+            // an inflow particle's prescribed pressure enters its neighbours' sums
+            if pt.kind[i] == INFLOW && !pt.p[i].is_finite() {
+                return Err(Error::Unstable {
+                    time: s.time,
+                    step: s.step,
+                    reason: format!("inflow particle {} has a non-finite pressure", pt.id[i]),
+                });
+            }
             if pt.kind[i] != FLUID {
                 continue;
             }
