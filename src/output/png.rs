@@ -224,24 +224,10 @@ fn widest(labels: impl Iterator<Item = String>, size: f64) -> f64 {
     labels.map(|s| text::width(&s, size)).fold(0.0, f64::max)
 }
 
-/// The colour range of a field: its fixed range, else the finite values' min and max.
+/// The colour range of a field: its fixed range, else the finite values' min and max
+/// (a flat or empty range widened as a plot's axis is).
 fn value_range(field: &Field, values: impl Iterator<Item = f64>) -> (f64, f64) {
-    if let Some(r) = field.range {
-        return r;
-    }
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in values.filter(|v| v.is_finite()) {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    if !lo.is_finite() {
-        return (0.0, 1.0);
-    }
-    if hi - lo <= 1e-9 * (1.0 + hi.abs().max(lo.abs())) {
-        let d = if lo == 0.0 { 1.0 } else { 0.05 * lo.abs() };
-        return (lo - d, hi + d);
-    }
-    (lo, hi)
+    field.range.unwrap_or_else(|| axis_range(values, 0.0))
 }
 
 /// Renders a field (`value(i)` of the fluid and inflow particles) to a PNG at `path`.
