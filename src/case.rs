@@ -1,6 +1,6 @@
 //! The scene file: its JSON schema (serde, unknown fields rejected) and its validation.
 //!
-//! Every field is documented with its unit in `cases/README.md`. Parsing goes through
+//! Every field is documented with its unit in `docs/scene-format.md`. Parsing goes through
 //! `serde_path_to_error`, so that a wrong type or an unknown field is reported with the
 //! path of the field (`numerics.dx_m`) as well as the line and column.
 
@@ -232,7 +232,7 @@ pub struct Inflow {
     pub salinity: f64,
     pub pressure: InflowPressure,
     /// The inflow speed follows the head inside the model (eq 15-16 as read in
-    /// NUMERICS.md): q = M (H_b - H_t) / (length thickness), never negative.
+    /// docs/method.md): q = M (H_b - H_t) / (length thickness), never negative.
     #[serde(default)]
     pub head_dependent: Option<HeadDependent>,
     /// Convert the zone's particles to fluid lane by lane instead of a whole row at once:
@@ -303,7 +303,7 @@ fn d_exchange_length() -> f64 {
 
 /// A sea boundary: the side is an ordinary wall, and the fluid particles of a band along
 /// it exchange water with a sea at rest through a head-dependent source term of the
-/// pressure equation (README: the sea boundary).
+/// pressure equation (docs/method.md, "The sea boundary").
 #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sea {
@@ -373,7 +373,7 @@ pub struct Sink {
 
 /// A well screen: a vertical strip one column of the surrounding medium's lattice wide and
 /// `length_m` long, centred on the sink point, whose drag is `drag_factor` times the
-/// medium's (the paper's screen has none; README, "The well screen", for why a factor).
+/// medium's (the paper's screen has none; docs/validation/well-screen.md, for why a factor).
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct WellScreen {
@@ -427,7 +427,7 @@ pub struct AdaptiveDt {
     #[serde(default = "d_visc")]
     pub viscous: f64,
     /// Open water: dt <= open_water h / sqrt(g H) (H the water depth). Blows up above about
-    /// 0.7 (NUMERICS.md); at 0.5 water at rest still rang at 2e-4 m/s after 2 s, at 0.3 it
+    /// 0.7 (docs/method.md); at 0.5 water at rest still rang at 2e-4 m/s after 2 s, at 0.3 it
     /// settled to 3e-5 m/s. Default 0.3.
     #[serde(default = "d_open")]
     pub open_water: f64,
@@ -485,7 +485,7 @@ impl Default for AdaptiveDt {
 pub enum Drag {
     /// The paper: stable for dt < 2 / lambda only.
     Explicit,
-    /// Consistent semi-implicit drag (NUMERICS.md); a departure from the paper.
+    /// Consistent semi-implicit drag (docs/method.md); a departure from the paper.
     SemiImplicit,
 }
 
@@ -531,7 +531,7 @@ pub enum SaltWeight {
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum FreeSurface {
     /// No threshold: missing neighbours count as air at p = 0, the missing fraction taken
-    /// from the geometric kernel sum (NUMERICS.md); a departure from the paper.
+    /// from the geometric kernel sum (docs/method.md); a departure from the paper.
     ThresholdFree,
     /// The paper: p = 0 where the kernel sum sum_j V_j W_ij is below this value.
     Threshold(f64),
@@ -574,7 +574,7 @@ pub struct Numerics {
     #[serde(default)]
     pub dispersion_form: DispersionForm,
     /// Floor on the Lennard-Jones strength V_L, as a fraction of g H. Default 0.05
-    /// (NUMERICS.md: 0.01 to 0.1 keeps particles off the walls).
+    /// (docs/method.md: 0.01 to 0.1 keeps particles off the walls).
     #[serde(default = "d_lj")]
     pub wall_force_floor_gh: f64,
     /// Salinity transport every k steps with the step k dt (default 1: every step). The
@@ -602,7 +602,7 @@ pub struct Numerics {
     pub density_relaxation: f64,
     /// `cubic_spline` (eq 12, the paper's; the default) or `wendland_c2` (a departure: the
     /// Wendland C2 kernel, with the same support 2h, does not let particles pair, so that
-    /// open water settles and stays at rest; README, "Kernel" under "The scheme, and where it departs from the paper").
+    /// open water settles and stays at rest; docs/method.md, "Departures from the paper").
     #[serde(default)]
     pub kernel: crate::kernel::Kernel,
     /// Largest gain a of the correction's repulsive part in porous media (a departure from
@@ -611,7 +611,7 @@ pub struct Numerics {
     /// K / h^2 (s the drag factor, K `kernel::repulsion_stiffness`), and above a = 2 a
     /// displaced particle overshoots: deep porous water near a well screen jittered at
     /// centimetres per second. Where a would pass this value the repulsion's pressure is
-    /// capped so that it does not (README, "The repulsion's gain"). Default 1.5; `null`
+    /// capped so that it does not (docs/method.md, "The repulsion's gain"). Default 1.5; `null`
     /// turns the cap off. Open water is untouched (its step limit holds a under 2).
     #[serde(default = "d_rgm")]
     pub repulsion_gain_max: Option<f64>,

@@ -1,7 +1,7 @@
 //! The SPH kernels in 2D, both with support 2h: the cubic spline of eq 12 (alpha_d =
 //! 15 / (7 pi h^2), the paper's) and the Wendland C2 (alpha_d = 7 / (4 pi h^2)), whose
 //! Fourier transform is positive so that particles do not pair (a departure from the paper;
-//! `numerics.kernel`, README).
+//! `numerics.kernel`, docs/method.md).
 
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -102,7 +102,7 @@ fn lattice_neighbours(sx: f64, sy: f64) -> impl Iterator<Item = (f64, f64, f64)>
 /// repulsive part 2 (p_i / rho_i) sum_j V_j grad_i W_ij makes it a spring of stiffness
 /// 2 (p / rho) K / h^2, integrated explicitly by the correction: the step's gain on it is
 /// a = dt^2 s (2 p / rho) K / h^2 (s the drag factor), and above a = 2 a displaced
-/// particle overshoots (README, "The repulsion's gain"). About 2.32 for the cubic spline and
+/// particle overshoots (docs/method.md, "The repulsion's gain"). About 2.32 for the cubic spline and
 /// 3.03 for the Wendland C2 at h = 1.2 s; for open water (s = 1, p = rho g H) a = 2 is
 /// dt = h / sqrt(K g H), 0.66 h / sqrt(g H) for the cubic spline.
 pub fn repulsion_stiffness(k: Kernel, s_over_h: f64) -> f64 {
@@ -208,7 +208,7 @@ mod tests {
                 "eps {eps}: grad sum {gx} {gy}"
             );
             // The Wendland C2 at h = 1.2 dx over-reads a square lattice at its sites by
-            // 1.80 % (the figure the README gives for why its water leaves the square
+            // 1.80 % (the figure docs/method.md gives for why its water leaves the square
             // lattice at once): 1.7-1.9 % tells that it is this kernel at this h.
             let (sum, gx, gy) = lattice_sums(Kernel::WendlandC2, 0.005, eps, [0.0, 0.0]);
             assert!((0.017..0.019).contains(&(sum - 1.0)), "eps {eps}: {sum}");

@@ -2,7 +2,7 @@
 //! position, from the porous media of a case. Open water has eps = 1 and no drag.
 //!
 //! A medium may ramp eps, 1/kappa (and so h) linearly from its own values at the edges
-//! that face open water to open water `ramp_width_m` outside them (NUMERICS.md, porosity
+//! that face open water to open water `ramp_width_m` outside them (docs/method.md, porosity
 //! jumps); edges that lie on the domain boundary do not ramp. The ramp lies outside the
 //! polygon, in the open water, so that it is seeded on the fine open-water lattice with h/s
 //! from 1.2 to 1.2/sqrt(eps): a ramp inside the polygon, on the coarse porous lattice, left

@@ -539,7 +539,7 @@ impl Scene {
             // whole rows of the medium's lattice, at least the thickness asked for (up to 5 %
             // of a row less): a particle that leaves the zone then has the volume of the
             // fluid particles around it (2.5 rows rounded to 2 made them 25 % larger, and
-            // the recharged water packed 5-6 % denser than the lattice, README)
+            // the recharged water packed 5-6 % denser than the lattice, docs/notebook/2026-12-17-oversized-recharge-zone.md)
             let rows = ((z.thickness_m / sn - 0.05).ceil() as usize).max(2);
             // a hundredth of a row past the domain's edge is the case's rounding (the
             // upconing tank's zones ask 49.859 mm of 3 rows of 16.6197 mm)

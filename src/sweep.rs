@@ -1,6 +1,6 @@
 //! `eisph sweep`: the lens at several recharge rates, its maximum depth against recharge,
 //! beside the Dupuit-Ghyben-Herzberg strip-island curve z0 = alpha L sqrt(W / (K (1 + alpha)))
-//! (NUMERICS.md), alpha = rho_f / (rho_s - rho_f), L the recharged half-width (the inflow
+//! (docs/method.md), alpha = rho_f / (rho_s - rho_f), L the recharged half-width (the inflow
 //! zone's length, the island centre being a symmetry wall), the same island with the
 //! recharge crossing the unrecharged beach between the zone and the shoreline, and that
 //! island with Glover's outflow gap at the shoreline.

@@ -904,7 +904,7 @@ fn well_screen_200_steps_agree() {
     // a screen of a fifth of the sand's drag around the SPR well: the GPU finds it among
     // the media as the CPU does (dt lambda = 3.4 in the screen; at a tenth, 1.7, the
     // column's sideways offset grew 1.6x a step for 45 steps on both paths, from the f32
-    // seeding's 1e-9 m to a millimetre on the GPU: README, "The well screen")
+    // seeding's 1e-9 m to a millimetre on the GPU: docs/validation/well-screen.md)
     two_hundred_steps(
         "sink_box.json",
         &[

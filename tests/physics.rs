@@ -32,7 +32,7 @@ fn rest_checks(name: &str) {
         s.step
     );
     // 2 %: the bound; the SPH gradient reads a linear field about 0.8-0.9 % off on
-    // a lattice (NUMERICS.md), and the top rows' p = 0 sits within a row of the surface.
+    // a lattice (docs/method.md), and the top rows' p = 0 sits within a row of the surface.
     assert!(err < 0.02, "{name}: pressure error {err}");
     // 1e-4 m/s: the bound for water at rest (intrinsic speed |u|/eps).
     assert!(u < 1e-4, "{name}: max speed {u}");
@@ -117,7 +117,7 @@ fn ponded_column_follows_darcy() {
         let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
         eprintln!("ponded column, {drag} drag: v / (K i) = {ratios:.4?}, mean {mean:.4}");
         // 3 %: the bound; the free surface lags the pressure beneath it by 2-3 mm
-        // (NUMERICS.md), about 1 % of the 0.28 m head here.
+        // (docs/method.md), about 1 % of the 0.28 m head here.
         assert!((mean - 1.0).abs() < 0.03, "{drag}: mean ratio {mean}");
         assert!(
             ratios.iter().all(|r| (r - 1.0).abs() < 0.05),
@@ -174,7 +174,7 @@ fn stability_limits_are_where_the_runs_fail() {
     }
     // porous: dx^2/(K H) = 0.0556 s; at 1.8 of it the box at rest falls apart with the
     // paper's full repulsion (the gain cap off); with the cap (the default) it stays at rest
-    // (README, "The repulsion's gain": the porous limit is the repulsion's overshoot)
+    // (docs/method.md, "The repulsion's gain": the porous limit is the repulsion's overshoot)
     let porous = |cap: serde_json::Value| {
         let case = case_with(
             "hydrostatic_porous.json",
@@ -347,7 +347,7 @@ fn pressure_bias_near(scene: &Scene, near: impl Fn(f64, f64) -> bool) -> f64 {
 /// under 2 % near the jump over 2 s. Measured (CPU; the GPU within 0.06 mm): horizontal
 /// jump 1.98 mm, vertical jump 2.93 mm (the top row in the ramp drifts towards the open
 /// water; without the density relaxation 3.01 mm at 2 s, 10.6 mm at 4 s; with it 5.2 mm at
-/// 4 s: README). With the ramp inside the medium it moved 110 mm, with lattices fitted to
+/// 4 s: docs/validation/rest-and-darcy.md). With the ramp inside the medium it moved 110 mm, with lattices fitted to
 /// the domain 5 mm.
 #[test]
 fn porosity_jumps_stay_at_rest() {
@@ -378,7 +378,7 @@ fn porosity_jumps_stay_at_rest() {
 }
 
 /// The paper's free-surface rule (p = 0 below a kernel-sum threshold) works but rings:
-/// NUMERICS.md's prototype measured 2-5e-2 m/s in free water at rest, the reason the
+/// a prototype of the scheme measured 2-5e-2 m/s in free water at rest, the reason the
 /// threshold-free rule is the default. Held here: stable, inside the walls, the pressure
 /// hydrostatic within 10 % and the water slower than 0.1 m/s (measured: 2.4 % and 1.0e-2 m/s
 /// in free water, 5.8 % and 3.6e-3 m/s in the porous box; this rule lets the top row sink
@@ -823,7 +823,7 @@ fn advance_without_a_target_takes_its_steps() {
 /// lattice is not its equilibrium (it over-reads the lattice's kernel sum by 1.8 % at
 /// h = 1.2 dx), so the water rearranges in its first seconds, then settles, its pressure
 /// steady. The cubic spline's square lattice holds for 5 s, then rearranges (its top row
-/// slides off the second) and keeps moving (README, "Kernel" under "The scheme, and where it departs from the paper").
+/// slides off the second) and keeps moving (docs/method.md, "Departures from the paper").
 #[test]
 fn wendland_open_water_settles_where_the_cubic_spline_keeps_moving() {
     let q = [0.05, 0.025];

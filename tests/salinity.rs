@@ -228,8 +228,9 @@ fn stratified_salt_stays_at_rest() {
     assert_eq!(eisph::diagnostics::particles_outside(&sim.scene), 0);
 }
 
-/// The strip-island formula against NUMERICS.md's check: with the paper's K, densities and
-/// recharge, a recharged half-width of 0.49 m gives z0 = 0.17 m.
+/// The strip-island formula against a hand calculation: with the paper's K, densities and
+/// recharge, a recharged half-width of 0.49 m gives z0 = alpha L sqrt(W / (K (1 + alpha)))
+/// = 0.17 m.
 #[test]
 fn dupuit_ghyben_herzberg_depth_matches_the_numerics_check() {
     let case = case_with("lens_stoeckl2012.json", &[]);
@@ -237,7 +238,7 @@ fn dupuit_ghyben_herzberg_depth_matches_the_numerics_check() {
     c.inflows[0].segment = [[0.51, 0.33], [1.0, 0.33]];
     let (z0, l) = eisph::sweep::dupuit_depth(&c, 1.33e-5).unwrap();
     assert!((l - 0.49).abs() < 1e-12);
-    // two digits are what NUMERICS.md gives
+    // the hand calculation's two digits
     assert!((z0 - 0.17).abs() < 0.005, "z0 {z0}");
 }
 

@@ -332,7 +332,7 @@ fn well_screen_holds_its_axis_under_its_step_limit() {
     let (refused_ok, held) = offset(0.2, json!(null));
     let (refused_bad, grew) = offset(0.1, json!(null));
     // with the gain cap (the default) the tenth holds too: the offset's growth was the
-    // repulsion's overshoot (README, "The repulsion's gain")
+    // repulsion's overshoot (docs/method.md, "The repulsion's gain")
     let (_, capped) = offset(0.1, json!(1.5));
     eprintln!("sideways offset of the well's column over 1.5 s: {held:.2e} m at a fifth of the drag, {grew:.2e} m at a tenth, {capped:.2e} m at a tenth with the gain cap");
     assert!(!refused_ok && refused_bad);
@@ -505,7 +505,7 @@ fn well_screen_drag_contrast_limits_the_step() {
 /// rho) K / h^2 is 3.3 in the screen here, above the 2 where a displaced particle swings
 /// past its place), and the screen's column jittered at centimetres per second; the gain
 /// cap (numerics.repulsion_gain_max, the default 1.5) holds it near the Darcy speed of the
-/// flow into the well (README, "The repulsion's gain").
+/// flow into the well (docs/method.md, "The repulsion's gain").
 #[test]
 fn screen_deep_in_fine_sand_holds_still_under_the_gain_cap() {
     let run = |cap: serde_json::Value| {

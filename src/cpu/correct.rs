@@ -7,7 +7,7 @@
 //! below the cap, and otherwise the difference form with the symmetric form's repulsive
 //! part 2 p_i sum_j V_j grad W at a capped pressure. That part keeps particles apart; at
 //! full pressure it also lets a compression of a fraction of a percent balance a
-//! density-driven flow (the error 2 p grad(sum V W) / rho of NUMERICS.md): with eq 29 a
+//! density-driven flow (the error 2 p grad(sum V W) / rho of docs/method.md): with eq 29 a
 //! porous lock exchange stalled after 6 mm, with the cap at rho g dx its toes ran at 0.88
 //! and 1.05 of the Darcy estimate.
 

@@ -2,7 +2,7 @@
 //! of the pressure Laplacian (eq 26, with the semi-implicit factors s_i eps_i* + s_j eps_j*);
 //! the kernel sum; and the free-surface fill of the threshold-free rule.
 //!
-//! Threshold-free rule (a departure from the paper, NUMERICS.md): the part of the support
+//! Threshold-free rule (a departure from the paper, docs/method.md): the part of the support
 //! that is empty, measured by the geometric sum g_i = -sum_j V_j r dW/dr / (r^2 + eta^2)
 //! against its full value on the lattice of the medium the particle is in, is filled with
 //! the particle's own coefficient at p = 0, so missing neighbours count as air and porous

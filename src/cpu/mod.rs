@@ -1,7 +1,7 @@
 //! The CPU reference step: the same stages, in the same order, as the GPU passes in
 //! `shaders/`, one module per stage. All arithmetic in f64.
 //!
-//! One step (Appendix A of the paper, as cleaned up in NUMERICS.md):
+//! One step (Appendix A of the paper, as docs/method.md describes it):
 //! 1. `grid`: counting sort of the particles into cells of at least 2 h_max.
 //! 2. `predictor`: u* from viscosity, gravity, drag and the wall force; x*; eps*, h* at x*.
 //! 3. `divergence`: div u*, the Laplacian diagonal and the kernel sums at x*.

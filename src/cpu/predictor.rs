@@ -1,5 +1,5 @@
 //! Predictor (eq 17-19): u* = u^n + dt [visc + eps (g - mu/(rho kappa) u) + eps a_wall],
-//! with the viscous term in the Morris form (NUMERICS.md: the printed eq 18 is 4x small),
+//! with the viscous term in the Morris form (docs/method.md: the printed eq 18 is 4x small),
 //! and drag explicit (the paper) or consistent semi-implicit (s_i = 1/(1 + dt lambda_i)).
 //! Then x* = x^n + dt u*/eps^n, and eps*, 1/kappa*, h* at x*. Inflow particles move with
 //! their zone's velocity.

@@ -1,4 +1,4 @@
-//! A sea boundary (README: the sea boundary). The sea's side of the domain is an ordinary
+//! A sea boundary (docs/method.md, "The sea boundary"). The sea's side of the domain is an ordinary
 //! wall (virtual and ghost particles). The fluid particles of a band along it, at most
 //! `band_width_h` smoothing lengths from the wall and not at the surface (kernel sum at least
 //! 0.98), exchange water with the sea through a source term of the pressure equation:

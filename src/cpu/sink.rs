@@ -1,4 +1,4 @@
-//! Point sinks (section 2.3, eq 8-11; NUMERICS.md): the source term Gamma of the pressure
+//! Point sinks (section 2.3, eq 8-11; docs/method.md): the source term Gamma of the pressure
 //! equation, and the removal of the extracted fluid.
 //!
 //! `source` runs after the predictor. For each sink k, 1/zeta_k = sum_j V_j W(x_j* - x_k,

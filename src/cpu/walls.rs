@@ -4,7 +4,7 @@
 //! mirror image M(x_j); since M is an isometry, the ghosts within reach of i are the real
 //! particles within reach of M(x_i), found in the same grid. A ghost carries j's m, rho, p,
 //! C, eps and h. Its velocity: in the divergence always free-slip (normal component
-//! reversed, NUMERICS.md), in the viscous term as the wall says (no-slip: both components
+//! reversed, docs/method.md), in the viscous term as the wall says (no-slip: both components
 //! reversed). Corner ghosts are mirrors of wall ghosts (u -> -u between free-slip walls).
 //!
 //! Virtual particles sit on each wall at spacing dx/2 and only repel (eq 14); they take no
