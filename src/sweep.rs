@@ -291,9 +291,9 @@ pub fn run(
     };
     png::write_plot(
         &dir.join("sweep.png"),
-        "lens depth against recharge",
+        "freshwater lens depth against recharge",
         "recharge (m/s)",
-        "max depth m",
+        "deepest C = 0.5 below sea level (m)",
         &[
             png::Series {
                 label: "eisph",
@@ -302,7 +302,7 @@ pub fn run(
                 markers: true,
             },
             png::Series {
-                label: &format!("dupuit-ghyben-herzberg l = {half_width:.2} m"),
+                label: &format!("Dupuit-Ghyben-Herzberg strip island, L = {half_width:.2} m"),
                 points: curve(&|w| strip.depth(w, 0.0)),
                 colour: [30, 30, 200],
                 markers: false,
@@ -314,7 +314,7 @@ pub fn run(
                 markers: false,
             },
             png::Series {
-                label: "the same with the outflow gap (glover)",
+                label: "the same with Glover's outflow gap",
                 points: curve(&|w| strip.depth_glover(w, beach)),
                 colour: [150, 100, 20],
                 markers: false,
