@@ -15,7 +15,9 @@ pub mod diagnostics;
 pub mod error;
 pub mod geometry;
 pub mod gpu;
+pub mod grid;
 pub mod kernel;
+pub mod limits;
 pub mod material;
 pub mod output;
 pub mod params;
@@ -24,6 +26,7 @@ pub mod probe;
 pub mod run;
 
 pub mod scene;
+pub mod sea;
 pub mod sweep;
 
 pub use case::Case;

@@ -28,7 +28,7 @@ pub struct Overrides {
 pub fn prepare(path: &Path, ov: Overrides) -> Result<(Case, Scene)> {
     let case = prepare_case(path, ov)?;
     let scene = Scene::from_case(&case)?;
-    crate::cpu::timestep::check_fixed(&scene)?;
+    crate::limits::check_fixed(&scene)?;
     Ok((case, scene))
 }
 
@@ -514,7 +514,7 @@ pub fn prepare_resume(dir: &Path, end_time_s: Option<f64>) -> Result<(Resumable,
     ck.scene
         .restore(&mut scene)
         .map_err(|r| resume_err(dir, format!("its checkpoint does not fit the case: {r}")))?;
-    crate::cpu::timestep::check_fixed(&scene)?;
+    crate::limits::check_fixed(&scene)?;
     // diagnostics.csv up to the checkpoint's output (a row written after it is written
     // again)
     let csv_path = dir.join("diagnostics.csv");

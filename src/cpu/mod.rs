@@ -17,13 +17,13 @@ pub mod boundary;
 pub mod correct;
 pub mod dispersion;
 pub mod divergence;
-pub mod grid;
+pub use crate::grid;
 pub mod neighbours;
 pub mod predictor;
 pub mod pressure;
 pub mod sea;
 pub mod sink;
-pub mod timestep;
+pub use crate::limits as timestep;
 pub mod walls;
 
 use crate::error::{Error, Result};
@@ -327,9 +327,7 @@ macro_rules! timed {
     }};
 }
 
-/// Cell size margin over 2 h_max: the grid is built at x^n and searched at x*, which has
-/// moved by dt |u| / eps, far less than 5 % of a cell in any stable step.
-pub const CELL_MARGIN: f64 = 1.05;
+pub use crate::grid::CELL_MARGIN;
 
 impl CpuSim {
     pub fn new(scene: Scene) -> CpuSim {

@@ -36,48 +36,11 @@
 use super::Work;
 use crate::case::{Sea, Side};
 use crate::scene::{Scene, DEAD, FLUID};
+pub use crate::sea::{
+    insertion_lattice, lattice_factor, LATTICE_FACTOR_CAPPED, LATTICE_FACTOR_SYMMETRIC,
+    SURFACE_KSUM,
+};
 
-/// The lattice that held water enters on: the seeding lattice (sx, sy) of the medium at the
-/// foot of the sea's wall, a particle's fluid volume there, and the band's columns.
-pub fn insertion_lattice(scene: &Scene, sea: &Sea) -> (f64, f64, f64, usize) {
-    let p = &scene.params;
-    let x = match sea.side {
-        Side::Left => p.domain_min[0] + 0.5 * p.dx,
-        Side::Right => p.domain_max[0] - 0.5 * p.dx,
-    };
-    let at = [x, p.domain_min[1] + 0.5 * p.dx];
-    let eps = scene.materials.at(at).eps;
-    let [sx, sy] = scene.materials.lattice_at(at);
-    let columns = (sea.band_width_h * scene.materials.h(eps) / sx)
-        .ceil()
-        .max(1.0);
-    (sx, sy, sx * sy * eps, columns as usize)
-}
-
-/// The lattice factor c with the symmetric gradient (eq 29): the prototype's, and what
-/// `cases/sea_rest.json` reads at rest on its seeded lattice (1.004-1.008).
-pub const LATTICE_FACTOR_SYMMETRIC: f64 = 1.008;
-/// The lattice factor c with the capped repulsion (the gradient `auto` gives porous media
-/// wherever salinity varies): the 5 mm sea-boundary island with its recharge off, settled
-/// at rest for 60 s, reads p / (rho g (sl - y)) = 1.0017-1.0022 in the band below its top
-/// 3 cm (1.0005-1.0021 at 15 mm). With 1.008 there the band's deep rows read heads 1.8 mm
-/// under the sea's at the floor and the band circulated 1.4 times the lens's recharge at
-/// rest; with 1.002, 0.23 times (tests/sea.rs).
-pub const LATTICE_FACTOR_CAPPED: f64 = 1.002;
-
-/// The band's lattice factor c: the case's, or by default the one measured for the pressure
-/// gradient the band's porous medium takes (the capped repulsion or eq 29).
-pub fn lattice_factor(scene: &Scene, sea: &Sea) -> f64 {
-    sea.lattice_factor
-        .unwrap_or(if scene.params.repulsion_cap.is_finite() {
-            LATTICE_FACTOR_CAPPED
-        } else {
-            LATTICE_FACTOR_SYMMETRIC
-        })
-}
-
-/// Band particles with a kernel sum below this are surface particles, left out.
-pub const SURFACE_KSUM: f64 = 0.98;
 /// At most this many deletions and insertions per step.
 const MAX_PER_STEP: usize = 4;
 

@@ -13,9 +13,9 @@ pub mod scan;
 pub use context::GpuContext;
 
 use crate::case::{Drag, FreeSurface, InflowPressure, TimeStep, WallKind};
-use crate::cpu::grid::Grid;
-use crate::cpu::timestep::static_limits;
 use crate::error::{Error, Result};
+use crate::grid::Grid;
+use crate::limits::static_limits;
 use crate::params::{self, state, Deletion, Medium, Particle, Work, Zone};
 use crate::scene::{Scene, DEAD};
 use scan::Scan;
@@ -407,7 +407,7 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
         open_disp_b: scene.materials.open_disp_ab[1] as f32,
         disp_coef: (factors.dispersion * (p.h_factor * p.dx).powi(2) / p.disp_every as f64) as f32,
         disp_every: p.disp_every,
-        disp_max: crate::cpu::timestep::max_dispersivity(&scene.materials) as f32,
+        disp_max: crate::limits::max_dispersivity(&scene.materials) as f32,
         grad_capped: p.repulsion_cap.is_finite() as u32,
         repulsion_cap: if p.repulsion_cap.is_finite() {
             p.repulsion_cap as f32
@@ -431,7 +431,7 @@ fn sea_params(scene: &Scene) -> params::Params {
     let Some(sea) = scene.case.sea else {
         return params::Params::default();
     };
-    let (sx, sy, vp, columns) = crate::cpu::sea::insertion_lattice(scene, &sea);
+    let (sx, sy, vp, columns) = crate::sea::insertion_lattice(scene, &sea);
     params::Params {
         sea_side: match sea.side {
             crate::case::Side::Left => 1,
@@ -440,10 +440,10 @@ fn sea_params(scene: &Scene) -> params::Params {
         sea_level: sea.level_m as f32,
         sea_salinity: sea.salinity as f32,
         sea_rho: scene.params.density(sea.salinity) as f32,
-        sea_c: crate::cpu::sea::lattice_factor(scene, &sea) as f32,
+        sea_c: crate::sea::lattice_factor(scene, &sea) as f32,
         sea_lc: sea.exchange_length_spacings as f32,
         sea_band_h: sea.band_width_h as f32,
-        sea_surface_ksum: crate::cpu::sea::SURFACE_KSUM as f32,
+        sea_surface_ksum: crate::sea::SURFACE_KSUM as f32,
         sea_sx: sx as f32,
         sea_sy: sy as f32,
         sea_vp: vp as f32,

@@ -1,4 +1,4 @@
-//! Time-step limits (eq 37-39 and the limits docs/method.md adds).
+//! Time-step limits (eq 37-39 and the limits docs/method.md adds), shared by both paths.
 //!
 //! Each limit is a factor times a scale: CFL cfl h/u_max and viscous visc h^2/nu (the
 //! paper); open water open_water h/sqrt(g H) (the gravity-wave limit the paper's limits

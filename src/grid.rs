@@ -7,6 +7,10 @@
 
 use crate::scene::{Params, DEAD};
 
+/// Cell size margin over 2 h_max: the grid is built at x^n and searched at x*, which has
+/// moved by dt |u| / eps, far less than 5 % of a cell in any stable step.
+pub const CELL_MARGIN: f64 = 1.05;
+
 #[derive(Debug, Clone)]
 pub struct Grid {
     pub origin: [f64; 2],
@@ -22,11 +26,7 @@ impl Grid {
     /// The simulation's grid over the domain: cells of 2 h_max times CELL_MARGIN, so that
     /// the 3 x 3 block around a particle holds every neighbour (both paths use it).
     pub fn for_params(p: &Params) -> Grid {
-        Grid::new(
-            p.domain_min,
-            p.domain_max,
-            2.0 * p.h_max * super::CELL_MARGIN,
-        )
+        Grid::new(p.domain_min, p.domain_max, 2.0 * p.h_max * CELL_MARGIN)
     }
 
     /// A grid over the domain, padded by one cell each side, with cells of at least `cell`.
