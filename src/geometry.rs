@@ -50,22 +50,37 @@ fn segments_cross(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
     on(a, b, c, o1) || on(a, b, d, o2) || on(c, d, a, o3) || on(c, d, b, o4)
 }
 
-/// The first pair of non-adjacent edges that cross or touch, if any.
+/// The first pair (lowest i, then j) of non-adjacent edges that cross or touch, if any.
+/// Edges are swept in order of their smallest x, and only pairs whose boxes overlap are
+/// tested: a 3 000-vertex polygon made 4.5 million tests of every pair.
 pub fn polygon_self_intersects(poly: &[[f64; 2]]) -> Option<(usize, usize)> {
     let n = poly.len();
-    for i in 0..n {
-        for j in i + 1..n {
+    let edge = |i: usize| (poly[i], poly[(i + 1) % n]);
+    let mut order: Vec<usize> = (0..n).collect();
+    let xmin = |i: usize| edge(i).0[0].min(edge(i).1[0]);
+    order.sort_by(|&a, &b| xmin(a).total_cmp(&xmin(b)));
+    let mut first: Option<(usize, usize)> = None;
+    for (k, &a) in order.iter().enumerate() {
+        let (p, q) = edge(a);
+        let (ax1, ay0, ay1) = (p[0].max(q[0]), p[1].min(q[1]), p[1].max(q[1]));
+        for &b in &order[k + 1..] {
+            if xmin(b) > ax1 {
+                break;
+            }
+            let (i, j) = (a.min(b), a.max(b));
             if j == i + 1 || (i == 0 && j == n - 1) {
                 continue;
             }
-            let (a, b) = (poly[i], poly[(i + 1) % n]);
-            let (c, d) = (poly[j], poly[(j + 1) % n]);
-            if segments_cross(a, b, c, d) {
-                return Some((i, j));
+            let (c, d) = edge(b);
+            if c[1].max(d[1]) < ay0 || c[1].min(d[1]) > ay1 {
+                continue;
+            }
+            if segments_cross(p, q, c, d) && first.is_none_or(|f| (i, j) < f) {
+                first = Some((i, j));
             }
         }
     }
-    None
+    first
 }
 
 /// The x of every point where the polygon's outline meets the line y = level (edges lying
@@ -176,5 +191,64 @@ mod tests {
         assert!(!polygon_meets_rect(&touching, [0.2, 0.2, 0.4, 0.4]));
         // the rectangle inside a polygon that covers it
         assert!(polygon_meets_rect(&sq, [0.2, 0.2, 0.4, 0.4]));
+    }
+
+    /// The swept self-intersection test finds the same first pair as testing every pair,
+    /// on polygons that cross and polygons that do not (a star, a bow tie, a subdivided
+    /// square, a spiral of slightly perturbed points).
+    #[test]
+    fn swept_self_intersection_equals_every_pair() {
+        fn brute(poly: &[[f64; 2]]) -> Option<(usize, usize)> {
+            let n = poly.len();
+            for i in 0..n {
+                for j in i + 1..n {
+                    if j == i + 1 || (i == 0 && j == n - 1) {
+                        continue;
+                    }
+                    let (a, b) = (poly[i], poly[(i + 1) % n]);
+                    let (c, d) = (poly[j], poly[(j + 1) % n]);
+                    if segments_cross(a, b, c, d) {
+                        return Some((i, j));
+                    }
+                }
+            }
+            None
+        }
+        let mut polys: Vec<Vec<[f64; 2]>> = vec![
+            vec![[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]],
+            (0..200)
+                .map(|k| {
+                    let t = k as f64 / 200.0 * std::f64::consts::TAU;
+                    let r = if k % 2 == 0 { 1.0 } else { 0.4 };
+                    [r * t.cos(), r * t.sin()]
+                })
+                .collect(),
+            (0..400)
+                .map(|k| {
+                    let s = (k % 100) as f64 / 100.0;
+                    match k / 100 {
+                        0 => [s, 0.0],
+                        1 => [1.0, s],
+                        2 => [1.0 - s, 1.0],
+                        _ => [0.0, 1.0 - s],
+                    }
+                })
+                .collect(),
+        ];
+        // a star traced twice round (it crosses itself many times)
+        polys.push(
+            (0..50)
+                .map(|k| {
+                    let t = k as f64 * 2.0 * std::f64::consts::TAU / 50.0 * 1.01;
+                    [t.cos() * (1.0 + 0.3 * (k % 3) as f64), t.sin()]
+                })
+                .collect(),
+        );
+        for (k, p) in polys.iter().enumerate() {
+            assert_eq!(polygon_self_intersects(p), brute(p), "polygon {k}");
+        }
+        assert!(polygon_self_intersects(&polys[0]).is_some());
+        assert!(polygon_self_intersects(&polys[2]).is_none());
+        assert!(polygon_self_intersects(&polys[3]).is_some());
     }
 }

@@ -38,6 +38,68 @@ pub struct Medium {
     pub g_full_h2: f64,
     /// Lattice calibration of the tensor dispersion form (kernel::dispersion_calibration).
     pub disp_ab: [f64; 2],
+    /// The polygon's edges binned by height, for the point-in-polygon test.
+    pub bins: EdgeBins,
+}
+
+/// A polygon's edges binned by their height range: a point's crossing test needs only the
+/// edges of its bin. A medium of 3 000 vertices made every point test 3 000 edges (41 % of
+/// its seeding time), where a bin holds a few.
+#[derive(Debug, Clone, Default)]
+pub struct EdgeBins {
+    y0: f64,
+    dy: f64,
+    /// Per bin, the edges (i, the vertex index; the edge runs from vertex i - 1 to i, as
+    /// `point_in_polygon` pairs them) whose height range meets it.
+    bins: Vec<Vec<u32>>,
+}
+
+impl EdgeBins {
+    pub fn new(poly: &[[f64; 2]]) -> EdgeBins {
+        let n = poly.len();
+        let (y0, y1) = poly
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p[1]), hi.max(p[1]))
+            });
+        let count = (n / 4).clamp(1, 1024);
+        let dy = ((y1 - y0) / count as f64).max(f64::MIN_POSITIVE);
+        let mut bins = vec![Vec::new(); count];
+        let bin = |y: f64| (((y - y0) / dy).floor().max(0.0) as usize).min(count - 1);
+        for i in 0..n {
+            let (a, b) = (poly[i], poly[(i + n - 1) % n]);
+            for k in bin(a[1].min(b[1]))..=bin(a[1].max(b[1])) {
+                bins[k].push(i as u32);
+            }
+        }
+        EdgeBins { y0, dy, bins }
+    }
+
+    /// Whether p lies inside `poly` (the polygon these bins were made from): the same
+    /// crossing parity as `point_in_polygon`, over the edges of p's bin.
+    pub fn contains(&self, poly: &[[f64; 2]], p: [f64; 2]) -> bool {
+        if self.bins.is_empty() {
+            return point_in_polygon(p, poly);
+        }
+        let n = poly.len();
+        let k = ((p[1] - self.y0) / self.dy).floor();
+        if k.is_nan() || k < 0.0 || k as usize > self.bins.len() {
+            return false;
+        }
+        let k = (k as usize).min(self.bins.len() - 1);
+        let mut inside = false;
+        for &i in &self.bins[k] {
+            let i = i as usize;
+            let (a, b) = (poly[i], poly[(i + n - 1) % n]);
+            if (a[1] > p[1]) != (b[1] > p[1]) {
+                let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
+                if p[0] < x {
+                    inside = !inside;
+                }
+            }
+        }
+        inside
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -121,13 +183,15 @@ fn with_screens(case: &Case, media: Vec<Medium>) -> Vec<Medium> {
             o[0] + (col + 1.0) * sx,
             o[1] + (j1 + 1.0) * sy,
         ];
+        let polygon = vec![
+            [bbox[0], bbox[1]],
+            [bbox[2], bbox[1]],
+            [bbox[2], bbox[3]],
+            [bbox[0], bbox[3]],
+        ];
         screens.push(Medium {
-            polygon: vec![
-                [bbox[0], bbox[1]],
-                [bbox[2], bbox[1]],
-                [bbox[2], bbox[3]],
-                [bbox[0], bbox[3]],
-            ],
+            bins: EdgeBins::new(&polygon),
+            polygon,
             bbox,
             inv_kappa: m.inv_kappa * sc.drag_factor,
             ramp_width: 0.0,
@@ -253,6 +317,7 @@ impl MaterialMap {
                         lattice[0] / h,
                         lattice[1] / h,
                     ),
+                    bins: EdgeBins::new(&m.polygon),
                     polygon: m.polygon.clone(),
                     bbox,
                     eps: m.porosity,
@@ -298,7 +363,7 @@ impl MaterialMap {
                 && p[0] <= m.bbox[2]
                 && p[1] >= m.bbox[1]
                 && p[1] <= m.bbox[3]
-                && point_in_polygon(p, &m.polygon)
+                && m.bins.contains(&m.polygon, p)
         })
     }
 

@@ -40,23 +40,7 @@ const STEP_PARTICLES: usize = 30_000;
 /// Failure classes found and not yet fixed in src/: (class, substrings that all appear in
 /// the failure's line, why). The CI assertion skips a failure that matches one. Remove an
 /// entry once src/ is fixed.
-const KNOWN: &[(&str, &[&str], &str)] = &[
-    (
-        "hang",
-        &["polygon made 3 000 vertices"],
-        "the \"slow\" class below at a finer dx: a 3 000-vertex medium in \
-         lens_stoeckl2012_dx15mm.json at dx = 1.5 mm ran past 3 s",
-    ),
-    (
-        "slow",
-        &["polygon made 3 000 vertices"],
-        "Scene::from_case calls MaterialMap::at for each particle, whose point-in-polygon \
-         test (medium_index) is O(vertices), and check_polygon's self-intersection test is \
-         O(vertices^2). A 3 000-vertex medium in jump_vertical.json at dx = 0.5 mm (56 000 \
-         particles) took 2.1-2.6 s to validate; with the ramp edges filtered by their boxes \
-         1.3 s (perf: medium_index 29 %, segments_cross 27 %, at 19 %)",
-    ),
-];
+const KNOWN: &[(&str, &[&str], &str)] = &[];
 
 /// SplitMix64: a small, seedable generator, so that a seed replays the same inputs.
 struct Rng(u64);
