@@ -401,28 +401,14 @@ fn draw_field(
             .set_all_tick_mark_size(5)
             .draw()
             .map_err(de)?;
-        for &v in &xt {
-            let (px, py) = chart.backend_coord(&(v, y0));
-            labels.push(text::Label::new(
-                text::tick(v, xd),
-                TICKS,
-                px as f64 + 0.5,
-                py as f64 + 8.0,
-                0.5,
-                text::VAlign::Top,
-            ));
-        }
-        for &v in &yt {
-            let (px, py) = chart.backend_coord(&(x0, v));
-            labels.push(text::Label::new(
-                text::tick(v, yd),
-                TICKS,
-                px as f64 - 8.0,
-                py as f64 + 0.5,
-                1.0,
-                text::VAlign::Middle,
-            ));
-        }
+        tick_labels(
+            &mut labels,
+            (&xt, &yt),
+            (1.0, 1.0),
+            (xd, yd),
+            |x, y| chart.backend_coord(&(x, y)),
+            (x0, y0),
+        );
         let (fx, fy) = chart.plotting_area().get_pixel_range();
         let mid_x = (fx.start + fx.end) as f64 / 2.0;
         let mid_y = (fy.start + fy.end) as f64 / 2.0;
@@ -630,28 +616,14 @@ fn draw_plot(
             .set_all_tick_mark_size(5)
             .draw()
             .map_err(de)?;
-        for &v in &xt {
-            let (px, py) = chart.backend_coord(&(v, y0));
-            labels.push(text::Label::new(
-                text::tick(v / sx, xd),
-                TICKS,
-                px as f64 + 0.5,
-                py as f64 + 8.0,
-                0.5,
-                text::VAlign::Top,
-            ));
-        }
-        for &v in &yt {
-            let (px, py) = chart.backend_coord(&(x0, v));
-            labels.push(text::Label::new(
-                text::tick(v / sy, yd),
-                TICKS,
-                px as f64 - 8.0,
-                py as f64 + 0.5,
-                1.0,
-                text::VAlign::Middle,
-            ));
-        }
+        tick_labels(
+            &mut labels,
+            (&xt, &yt),
+            (sx, sy),
+            (xd, yd),
+            |x, y| chart.backend_coord(&(x, y)),
+            (x0, y0),
+        );
         let (pr_x, pr_y) = chart.plotting_area().get_pixel_range();
         labels.push(text::Label::new(
             text::scaled_label(x_label, ex),
@@ -776,4 +748,39 @@ fn draw_plot(
         text::draw(&mut buf, w, h, l);
     }
     Ok((buf, w, h))
+}
+
+/// The tick labels of both axes, under the x ticks and left of the y ticks: each tick value
+/// divided by its axis's scale, with `digits` decimals, at the pixel `coord` gives the
+/// tick on the axis lines x = x0 and y = y0.
+fn tick_labels(
+    labels: &mut Vec<text::Label>,
+    (xt, yt): (&[f64], &[f64]),
+    (sx, sy): (f64, f64),
+    (xd, yd): (usize, usize),
+    coord: impl Fn(f64, f64) -> (i32, i32),
+    (x0, y0): (f64, f64),
+) {
+    for &v in xt {
+        let (px, py) = coord(v, y0);
+        labels.push(text::Label::new(
+            text::tick(v / sx, xd),
+            TICKS,
+            px as f64 + 0.5,
+            py as f64 + 8.0,
+            0.5,
+            text::VAlign::Top,
+        ));
+    }
+    for &v in yt {
+        let (px, py) = coord(x0, v);
+        labels.push(text::Label::new(
+            text::tick(v / sy, yd),
+            TICKS,
+            px as f64 - 8.0,
+            py as f64 + 0.5,
+            1.0,
+            text::VAlign::Middle,
+        ));
+    }
 }
