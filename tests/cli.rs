@@ -341,7 +341,7 @@ fn broken_scenes_get_clear_errors() {
         (
             "dx too small for memory",
             pretty(edit(base(), "/numerics/dx_m", json!(1e-6))),
-            vec!["too large", "particles would need about", "GiB"],
+            vec!["too large", "would need about", "GiB"],
         ),
         (
             "unknown kernel",
