@@ -1165,7 +1165,7 @@ impl Case {
             let height = d.max[1] - d.min[1];
             let closed_top = self.walls.top != WallKind::Open;
             if closed_top && sea.level_m >= d.max[1] {
-                if sea.level_m.is_nan() || sea.level_m > d.max[1] + height {
+                if sea.level_m > d.max[1] + height {
                     return bad(
                         "sea.level_m",
                         format!(
@@ -1331,23 +1331,21 @@ impl Case {
         }
         for (k, dg) in self.diagnostics.iter().enumerate() {
             let f = format!("diagnostics[{k}]");
+            if let Diagnostic::Isochlor { level, .. } = *dg {
+                if !(level > 0.0 && level < 1.0) {
+                    return bad(
+                        &format!("{f}.level"),
+                        format!("{level} is not a salinity strictly between 0 and 1"),
+                    );
+                }
+            }
             match *dg {
                 Diagnostic::SaltMaxX { y_m }
                 | Diagnostic::SaltMinX { y_m }
-                | Diagnostic::FreshMinX { y_m } => {
+                | Diagnostic::FreshMinX { y_m }
+                | Diagnostic::Isochlor { y_m, .. } => {
                     if !(y_m >= d.min[1] && y_m <= d.max[1]) {
                         return bad(&format!("{f}.y_m"), "lies outside the domain".into());
-                    }
-                }
-                Diagnostic::Isochlor { y_m, level, .. } => {
-                    if !(y_m >= d.min[1] && y_m <= d.max[1]) {
-                        return bad(&format!("{f}.y_m"), "lies outside the domain".into());
-                    }
-                    if !(level > 0.0 && level < 1.0) {
-                        return bad(
-                            &format!("{f}.level"),
-                            format!("{level} is not a salinity strictly between 0 and 1"),
-                        );
                     }
                 }
                 Diagnostic::InterfaceDepth { x_m, .. }

@@ -317,8 +317,9 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
             // 1e-4 m the lens took 22 s and 3 GB only to say it was valid
             let c = eisph::run::prepare_case(&case, ov)?;
             let estimate = eisph::Scene::particle_estimate(&c);
-            eisph::Scene::check_memory(&c, eisph::scene::available_memory())?;
             if estimate > VALIDATE_SEED_MAX {
+                // the seeding's own memory check, which this skips
+                eisph::Scene::check_memory(&c, eisph::scene::available_memory())?;
                 println!(
                     "{}: valid as far as checked without seeding it (at most {estimate:.3e} \
                      particles, dx = {} m; a run seeds it and checks the rest)",
@@ -326,7 +327,7 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
                 );
                 return Ok(());
             }
-            let (c, scene) = prepare(&case, ov)?;
+            let scene = eisph::run::seed(&c)?;
             for note in scene.notes() {
                 println!("{note}");
             }

@@ -27,9 +27,15 @@ pub struct Overrides {
 /// Loads, overrides and validates a case, and builds its scene. Nothing is written.
 pub fn prepare(path: &Path, ov: Overrides) -> Result<(Case, Scene)> {
     let case = prepare_case(path, ov)?;
-    let scene = Scene::from_case(&case)?;
-    crate::limits::check_fixed(&scene)?;
+    let scene = seed(&case)?;
     Ok((case, scene))
+}
+
+/// Builds a validated case's scene and checks a fixed step against its limits.
+pub fn seed(case: &Case) -> Result<Scene> {
+    let scene = Scene::from_case(case)?;
+    crate::limits::check_fixed(&scene)?;
+    Ok(scene)
 }
 
 /// Loads, overrides and validates a case, without seeding it.
