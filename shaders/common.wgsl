@@ -353,7 +353,7 @@ const CELL_MARGIN: f32 = 1.05;
 // the sort's forecast of a step's displacement, 2 dt u_max times this (src/cpu/mod.rs)
 const RESORT_SPEED_SLACK: f32 = 2.0;
 // beyond this many natural steps ahead a target does not shorten the step (the CPU's
-// cpu::timestep::LANDING_SPLIT_MAX)
+// limits::LANDING_SPLIT_MAX)
 const LANDING_SPLIT_MAX: f32 = 1e6;
 
 // how far particles may move from the list's build, the smallest h since then being

@@ -1,6 +1,6 @@
 // Per-step bookkeeping on the GPU, so that no step needs the CPU: dispatch sizes, the
 // reductions the time step needs (largest speed, fluid extent, blow-up check), the time
-// step itself (the limits of src/cpu/timestep.rs), and the clock.
+// step itself (the limits of src/limits.rs), and the clock.
 
 fn set_args(n: u32) {
     let groups = (n + WG - 1u) / WG;
@@ -73,7 +73,7 @@ fn reduce(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
     }
     let speed = length(q.vel) / q.eps;
     let finite = speed == speed && abs(q.pos.x) < 1e30 && abs(q.pos.y) < 1e30 && abs(q.p) < 1e30 && speed < 1e30;
-    // through a closed wall by more than dx / 4 (src/diagnostics.rs, through_wall)
+    // through a closed wall by more than dx / 4 (src/probe.rs, through_wall)
     let tol = 0.5 * P.wall_spacing;
     let through = (P.walls.x != 2u && q.pos.x < P.domain_min.x - tol)
         || (P.walls.y != 2u && q.pos.x > P.domain_max.x + tol)
@@ -139,7 +139,7 @@ fn step_begin() {
             return;
         }
         // land on the target in equal steps, none shorter than half the natural one
-        // (src/cpu/timestep.rs, landing; the f32 ratio's rounding allowed for)
+        // (src/limits.rs, landing; the f32 ratio's rounding allowed for)
         if (remaining <= dt) {
             dt = remaining;
         } else if (remaining < LANDING_SPLIT_MAX * dt) {

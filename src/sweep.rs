@@ -241,7 +241,7 @@ pub fn run(
             ));
         } else {
             let scene = Scene::from_case(&case)?;
-            crate::cpu::timestep::check_fixed(&scene)?;
+            crate::limits::check_fixed(&scene)?;
             let mut backend = make_backend(scene, case.run.end_time_s)?;
             announce(&format!(
                 "{label}: running on the {} backend into {}",
