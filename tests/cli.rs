@@ -947,10 +947,10 @@ fn one_run_at_a_time_writes_a_directory() {
 /// A run that blows up stops at the first bad step, naming the step and the time, records
 /// its steps in the manifest, and leaves no row written after its last good state (before,
 /// a closed box wrote rows with particles_outside climbing to every particle, with NaN
-/// pressures, and a manifest of 0 steps). Open water at an open-water step factor of 10
-/// (the default 0.3; it blows up above 0.6), on
-/// both paths (the GPU path stops its batch at the flagged step; at a factor of 3
-/// the GPU run once survived its 2 s, its f32 sums in another order than the CPU's).
+/// pressures, and a manifest of 0 steps). Open water at an open-water step factor of 10 and
+/// a CFL factor of 5 (defaults 0.3 and 0.25): both paths blow up within 9 steps. At the
+/// open-water factor alone the GPU run on lavapipe sometimes lasted its 2 s, its f32 sums
+/// in another order than the CPU's; the GPU path stops its batch at the flagged step.
 #[test]
 fn a_blow_up_stops_at_its_first_bad_step() {
     let dir = scratch("blow-up");
@@ -962,7 +962,7 @@ fn a_blow_up_stops_at_its_first_bad_step() {
     let v = edit(
         v,
         "/numerics/dt",
-        json!({ "adaptive": { "open_water": 10.0 } }),
+        json!({ "adaptive": { "open_water": 10.0, "cfl": 5.0 } }),
     );
     let v = edit(v, "/run/output_every_s", json!(0.01));
     for backend in ["cpu", "gpu"] {
