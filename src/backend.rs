@@ -3,6 +3,7 @@
 
 use crate::error::Result;
 use crate::scene::Scene;
+use serde::{Deserialize, Serialize};
 
 /// Whether `time` is short of the target `until` by more than `rel` of it (of 1 s at
 /// least); an infinite target is never reached (`until - rel until` would be NaN there,
@@ -12,6 +13,17 @@ pub fn before(time: f64, until: f64, rel: f64) -> bool {
         return until > time;
     }
     time < until - rel * until.abs().max(1.0)
+}
+
+/// The state of the CPU path's last sort: positions, hb and kinds at the build of the
+/// neighbour candidates (`cpu::neighbours::Candidates::build_state`). A checkpoint keeps it,
+/// so that a resume takes the same steps.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SortState {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub hb: Vec<f64>,
+    pub kind: Vec<u32>,
 }
 
 /// A backend advances a scene by steps and hands back its state at output times.
@@ -39,7 +51,7 @@ pub trait Backend {
     fn scene(&mut self) -> Result<&Scene>;
     /// The state of the last sort a checkpoint keeps for a resume that takes the same
     /// steps (the CPU path's; None where the next step sorts anyway).
-    fn sort_state(&self) -> Option<crate::checkpoint::SortState> {
+    fn sort_state(&self) -> Option<SortState> {
         None
     }
 }

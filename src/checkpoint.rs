@@ -21,15 +21,7 @@ pub const FILE: &str = "checkpoint.json";
 /// The format this program writes and reads.
 const FORMAT: u32 = 1;
 
-/// The state of the CPU path's last sort: positions, hb and kinds at the build of the
-/// neighbour candidates (`cpu::neighbours::Candidates::build_state`).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct SortState {
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
-    pub hb: Vec<f64>,
-    pub kind: Vec<u32>,
-}
+pub use crate::backend::SortState;
 
 /// What of a scene changes as it runs (the rest is rebuilt from the case).
 #[derive(Debug, Clone, Serialize, Deserialize)]

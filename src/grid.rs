@@ -145,6 +145,53 @@ pub fn exclusive_scan(v: &[u32], out: &mut Vec<u32>) {
     }
 }
 
+/// hb / h at a list build: a particle's h may grow by this much (entering a porosity ramp)
+/// before a neighbour list must be rebuilt.
+pub const HB_SLACK: f64 = 1.02;
+
+/// The most neighbour candidates a fluid particle has at the positions (x, y) with
+/// smoothing lengths h, binned in `grid` there: every real particle and wall ghost within
+/// (hb_i + hb_j) CELL_MARGIN, hb = HB_SLACK h, the count of the CPU path's candidate list
+/// (`cpu::neighbours::Candidates`), which the GPU path sizes its list slots by.
+pub fn most_candidates(
+    params: &Params,
+    grid: &Grid,
+    x: &[f64],
+    y: &[f64],
+    h: &[f64],
+    kind: &[u32],
+) -> usize {
+    let hb: Vec<f64> = h.iter().map(|&v| HB_SLACK * v).collect();
+    let mut most = 0;
+    for i in 0..x.len() {
+        if kind[i] != crate::scene::FLUID {
+            continue;
+        }
+        let (xi, yi, hi) = (x[i], y[i], hb[i]);
+        let mut imgs = [crate::walls::Image::IDENTITY; 9];
+        let k = crate::walls::images(params, xi, yi, (hi + params.h_max) * CELL_MARGIN, &mut imgs);
+        let mut count = 0;
+        for img in &imgs[..k] {
+            let (qx, qy) = img.point(xi, yi);
+            let ident = img.is_identity();
+            grid.for_block(qx, qy, |r| {
+                for j in r {
+                    if ident && j == i {
+                        continue;
+                    }
+                    let (dx, dy) = (qx - x[j], qy - y[j]);
+                    let reach = (hi + hb[j]) * CELL_MARGIN;
+                    if dx * dx + dy * dy < reach * reach {
+                        count += 1;
+                    }
+                }
+            });
+        }
+        most = most.max(count);
+    }
+    most
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -28,6 +28,7 @@ pub mod run;
 pub mod scene;
 pub mod sea;
 pub mod sweep;
+pub mod walls;
 
 pub use case::Case;
 pub use error::{Error, Result};

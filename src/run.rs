@@ -431,7 +431,7 @@ pub struct Resumable {
 }
 
 /// A checkpoint's scene and the CPU path's sort state, for the backend a resume runs on.
-pub type Restored = (Scene, Option<crate::checkpoint::SortState>);
+pub type Restored = (Scene, Option<crate::backend::SortState>);
 
 /// Reads the run in `dir` and its checkpoint, for `resume`: the run, and its scene and
 /// sort state at the checkpoint. `end_time_s` extends (or shortens, not below the

@@ -351,7 +351,7 @@ impl CpuSim {
     /// that sort left them, so that the steps that follow are those the uninterrupted run
     /// takes, bit for bit; without it (or where it does not fit the scene) the first step
     /// sorts, as it would have anyway.
-    pub fn resume(scene: Scene, sort: Option<crate::checkpoint::SortState>) -> CpuSim {
+    pub fn resume(scene: Scene, sort: Option<crate::backend::SortState>) -> CpuSim {
         let mut sim = CpuSim::new(scene);
         let Some(st) = sort else {
             return sim;
@@ -384,7 +384,7 @@ impl CpuSim {
     }
 
     /// The last sort's state for a checkpoint (None where the next step sorts anyway).
-    pub fn sort_state(&self) -> Option<crate::checkpoint::SortState> {
+    pub fn sort_state(&self) -> Option<crate::backend::SortState> {
         (!self.must_sort).then(|| self.cand.build_state())
     }
 
@@ -750,7 +750,7 @@ impl crate::backend::Backend for CpuSim {
     fn scene(&mut self) -> Result<&Scene> {
         Ok(&self.scene)
     }
-    fn sort_state(&self) -> Option<crate::checkpoint::SortState> {
+    fn sort_state(&self) -> Option<crate::backend::SortState> {
         CpuSim::sort_state(self)
     }
 }

@@ -21,9 +21,7 @@ use crate::scene::{Params, DEAD, FLUID};
 /// Bits of an entry that hold j; the image code is above them.
 const J_MASK: u32 = 0x0fff_ffff;
 
-/// hb / h at the build: a particle's h may grow by this much (entering a porosity ramp)
-/// before the list must be rebuilt.
-pub const HB_SLACK: f64 = 1.02;
+pub use crate::grid::HB_SLACK;
 
 #[derive(Debug, Clone, Default)]
 pub struct Candidates {
@@ -109,8 +107,8 @@ impl Candidates {
     /// The positions, hb and kinds of the last build: with the grid sorted at those
     /// positions, `build_hb` from them gives this list again, entry for entry (a
     /// checkpoint keeps them so that a resumed run is the run it continues).
-    pub fn build_state(&self) -> crate::checkpoint::SortState {
-        crate::checkpoint::SortState {
+    pub fn build_state(&self) -> crate::backend::SortState {
+        crate::backend::SortState {
             x: self.xb.clone(),
             y: self.yb.clone(),
             hb: self.hb.clone(),
@@ -223,6 +221,41 @@ pub fn for_candidates(params: &Params, cand: &Candidates, i: usize, at: At, mut 
         let img = &cand.table[(e >> 28) as usize];
         if let Some(nb) = super::pair(params, at, i, j, img) {
             f(nb);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Case, Scene};
+
+    /// The shared count (`grid::most_candidates`), which sizes the GPU's list slots, is the
+    /// CPU list's longest: for scenes with every kind of wall, an inflow zone, porosity
+    /// ramps and a sea, sorted as the step sorts them.
+    #[test]
+    fn the_shared_count_is_the_cpu_lists_longest() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
+        for name in [
+            "recharge_mound",
+            "jump_vertical",
+            "sea_rest",
+            "dam_break",
+            "upconing_box",
+        ] {
+            let case = Case::load(&dir.join(format!("{name}.json"))).expect("a shipped case");
+            let scene = Scene::from_case(&case).expect("it seeds");
+            let (p, pt) = (&scene.params, &scene.particles);
+            let mut grid = Grid::for_params(p);
+            let order = grid.sort(&pt.x, &pt.y, &pt.kind);
+            let take = |v: &[f64]| -> Vec<f64> { order.iter().map(|&k| v[k as usize]).collect() };
+            let (x, y, h) = (take(&pt.x), take(&pt.y), take(&pt.h));
+            let kind: Vec<u32> = order.iter().map(|&k| pt.kind[k as usize]).collect();
+            let mut cand = Candidates::default();
+            cand.build(p, &grid, &x, &y, &h, &kind, 0.0);
+            let shared = crate::grid::most_candidates(p, &grid, &x, &y, &h, &kind);
+            assert!(cand.max_len() > 0, "{name}: no candidates");
+            assert_eq!(shared, cand.max_len(), "{name}");
         }
     }
 }

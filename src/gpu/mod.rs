@@ -110,8 +110,8 @@ pub const NB_MIN: usize = 64;
 /// Neighbour-list slots per particle for a scene: 1.5 times the most candidates a particle
 /// has at the start (the CPU path's list, which the GPU's matches), in multiples of 16,
 /// and at least NB_MIN. At h_factor 1.2 a particle has about 30; at 2, about 60.
-/// (The CPU list of the particles in sort order: only their positions, h and kinds are
-/// copied, not the scene.)
+/// (Counted on the particles in sort order: only their positions, h and kinds are copied,
+/// not the scene.)
 pub fn list_slots(scene: &Scene) -> usize {
     let p = &scene.params;
     let pt = &scene.particles;
@@ -119,17 +119,8 @@ pub fn list_slots(scene: &Scene) -> usize {
     let order = grid.sort(&pt.x, &pt.y, &pt.kind);
     let take = |v: &[f64]| -> Vec<f64> { order.iter().map(|&k| v[k as usize]).collect() };
     let kind: Vec<u32> = order.iter().map(|&k| pt.kind[k as usize]).collect();
-    let mut cand = crate::cpu::neighbours::Candidates::default();
-    cand.build(
-        p,
-        &grid,
-        &take(&pt.x),
-        &take(&pt.y),
-        &take(&pt.h),
-        &kind,
-        0.0,
-    );
-    let most = cand.max_len();
+    let most =
+        crate::grid::most_candidates(p, &grid, &take(&pt.x), &take(&pt.y), &take(&pt.h), &kind);
     (most * 3 / 2).div_ceil(16).max(NB_MIN / 16) * 16
 }
 
