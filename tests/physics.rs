@@ -754,7 +754,7 @@ fn staggered_zone_converts_a_lane_at_a_time() {
     // average half a row past it, so the booked inflow should follow the continuous
     // inflow rate t less one row's volume, from the first half row of travel on. The
     // golden-ratio phases of 12 lanes depart from even spacing by at most 1.2 conversions
-    // (src/scene.rs, lane_phase), hence 2.5 particle volumes; whole-row conversion swings
+    // (src/scene/zones.rs, lane_phase), hence 2.5 particle volumes; whole-row conversion swings
     // by up to a row, 12 particle volumes, and must fail the same bound.
     for staggered in [true, false] {
         let case = case_with(
