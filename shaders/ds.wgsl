@@ -3,7 +3,7 @@
 // multiplied by ds_one(), a 1 that the including shader reads at run time (common.wgsl:
 // the parameters): a compiler free to reassociate folds the bare form's (a + b) - a to b
 // and its low word to 0. Lavapipe did: its budgets summed as plain f32
-// (tests/gpu.rs two_float_sums_keep_their_low_word). Multiplying by an exact 1 changes no
+// (tests/gpu_shaders.rs two_float_sums_keep_their_low_word). Multiplying by an exact 1 changes no
 // rounding, and a fused multiply-add with it rounds once, as the add alone.
 fn ds_add(a: vec2<f32>, b: f32) -> vec2<f32> {
     let one = ds_one();

@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod gpu;
+
 use eisph::case::Case;
 use eisph::cpu::CpuSim;
 use eisph::gpu::{context::for_test, GpuSim};

@@ -1,0 +1,180 @@
+//! Recording: a step's passes into a command encoder, in the CPU step's order, and the
+//! start and end of a batch of steps (the GPU clock, the target and the sinks' rates).
+
+use super::{GpuSim, Stage};
+use crate::params::{self, state};
+
+/// Workgroup counts (x, y) for n invocations of 64, 2D above 65 535 groups.
+pub fn groups_2d(n: usize) -> (u32, u32) {
+    let g = n.div_ceil(64).max(1);
+    let x = g.min(65_535);
+    (x as u32, g.div_ceil(x) as u32)
+}
+
+/// A compute pass with the step's bind group.
+fn begin<'e>(
+    enc: &'e mut wgpu::CommandEncoder,
+    bg: &wgpu::BindGroup,
+    label: &'static str,
+) -> wgpu::ComputePass<'e> {
+    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some(label),
+        timestamp_writes: None,
+    });
+    pass.set_bind_group(0, bg, &[]);
+    pass
+}
+
+impl GpuSim {
+    fn dispatch_fixed(pass: &mut wgpu::ComputePass, pipe: &wgpu::ComputePipeline, n: usize) {
+        pass.set_pipeline(pipe);
+        let (x, y) = groups_2d(n);
+        pass.dispatch_workgroups(x, y, 1);
+    }
+
+    fn single(pass: &mut wgpu::ComputePass, pipe: &wgpu::ComputePipeline) {
+        pass.set_pipeline(pipe);
+        pass.dispatch_workgroups(1, 1, 1);
+    }
+
+    fn indirect(&self, pass: &mut wgpu::ComputePass, pipe: &wgpu::ComputePipeline) {
+        pass.set_pipeline(pipe);
+        pass.dispatch_workgroups_indirect(&self.indirect, 0);
+    }
+
+    /// Records one step (or its first stages) into the encoder.
+    pub(super) fn record_step(&mut self, enc: &mut wgpu::CommandEncoder, upto: Stage) {
+        let bg = &self.bind[(self.recorded % 2) as usize];
+        self.record_sort(enc, bg);
+        self.record_physics(enc, bg, upto);
+        self.recorded += 1;
+        self.synced = false;
+    }
+
+    /// Records a step's stages up to the sort's: the dispatch arguments, the reduction
+    /// and the cell counts, the scan, the scatter and the neighbour lists.
+    fn record_sort(&self, enc: &mut wgpu::CommandEncoder, bg: &wgpu::BindGroup) {
+        let p = &self.pipes;
+        {
+            let mut pass = begin(enc, bg, "args");
+            Self::single(&mut pass, &p.args_total);
+        }
+        enc.copy_buffer_to_buffer(&self.args, 0, &self.indirect, 0, 12);
+        {
+            let mut pass = begin(enc, bg, "reduce and count");
+            Self::single(&mut pass, &p.reduce_clear);
+            self.indirect(&mut pass, &p.reduce);
+            Self::single(&mut pass, &p.step_begin);
+            Self::dispatch_fixed(&mut pass, &p.grid_clear, self.ncells + 2);
+            self.indirect(&mut pass, &p.grid_count);
+        }
+        self.scan.record(enc, None, &self.cell_start);
+        {
+            let mut pass = begin(enc, bg, "scatter");
+            self.indirect(&mut pass, &p.grid_scatter);
+            self.indirect(&mut pass, &p.carry);
+            Self::single(&mut pass, &p.args_live);
+        }
+        enc.copy_buffer_to_buffer(&self.args, 0, &self.indirect, 0, 12);
+        {
+            let mut pass = begin(enc, bg, "neighbours");
+            self.indirect(&mut pass, &p.neighbours);
+        }
+    }
+
+    /// Records the physics pass of a step, the stages after the sort up to `upto`.
+    fn record_physics(&self, enc: &mut wgpu::CommandEncoder, bg: &wgpu::BindGroup, upto: Stage) {
+        let p = &self.pipes;
+        let n_sinks = self.scene.sinks.len();
+        let has_heads = self.scene.zones.iter().any(|z| z.head.is_some());
+        let has_sea = self.scene.case.sea.is_some();
+        let mut pass = begin(enc, bg, "physics");
+        if upto >= Stage::Predictor && has_heads {
+            Self::single(&mut pass, &p.heads);
+        }
+        if upto >= Stage::Predictor {
+            self.indirect(&mut pass, &p.predictor);
+        }
+        if upto >= Stage::Divergence {
+            // the list again at x* where the step moved a particle past its margin
+            self.indirect(&mut pass, &p.relist_predicted);
+            if n_sinks > 0 {
+                Self::single(&mut pass, &p.sink_source);
+            }
+            self.indirect(&mut pass, &p.divergence);
+        }
+        if upto >= Stage::Pressure {
+            for _ in 0..self.sweeps {
+                self.indirect(&mut pass, &p.sweep);
+                self.indirect(&mut pass, &p.commit);
+            }
+            if has_sea {
+                self.indirect(&mut pass, &p.sea_flux);
+            }
+        }
+        if upto >= Stage::Correct {
+            self.indirect(&mut pass, &p.gradient);
+            self.indirect(&mut pass, &p.advance);
+        }
+        if upto >= Stage::Full {
+            if self.has_salt {
+                // and at x^{n+1}, where the transport runs
+                self.indirect(&mut pass, &p.relist_new);
+                self.indirect(&mut pass, &p.disp_coefficients);
+                self.indirect(&mut pass, &p.disp_rates);
+                self.indirect(&mut pass, &p.disp_apply);
+            }
+            if n_sinks > 0 {
+                Self::single(&mut pass, &p.sink_remove);
+            }
+            if has_sea {
+                self.indirect(&mut pass, &p.sea_collect);
+                Self::single(&mut pass, &p.sea_exchange);
+            }
+            self.indirect(&mut pass, &p.boundary);
+            Self::single(&mut pass, &p.step_end);
+        }
+    }
+
+    pub(super) fn write_words(&self, at: usize, words: &[u32]) {
+        self.ctx
+            .queue
+            .write_buffer(&self.state, (at * 4) as u64, bytemuck::cast_slice(words));
+    }
+
+    /// Starts a batch: the GPU clock restarts at 0 with the given target.
+    pub(super) fn start_batch(&mut self, target: f64) {
+        self.batch_target = target;
+        let rel = if target.is_finite() {
+            (target - self.time0) as f32
+        } else {
+            f32::MAX
+        };
+        self.write_words(state::STEPS, &[0, 0, 0f32.to_bits(), 0, rel.to_bits()]);
+        // a batch does not cross a rate change (the run loop stops there)
+        for (k, s) in self.scene.case.sinks.iter().enumerate() {
+            let rate = s.rate_at(self.time0) as f32;
+            let at = k * std::mem::size_of::<params::Sink>() + 8;
+            self.ctx
+                .queue
+                .write_buffer(&self.sinks, at as u64, bytemuck::bytes_of(&rate));
+        }
+    }
+
+    /// Ends a batch: folds the GPU clock into the f64 time.
+    pub(super) fn end_batch(&mut self, st: &[u32]) {
+        let rel = f32::from_bits(st[state::TIME]) as f64;
+        let target = f32::from_bits(st[state::TARGET]) as f64;
+        let natural = f32::from_bits(st[state::DT_NATURAL]) as f64;
+        // a batch that reached its target ends on it: the f32 clock's round-off (under
+        // 1e-3 of a step, shaders/step.wgsl) does not accumulate in the f64 time
+        let landed = (target - rel).abs() < 1e-3 * natural + 1e-6 * target;
+        self.time0 = if target < f32::MAX as f64 && landed && self.batch_target.is_finite() {
+            self.batch_target
+        } else {
+            self.time0 + rel
+        };
+        self.steps0 += st[state::STEPS] as u64;
+        self.last_dt = f32::from_bits(st[state::DT_NATURAL]) as f64;
+    }
+}
