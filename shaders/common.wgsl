@@ -734,6 +734,9 @@ fn image_of(code: u32) -> Image {
 // mirrored in the frame that falls with dt^2 s_j g (src/cpu/mod.rs, At::fall), and g_off
 // is g . (x_ghost - x_j), the hydrostatic continuation of its pressure, never below its
 // particle's own (a ghost above a closed top keeps the top row's pressure).
+// eta^2 / h^2 of the regularised 1 / (r^2 + eta^2) (src/kernel.rs ETA2)
+const ETA2: f32 = 1e-6;
+
 struct Seen {
     x: vec2<f32>,
     g_off: f32,

@@ -75,7 +75,7 @@ fn rates(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
         } else {
             w = dst[j].m / (dst[j].rho * 0.5 * (pi.eps + dst[j].eps));
         }
-        sum = sum + w * f * r * dw_dr(r, hij) / (r2 + 1e-6 * hij * hij) * (pi.c - dst[j].c);
+        sum = sum + w * f * r * dw_dr(r, hij) / (r2 + ETA2 * hij * hij) * (pi.c - dst[j].c);
     }
     p_next[i] = sum;
 }

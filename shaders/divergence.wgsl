@@ -47,7 +47,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let vj = dst[j].m / (wj.eps_s * dst[j].rho);
         let dwdr = dw_dr(r, hij);
         div = div + vj * dot(uj - wi.us, d) * dwdr / r;
-        let geo = -vj * r * dwdr / (r2 + 1e-6 * hij * hij);
+        let geo = -vj * r * dwdr / (r2 + ETA2 * hij * hij);
         g = g + geo;
         let aij = (sei + wj.s * wj.eps_s) / pi.rho * geo;
         a = a + aij;

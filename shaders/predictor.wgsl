@@ -47,7 +47,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             let r2 = pr.r2;
             let r = pr.r;
             let mu_j = viscosity(dst[j].c);
-            let eta2 = 1e-6 * hij * hij;
+            let eta2 = ETA2 * hij * hij;
             let rs = pi.rho + dst[j].rho;
             let coef = 4.0 * dst[j].m * (mu_i + mu_j) * r * dw_dr(r, hij) / (dst[j].eps * rs * rs * (r2 + eta2));
             visc = visc + coef * (pi.vel - uj);

@@ -6,6 +6,10 @@
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
+/// eta^2 / h^2 of the regularised 1 / (r^2 + eta^2) in the Laplacian, dispersion and
+/// viscous sums (both paths; shaders/common.wgsl ETA2).
+pub const ETA2: f64 = 1e-6;
+
 /// Which kernel a scene uses (`numerics.kernel`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]

@@ -61,10 +61,33 @@ pub const SCREEN_CONTRAST: f64 = 5.0;
 /// (`HARD`, 0.9) refuses steps above 0.09.
 pub const CONFINED: f64 = 0.1;
 
+/// How a static limit scales with the water depth H (the GPU path recomputes the ones
+/// that do as the depth changes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Depth {
+    /// Does not depend on H.
+    Free,
+    /// Proportional to 1 / sqrt(H) (open water's gravity waves).
+    InvSqrt,
+    /// Proportional to 1 / H (a porous water table).
+    Inv,
+}
+
 #[derive(Debug, Clone, Copy)]
 pub struct Limit {
     pub name: &'static str,
     pub dt: f64,
+    pub depth: Depth,
+}
+
+/// A run stops as blown up where a particle moves faster than this many times sqrt(g H),
+/// the free-fall speed scale of the whole water depth H (both paths; the GPU's through
+/// `speed_limit`).
+pub const BLOWUP_SPEED_FACTOR: f64 = 10.0;
+
+/// The speed above which a run stops as blown up (m/s).
+pub fn blowup_speed(p: &Params) -> f64 {
+    BLOWUP_SPEED_FACTOR * (p.g_abs * p.water_depth).sqrt()
 }
 
 /// Limits that do not depend on the flow (all but CFL), with the given factors.
@@ -80,11 +103,13 @@ pub fn static_limits(
     out.push(Limit {
         name: "viscous (h^2/nu, eq 39)",
         dt: f.viscous * h_min * h_min / nu,
+        depth: Depth::Free,
     });
     if p.has_open_water {
         out.push(Limit {
             name: "open water (h/sqrt(g H))",
             dt: f.open_water * h_min / (p.g_abs * depth).sqrt(),
+            depth: Depth::InvSqrt,
         });
     }
     if p.has_porous {
@@ -98,6 +123,7 @@ pub fn static_limits(
                 out.push(Limit {
                     name: "explicit drag (2/lambda)",
                     dt: f.drag * 2.0 / lambda,
+                    depth: Depth::Free,
                 });
             }
             let k = rho_max * p.g_abs / (mu_min * m.inv_kappa);
@@ -107,6 +133,7 @@ pub fn static_limits(
                 out.push(Limit {
                     name: "well screen (0.075 s/K, K and s the screen's)",
                     dt: SCREEN_DARCY * m.lattice[0].min(m.lattice[1]) / k,
+                    depth: Depth::Free,
                 });
                 // s_screen / s_medium = (1 + dt lambda) / (1 + dt f lambda) <= CONTRAST,
                 // lambda the medium's drag rate (at its largest), f the screen's factor
@@ -116,6 +143,7 @@ pub fn static_limits(
                     out.push(Limit {
                         name: "well screen (drag factor contrast s_screen / s_medium <= 5)",
                         dt: (SCREEN_CONTRAST - 1.0) / excess,
+                        depth: Depth::Free,
                     });
                 }
                 continue;
@@ -126,12 +154,14 @@ pub fn static_limits(
                 out.push(Limit {
                     name: "confined porous (0.1 s/K)",
                     dt: f.porous * CONFINED * m.lattice[0].min(m.lattice[1]) / k,
+                    depth: Depth::Free,
                 });
                 continue;
             }
             out.push(Limit {
                 name: "porous water table (dx^2/(K H))",
                 dt: f.porous * p.dx * p.dx / (k * depth),
+                depth: Depth::Inv,
             });
         }
     }

@@ -126,7 +126,7 @@ fn stages_agree_with(name: &str, extra: &[(&str, serde_json::Value)]) {
             if cpu.scene.params.has_salt {
                 dispersion::run(&mut cpu.scene, &cpu.cand, dt);
             }
-            boundary::run(&mut cpu.scene, dt);
+            zones::run(&mut cpu.scene, dt);
         }
         gpu.partial_step(upto).unwrap();
         let gp = gpu.read_particles().unwrap();

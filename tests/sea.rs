@@ -313,7 +313,7 @@ fn the_drawdown_and_sea_columns_keep_their_order() {
     assert_eq!(h.len(), r.len());
     let z = scene.zones.iter().find(|z| z.head.is_some()).unwrap();
     let hd = z.head.as_ref().unwrap();
-    let want = hd.boundary_head_m - eisph::cpu::boundary::internal_head(scene, hd, z.head_offset);
+    let want = hd.boundary_head_m - eisph::probe::internal_head(scene, hd, z.head_offset);
     assert!(
         want != 0.0 && scene.sea.int_out != want,
         "the columns do not differ"

@@ -108,7 +108,8 @@ pub fn run(scene: &mut Scene, cand: &Candidates, dt: f64) {
                     }
                 };
                 let r = nb.r;
-                sum += w * dd * r * prm.kernel.dw_dr(r, nb.hij) / (r * r + 1e-6 * nb.hij * nb.hij)
+                sum += w * dd * r * prm.kernel.dw_dr(r, nb.hij)
+                    / (r * r + crate::kernel::ETA2 * nb.hij * nb.hij)
                     * (pt.c[i] - pt.c[j]);
             });
             sum

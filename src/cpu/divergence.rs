@@ -105,7 +105,7 @@ fn particle(
         let (wij, dwdr) = prm.kernel.w_and_dw_dr(r, hij);
         let (ujx, ujy) = ghost_velocity(img, w.usx[j], w.usy[j], dt * se[j], prm.gravity);
         div += vj * ((ujx - uix) * dx + (ujy - uiy) * dy) * dwdr / r;
-        let geo = -vj * r * dwdr / (r * r + 1e-6 * hij * hij);
+        let geo = -vj * r * dwdr / (r * r + crate::kernel::ETA2 * hij * hij);
         g += geo;
         let aij = (sei + se[j]) * inv_rho * geo;
         a += aij;

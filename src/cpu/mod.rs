@@ -13,10 +13,10 @@
 //! 8. `boundary`: inflow particles that left their zone become fluid and are refilled;
 //!    deletion zones remove particles.
 
-pub mod boundary;
 pub mod correct;
 pub mod dispersion;
 pub mod divergence;
+pub mod zones;
 pub use crate::grid;
 pub mod neighbours;
 pub mod predictor;
@@ -484,10 +484,10 @@ impl CpuSim {
     /// One full step with the time step dt.
     pub fn step_with(&mut self, dt: f64) {
         if self.scene.deletion_hold.iter().any(|h| h.is_some()) {
-            boundary::open_deletions(&mut self.scene);
+            zones::open_deletions(&mut self.scene);
         }
         if self.scene.zones.iter().any(|z| z.head.is_some()) {
-            timed!(self, "heads", boundary::heads(&mut self.scene));
+            timed!(self, "heads", zones::heads(&mut self.scene));
         }
         if timed!(self, "sort check", self.needs_sort(dt)) {
             timed!(self, "sort", self.sort());
@@ -544,18 +544,19 @@ impl CpuSim {
         if self.scene.case.sea.is_some() {
             timed!(self, "sea", sea::exchange(&mut self.scene, &self.work, dt));
         }
-        timed!(self, "boundary", boundary::run(&mut self.scene, dt));
+        timed!(self, "boundary", zones::run(&mut self.scene, dt));
         self.scene.time += dt;
         self.scene.step += 1;
         self.scene.last_dt = dt;
     }
 
     /// Aborts on a blown-up state: non-finite values or speeds far beyond any the scene can
-    /// make (10 sqrt(g H), the free-fall speed scale of the whole water depth).
+    /// make (`limits::blowup_speed`, BLOWUP_SPEED_FACTOR sqrt(g H), the free-fall speed
+    /// scale of the whole water depth).
     pub fn check(&self) -> Result<()> {
         let s = &self.scene;
         let pt = &s.particles;
-        let limit = 10.0 * (s.params.g_abs * s.params.water_depth).sqrt();
+        let limit = crate::limits::blowup_speed(&s.params);
         for i in 0..pt.len() {
             // an inflow particle's prescribed pressure enters its neighbours' sums
             if pt.kind[i] == INFLOW && !pt.p[i].is_finite() {
@@ -585,8 +586,9 @@ impl CpuSim {
                     time: s.time,
                     step: s.step,
                     reason: format!(
-                        "particle {} moves at {speed:.3e} m/s, above 10 sqrt(g H) = {limit:.3} m/s; reduce dt",
-                        pt.id[i]
+                        "particle {} moves at {speed:.3e} m/s, above {} sqrt(g H) = {limit:.3} m/s; reduce dt",
+                        pt.id[i],
+                        crate::limits::BLOWUP_SPEED_FACTOR
                     ),
                 });
             }

@@ -39,7 +39,7 @@ pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
                 };
                 for_candidates(prm, cand, i, at, |nb| {
                     let (j, r, hij) = (nb.j, nb.r, nb.hij);
-                    let eta2 = 1e-6 * hij * hij;
+                    let eta2 = crate::kernel::ETA2 * hij * hij;
                     let rs = pt.rho[i] + pt.rho[j];
                     // x_ij . grad W = r dW/dr
                     let coef = me4[j] * (mu_i + mu[j]) * r * prm.kernel.dw_dr(r, hij)

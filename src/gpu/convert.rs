@@ -4,7 +4,7 @@
 use crate::case::{Drag, FreeSurface, InflowPressure, TimeStep, WallKind};
 use crate::error::Result;
 use crate::grid::Grid;
-use crate::limits::static_limits;
+use crate::limits::{static_limits, Depth};
 use crate::params::{self, Deletion, Medium, Particle, Zone};
 use crate::scene::Scene;
 
@@ -73,12 +73,10 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
     let mut dt_static = factors.max_s;
     let (mut open_coef, mut porous_coef) = (0.0f64, f64::INFINITY);
     for l in static_limits(p, &scene.materials, &factors, 1.0) {
-        if l.name.starts_with("open water") {
-            open_coef = l.dt;
-        } else if l.name.starts_with("porous") {
-            porous_coef = porous_coef.min(l.dt);
-        } else {
-            dt_static = dt_static.min(l.dt);
+        match l.depth {
+            Depth::InvSqrt => open_coef = l.dt,
+            Depth::Inv => porous_coef = porous_coef.min(l.dt),
+            Depth::Free => dt_static = dt_static.min(l.dt),
         }
     }
     if !porous_coef.is_finite() {
@@ -132,7 +130,7 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
         porous_coef: porous_coef as f32,
         water_depth0: p.water_depth as f32,
         vol_unit: vol_unit as f32,
-        speed_limit: (10.0 * (p.g_abs * p.water_depth).sqrt()) as f32,
+        speed_limit: crate::limits::blowup_speed(p) as f32,
         has_salt: p.has_salt as u32,
         salt_paper_weight: (p.salt_weight == crate::case::SaltWeight::Paper) as u32,
         disp_harmonic: (p.dispersion_form == crate::case::DispersionForm::Harmonic) as u32,

@@ -135,7 +135,8 @@ impl GpuSim {
                     // (a sink's or probe's search: no particle of its own)
                     u32::MAX => "a particle moved more than 4 grid cells since the sort".into(),
                     id => format!(
-                        "particle {id} has a non-finite state, moves faster than 10 sqrt(g H), passed a closed wall or moved more than 4 grid cells since the sort"
+                        "particle {id} has a non-finite state, moves faster than {} sqrt(g H), passed a closed wall or moved more than 4 grid cells since the sort",
+                        crate::limits::BLOWUP_SPEED_FACTOR
                     ),
                 },
             });

@@ -23,7 +23,7 @@ pub struct InflowZone {
     pub vp: f64,
     /// Volume rate (m^2/s) = |v . n| length.
     pub rate: f64,
-    /// The speed follows the internal head (set every step by cpu::boundary::heads).
+    /// The speed follows the internal head (set every step by cpu::zones::heads).
     pub head: Option<crate::case::HeadDependent>,
     /// Added to the probes' head reading so that the initial state, at rest at the
     /// boundary head, reads H_b (the SPH reading of a hydrostatic field is off by the
