@@ -142,7 +142,7 @@ impl SceneState {
             ));
         }
         if self.deletion_hold.len() != scene.deletion_hold.len()
-            || self.deletion_open.len() != scene.case.deletions.len()
+            || self.deletion_open.len() != scene.deletions.len()
             || self
                 .deletion_hold
                 .iter()

@@ -46,7 +46,7 @@ pub fn header(scene: &Scene) -> Vec<String> {
             h.push(format!("{p}_{c}"));
         }
     }
-    if scene.case.sea.is_some() {
+    if scene.sea_boundary.is_some() {
         for c in [
             "sea_out_integral_m2",
             "sea_deleted_m2",
@@ -63,7 +63,7 @@ pub fn header(scene: &Scene) -> Vec<String> {
     if scene.zones.iter().any(|z| z.head.is_some()) {
         h.push("drawdown_m".into());
     }
-    for (k, d) in scene.case.diagnostics.iter().enumerate() {
+    for (k, d) in scene.diagnostics.iter().enumerate() {
         match d {
             Diagnostic::WaterTable { x_m } => h.push(format!("water_table_m_x{x_m}")),
             Diagnostic::PressureAt { point } => {
@@ -96,7 +96,7 @@ pub fn header(scene: &Scene) -> Vec<String> {
 
 /// Column prefix of sink k: `sink_<name>`, or `sink<k>` when it has no name.
 pub fn sink_prefix(scene: &Scene, k: usize) -> String {
-    match scene.case.sinks[k].name.as_str() {
+    match scene.sink_specs[k].name.as_str() {
         "" => format!("sink{k}"),
         n => format!("sink_{n}"),
     }
@@ -296,7 +296,7 @@ pub fn row(scene: &Scene) -> Vec<f64> {
         let (lo, mean) = sink_spacing(scene, s.point);
         r.extend([lo, mean]);
     }
-    if scene.case.sea.is_some() {
+    if scene.sea_boundary.is_some() {
         let s = &scene.sea;
         r.extend([
             s.int_out, s.deleted, s.int_in, s.inserted, s.held, s.salt_in, s.salt_out,
@@ -307,7 +307,7 @@ pub fn row(scene: &Scene) -> Vec<f64> {
         let hd = z.head.as_ref().expect("found");
         r.push(hd.boundary_head_m - crate::probe::internal_head(scene, hd, z.head_offset));
     }
-    for d in &scene.case.diagnostics {
+    for d in &scene.diagnostics {
         match *d {
             Diagnostic::WaterTable { x_m } => r.push(water_table(scene, x_m)),
             Diagnostic::PressureAt { point } => r.push(pressure_at(scene, point)),

@@ -126,7 +126,7 @@ fn particle(
         let g_full = w.gfull_s[i] / (w.h_s[i] * w.h_s[i]);
         a += 2.0 * sei / pt.rho[i] * (g_full - g).max(0.0);
     }
-    let sea = match &scene.case.sea {
+    let sea = match &scene.sea_boundary {
         Some(sea) => crate::cpu::sea::coefficients(scene, sea, w, i, ksum, dt),
         None => (0.0, 0.0),
     };

@@ -541,7 +541,7 @@ impl CpuSim {
                 sink::remove(&mut self.scene, &self.grid, dt, spread)
             });
         }
-        if self.scene.case.sea.is_some() {
+        if self.scene.sea_boundary.is_some() {
             timed!(self, "sea", sea::exchange(&mut self.scene, &self.work, dt));
         }
         timed!(self, "boundary", zones::run(&mut self.scene, dt));

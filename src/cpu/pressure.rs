@@ -25,7 +25,7 @@ pub fn run(scene: &mut Scene, w: &mut Work, dt: f64) {
         }
     }
     // the sea band's exchange at the final pressure (volume rate V_i Gamma_i)
-    if scene.case.sea.is_some() {
+    if scene.sea_boundary.is_some() {
         let pt = &scene.particles;
         for i in 0..n {
             let gamma = w.sea_alpha[i] * (pt.p[i] - w.sea_p[i]);

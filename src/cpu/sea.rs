@@ -118,7 +118,9 @@ pub fn coefficients(
 /// band's columns, and a particle of the top rows leaves when one is owed. Volume and salt are conserved:
 /// what the aquifer holds plus `held` equals what it started with plus the exchange.
 pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
-    let Some(sea) = scene.case.sea else { return };
+    let Some(sea) = scene.sea_boundary else {
+        return;
+    };
     let n = scene.particles.len();
     let mut band = Vec::new();
     for i in 0..n {

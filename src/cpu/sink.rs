@@ -77,7 +77,7 @@ pub fn source(scene: &mut Scene, grid: &Grid, w: &mut Work, spread: f64) {
     w.gamma.iter_mut().for_each(|g| *g = 0.0);
     let t = scene.time;
     for k in 0..scene.sinks.len() {
-        let rate = scene.case.sinks[k].rate_at(t);
+        let rate = scene.sink_specs[k].rate_at(t);
         let pk = scene.sinks[k].point;
         let cand = candidates(scene, grid, &w.xs, &w.ys, pk, spread);
         let pt = &scene.particles;

@@ -37,9 +37,9 @@ pub fn heads(scene: &mut Scene) {
 /// At the step's start: which deletion zones may remove particles at its end (all but
 /// those holding their volume that hold no more than it, `hold_volume`).
 pub fn open_deletions(scene: &mut Scene) {
-    let open: Vec<bool> = (0..scene.case.deletions.len())
+    let open: Vec<bool> = (0..scene.deletions.len())
         .map(|k| match scene.deletion_hold[k] {
-            Some((v0, slack)) => scene.volume_in(scene.case.deletions[k].x_range_m) > v0 + slack,
+            Some((v0, slack)) => scene.volume_in(scene.deletions[k].x_range_m) > v0 + slack,
             None => true,
         })
         .collect();
@@ -94,7 +94,6 @@ pub fn run(scene: &mut Scene, _dt: f64) {
             || (prm.walls[TOP] == Open && y > prm.domain_max[1]);
         if out_open
             || scene
-                .case
                 .deletions
                 .iter()
                 .zip(&scene.deletion_open)

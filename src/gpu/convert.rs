@@ -121,7 +121,7 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
         n_media: scene.materials.media.len() as u32,
         open_g_full_h2: scene.materials.open_g_full_h2 as f32,
         n_zones: scene.zones.len() as u32,
-        n_deletions: scene.case.deletions.len() as u32,
+        n_deletions: scene.deletions.len() as u32,
         capacity: capacity as u32,
         dt_fixed,
         cfl: factors.cfl as f32,
@@ -160,7 +160,7 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
 
 /// The sea boundary's part of the parameters (zero without one).
 fn sea_params(scene: &Scene) -> params::Params {
-    let Some(sea) = scene.case.sea else {
+    let Some(sea) = scene.sea_boundary else {
         return params::Params::default();
     };
     let (sx, sy, vp, columns) = crate::sea::insertion_lattice(scene, &sea);
@@ -340,7 +340,6 @@ pub(super) fn deletion_table(scene: &Scene, vol_unit: f64) -> Result<Vec<Deletio
         &scene.particles
     };
     Ok(scene
-        .case
         .deletions
         .iter()
         .enumerate()

@@ -87,7 +87,7 @@ impl GpuSim {
         let p = &self.pipes;
         let n_sinks = self.scene.sinks.len();
         let has_heads = self.scene.zones.iter().any(|z| z.head.is_some());
-        let has_sea = self.scene.case.sea.is_some();
+        let has_sea = self.scene.sea_boundary.is_some();
         let mut pass = begin(enc, bg, "physics");
         if upto >= Stage::Predictor && has_heads {
             Self::single(&mut pass, &p.heads);
@@ -152,7 +152,7 @@ impl GpuSim {
         };
         self.write_words(state::STEPS, &[0, 0, 0f32.to_bits(), 0, rel.to_bits()]);
         // a batch does not cross a rate change (the run loop stops there)
-        for (k, s) in self.scene.case.sinks.iter().enumerate() {
+        for (k, s) in self.scene.sink_specs.iter().enumerate() {
             let rate = s.rate_at(self.time0) as f32;
             let at = k * std::mem::size_of::<params::Sink>() + 8;
             self.ctx

@@ -158,7 +158,7 @@ impl GpuSim {
             )
             .to_vec(),
         };
-        let sea: Option<params::SeaHead> = match self.scene.case.sea {
+        let sea: Option<params::SeaHead> = match self.scene.sea_boundary {
             Some(_) => Some(*bytemuck::from_bytes(
                 &self.read(&self.sea, std::mem::size_of::<params::SeaHead>())?,
             )),
@@ -203,7 +203,7 @@ impl GpuSim {
             s.inflow_volume += c as f64 * zone.vp;
         }
         let t = s.time;
-        for ((st_k, g), c) in s.sinks.iter_mut().zip(&gs).zip(&s.case.sinks) {
+        for ((st_k, g), c) in s.sinks.iter_mut().zip(&gs).zip(&s.sink_specs) {
             let ds = |v: [f32; 2]| v[0] as f64 + v[1] as f64;
             st_k.rate = c.rate_at(t);
             st_k.zeta = g.zeta as f64;

@@ -38,7 +38,7 @@ pub(super) fn pool_size(
         })
         .sum();
     // room for what a sea boundary's held water adds
-    let sea_room = if scene.case.sea.is_some() {
+    let sea_room = if scene.sea_boundary.is_some() {
         n / 8 + 64
     } else {
         0
@@ -215,7 +215,7 @@ pub(super) fn table_buffers(
     let sinks: Vec<params::Sink> = scene.sinks.iter().map(to_gpu_sink).collect();
     let sinks_buf = init("sinks", bytemuck::cast_slice(&sinks));
     let mut sea_words: Vec<u8> = bytemuck::bytes_of(&to_gpu_sea(&scene.sea)).to_vec();
-    let sea_len = if scene.case.sea.is_some() {
+    let sea_len = if scene.sea_boundary.is_some() {
         2 * capacity
     } else {
         1

@@ -137,6 +137,12 @@ pub struct Scene {
     pub sinks: Vec<SinkState>,
     /// The sea boundary's budgets (all zero without one).
     pub sea: SeaBudget,
+    /// What the stages read of the case, resolved once: the sea boundary, the deletion
+    /// zones, the sinks as the case gives them (their schedules), the diagnostics.
+    pub sea_boundary: Option<crate::case::Sea>,
+    pub deletions: Vec<crate::case::Deletion>,
+    pub sink_specs: Vec<crate::case::Sink>,
+    pub diagnostics: Vec<crate::case::Diagnostic>,
     /// Steps, and their summed dt, since the salinity transport last ran.
     pub disp_steps: u32,
     pub disp_dt: f64,
@@ -324,6 +330,10 @@ impl Scene {
                 .map(|s| SinkState::new(s, case.run.start_time_s))
                 .collect(),
             sea: SeaBudget::default(),
+            sea_boundary: case.sea,
+            deletions: case.deletions.clone(),
+            sink_specs: case.sinks.clone(),
+            diagnostics: case.diagnostics.clone(),
             disp_steps: 0,
             disp_dt: 0.0,
             gain_capped: 0,
