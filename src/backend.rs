@@ -55,3 +55,94 @@ pub trait Backend {
         None
     }
 }
+
+/// How far into a step to go (the stage-by-stage comparison of the two paths).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Stage {
+    Sort,
+    Predictor,
+    Divergence,
+    Pressure,
+    Correct,
+    Full,
+}
+
+/// A pass of a step. Both paths run the passes of `schedule`, in its order: the CPU path
+/// as one function each (`CpuSim::run_pass`), the GPU path as its dispatches
+/// (`GpuSim::record_physics`; its sort, always first, is a pass of its own).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pass {
+    /// Which deletion zones that hold their volume may remove particles this step.
+    OpenDeletions,
+    /// The neighbour grid and lists, where the particles moved past their margin.
+    Sort,
+    /// The head-dependent inflow zones' speeds, from the heads inside the model.
+    Heads,
+    Predictor,
+    /// The point sinks' source term.
+    SinkSource,
+    Divergence,
+    /// The Jacobi sweeps.
+    Pressure,
+    /// The sea band's exchange rates, from the final pressure.
+    SeaFlux,
+    Correct,
+    /// The salinity transport (every `dispersion_every_steps` steps).
+    Dispersion,
+    /// The point sinks' removal.
+    SinkRemove,
+    /// The sea band's exchange.
+    SeaExchange,
+    /// Inflow refills and deletions.
+    Boundary,
+}
+
+impl Pass {
+    /// The stage the pass belongs to.
+    pub fn stage(self) -> Stage {
+        match self {
+            Pass::OpenDeletions | Pass::Sort => Stage::Sort,
+            Pass::Heads | Pass::Predictor => Stage::Predictor,
+            Pass::SinkSource | Pass::Divergence => Stage::Divergence,
+            Pass::Pressure | Pass::SeaFlux => Stage::Pressure,
+            Pass::Correct => Stage::Correct,
+            _ => Stage::Full,
+        }
+    }
+}
+
+/// The passes a step of this scene runs, in order, leaving out those it does not use (no
+/// sinks, no sea, no salt, no head-dependent zone, no deletion zone that holds its volume).
+pub fn schedule(scene: &Scene) -> Vec<Pass> {
+    let sinks = !scene.sinks.is_empty();
+    let sea = scene.sea_boundary.is_some();
+    let mut out = Vec::new();
+    if scene.deletion_hold.iter().any(|h| h.is_some()) {
+        out.push(Pass::OpenDeletions);
+    }
+    out.push(Pass::Sort);
+    if scene.zones.iter().any(|z| z.head.is_some()) {
+        out.push(Pass::Heads);
+    }
+    out.push(Pass::Predictor);
+    if sinks {
+        out.push(Pass::SinkSource);
+    }
+    out.push(Pass::Divergence);
+    out.push(Pass::Pressure);
+    if sea {
+        out.push(Pass::SeaFlux);
+    }
+    out.push(Pass::Correct);
+    if scene.params.has_salt {
+        out.push(Pass::Dispersion);
+    }
+    if sinks {
+        out.push(Pass::SinkRemove);
+    }
+    if sea {
+        out.push(Pass::SeaExchange);
+    }
+    out.push(Pass::Boundary);
+    out
+}

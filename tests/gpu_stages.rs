@@ -109,24 +109,12 @@ fn stages_agree_with(name: &str, extra: &[(&str, serde_json::Value)]) {
         let mut gpu = GpuSim::new(ctx, warm.scene.clone(), 10.0).unwrap();
         let mut cpu = CpuSim::new(warm.scene.clone());
         cpu.sort();
-        use eisph::cpu::*;
-        if upto >= Stage::Predictor {
-            predictor::run(&cpu.scene, &cpu.cand, &mut cpu.work, dt);
-        }
-        if upto >= Stage::Divergence {
-            divergence::run(&cpu.scene, &cpu.cand, &mut cpu.work, dt);
-        }
-        if upto >= Stage::Pressure {
-            pressure::run(&mut cpu.scene, &mut cpu.work, dt);
-        }
-        if upto >= Stage::Correct {
-            correct::run(&mut cpu.scene, &cpu.work, dt);
-        }
-        if upto >= Stage::Full {
-            if cpu.scene.params.has_salt {
-                dispersion::run(&mut cpu.scene, &cpu.cand, dt);
+        // the scene's one schedule, as the GPU records it (the sort done above)
+        let schedule = eisph::backend::schedule(&cpu.scene);
+        for &pass in schedule.iter().take_while(|p| p.stage() <= upto) {
+            if pass != eisph::backend::Pass::Sort {
+                cpu.run_pass(pass, dt);
             }
-            zones::run(&mut cpu.scene, dt);
         }
         gpu.partial_step(upto).unwrap();
         let gp = gpu.read_particles().unwrap();
@@ -184,14 +172,23 @@ fn stages_agree_with(name: &str, extra: &[(&str, serde_json::Value)]) {
             assert_eq!(q.kind, pt.kind[i], "kind of particle {}", q.id);
         }
         assert!(matched >= pt.len() - 1, "matched {matched} of {}", pt.len());
-        // positions: f32 of a 0.1 m box is 1e-8 m, 2e-6 of a spacing
-        xs.check(1e-5);
+        // positions: f32 of a 0.1 m box is 1e-8 m, 2e-6 of a spacing; a larger domain's
+        // coordinates carry f32 round-off of about eps_f32 L (L its largest coordinate),
+        // taken four times over a spacing (the upconing tank, 1.18 m at dx = 10.3 mm,
+        // read 1.1e-5)
+        let d = &cpu.scene.params;
+        let extent = [d.domain_min, d.domain_max]
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let pos_tol = 1e-5f64.max(4.0 * f32::EPSILON as f64 * extent / s);
+        xs.check(pos_tol);
         us.check(1e-4);
         div.check(1e-3);
         a.check(1e-4);
         // pressure: one Jacobi sweep divides sums of ~30 terms of size p; 5 sweeps compound
         p.check(2e-4);
-        x.check(1e-5);
+        x.check(pos_tol);
         u.check(2e-3);
         // salinity in [0, 1]: f32 round-off of a sum of ~30 fluxes
         c.check(1e-5);
@@ -206,6 +203,19 @@ fn stages_agree_with(name: &str, extra: &[(&str, serde_json::Value)]) {
                 "deletions"
             );
         }
+    }
+}
+
+#[test]
+fn each_stage_agrees_with_the_cpu_with_a_sink_a_sea_and_heads() {
+    // the passes the other scenes leave out: a well's source and removal, the sea band's
+    // flux and exchange, and the head-dependent zones' speeds
+    for name in [
+        "sink_box.json",
+        "sea_intrusion.json",
+        "upconing_werner2009.json",
+    ] {
+        stages_agree(name);
     }
 }
 

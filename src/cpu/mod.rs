@@ -26,6 +26,7 @@ pub mod sink;
 pub use crate::limits as timestep;
 pub mod walls;
 
+use crate::backend::Pass;
 use crate::error::{Error, Result};
 use crate::scene::{Params, Scene, DEAD, FLUID, INFLOW};
 use grid::Grid;
@@ -272,6 +273,8 @@ pub struct CpuSim {
     pub work: Work,
     /// Wall time per stage, kept when EISPH_PROFILE is set (`eisph run` prints it).
     pub clock: Option<StageClock>,
+    /// The passes of a step (`backend::schedule`).
+    pub schedule: Vec<Pass>,
 }
 
 /// Before a step, `step_with` sorts again when the neighbour candidates would not hold
@@ -333,7 +336,9 @@ impl CpuSim {
     pub fn new(scene: Scene) -> CpuSim {
         let p = &scene.params;
         let grid = Grid::for_params(p);
+        let schedule = crate::backend::schedule(&scene);
         CpuSim {
+            schedule,
             scene,
             grid,
             cand: neighbours::Candidates::default(),
@@ -483,71 +488,77 @@ impl CpuSim {
 
     /// One full step with the time step dt.
     pub fn step_with(&mut self, dt: f64) {
-        if self.scene.deletion_hold.iter().any(|h| h.is_some()) {
-            zones::open_deletions(&mut self.scene);
+        for k in 0..self.schedule.len() {
+            self.run_pass(self.schedule[k], dt);
         }
-        if self.scene.zones.iter().any(|z| z.head.is_some()) {
-            timed!(self, "heads", zones::heads(&mut self.scene));
-        }
-        if timed!(self, "sort check", self.needs_sort(dt)) {
-            timed!(self, "sort", self.sort());
-        }
-        timed!(
-            self,
-            "predictor",
-            predictor::run(&self.scene, &self.cand, &mut self.work, dt)
-        );
-        if !self.scene.sinks.is_empty() {
-            timed!(self, "sink source", {
-                let spread = self.moved_since_sort(&self.work.xs, &self.work.ys);
-                sink::source(&mut self.scene, &self.grid, &mut self.work, spread)
-            });
-        }
-        timed!(self, "sort check", self.ensure_candidates(true));
-        timed!(
-            self,
-            "divergence",
-            divergence::run(&self.scene, &self.cand, &mut self.work, dt)
-        );
-        timed!(
-            self,
-            "pressure",
-            pressure::run(&mut self.scene, &mut self.work, dt)
-        );
-        timed!(
-            self,
-            "correct",
-            correct::run(&mut self.scene, &self.work, dt)
-        );
-        if self.scene.params.has_salt {
-            self.scene.disp_steps += 1;
-            self.scene.disp_dt += dt;
-            if self.scene.disp_steps >= self.scene.params.disp_every {
-                let span = self.scene.disp_dt;
-                timed!(self, "sort check", self.ensure_candidates(false));
-                timed!(
-                    self,
-                    "dispersion",
-                    dispersion::run(&mut self.scene, &self.cand, span)
-                );
-                self.scene.disp_steps = 0;
-                self.scene.disp_dt = 0.0;
-            }
-        }
-        if !self.scene.sinks.is_empty() {
-            timed!(self, "sink remove", {
-                let pt = &self.scene.particles;
-                let spread = self.moved_since_sort(&pt.x, &pt.y);
-                sink::remove(&mut self.scene, &self.grid, dt, spread)
-            });
-        }
-        if self.scene.sea_boundary.is_some() {
-            timed!(self, "sea", sea::exchange(&mut self.scene, &self.work, dt));
-        }
-        timed!(self, "boundary", zones::run(&mut self.scene, dt));
         self.scene.time += dt;
         self.scene.step += 1;
         self.scene.last_dt = dt;
+    }
+
+    /// One pass of a step of dt (`backend::Pass`), as the GPU's dispatches of it do.
+    pub fn run_pass(&mut self, pass: Pass, dt: f64) {
+        match pass {
+            Pass::OpenDeletions => zones::open_deletions(&mut self.scene),
+            Pass::Sort => {
+                if timed!(self, "sort check", self.needs_sort(dt)) {
+                    timed!(self, "sort", self.sort());
+                }
+            }
+            Pass::Heads => timed!(self, "heads", zones::heads(&mut self.scene)),
+            Pass::Predictor => timed!(
+                self,
+                "predictor",
+                predictor::run(&self.scene, &self.cand, &mut self.work, dt)
+            ),
+            Pass::SinkSource => timed!(self, "sink source", {
+                let spread = self.moved_since_sort(&self.work.xs, &self.work.ys);
+                sink::source(&mut self.scene, &self.grid, &mut self.work, spread)
+            }),
+            Pass::Divergence => {
+                timed!(self, "sort check", self.ensure_candidates(true));
+                timed!(
+                    self,
+                    "divergence",
+                    divergence::run(&self.scene, &self.cand, &mut self.work, dt)
+                );
+            }
+            Pass::Pressure => timed!(
+                self,
+                "pressure",
+                pressure::run(&mut self.scene, &mut self.work, dt)
+            ),
+            Pass::SeaFlux => timed!(self, "sea", sea::flux(&self.scene, &mut self.work)),
+            Pass::Correct => timed!(
+                self,
+                "correct",
+                correct::run(&mut self.scene, &self.work, dt)
+            ),
+            Pass::Dispersion => {
+                self.scene.disp_steps += 1;
+                self.scene.disp_dt += dt;
+                if self.scene.disp_steps >= self.scene.params.disp_every {
+                    let span = self.scene.disp_dt;
+                    timed!(self, "sort check", self.ensure_candidates(false));
+                    timed!(
+                        self,
+                        "dispersion",
+                        dispersion::run(&mut self.scene, &self.cand, span)
+                    );
+                    self.scene.disp_steps = 0;
+                    self.scene.disp_dt = 0.0;
+                }
+            }
+            Pass::SinkRemove => timed!(self, "sink remove", {
+                let pt = &self.scene.particles;
+                let spread = self.moved_since_sort(&pt.x, &pt.y);
+                sink::remove(&mut self.scene, &self.grid, dt, spread)
+            }),
+            Pass::SeaExchange => {
+                timed!(self, "sea", sea::exchange(&mut self.scene, &self.work, dt))
+            }
+            Pass::Boundary => timed!(self, "boundary", zones::run(&mut self.scene, dt)),
+        }
     }
 
     /// Aborts on a blown-up state: non-finite values or speeds far beyond any the scene can

@@ -24,14 +24,6 @@ pub fn run(scene: &mut Scene, w: &mut Work, dt: f64) {
             }
         }
     }
-    // the sea band's exchange at the final pressure (volume rate V_i Gamma_i)
-    if scene.sea_boundary.is_some() {
-        let pt = &scene.particles;
-        for i in 0..n {
-            let gamma = w.sea_alpha[i] * (pt.p[i] - w.sea_p[i]);
-            w.sea_q[i] = gamma * pt.m[i] / (w.eps_s[i] * pt.rho[i]);
-        }
-    }
 }
 
 /// One Jacobi sweep into w.p_next from scene.particles.p.

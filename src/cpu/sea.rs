@@ -108,6 +108,16 @@ pub fn coefficients(
     (alpha, p_sea)
 }
 
+/// The band's exchange at the final pressure: each particle's volume rate V_i Gamma_i
+/// (after the Jacobi sweeps; shaders/sea.wgsl `flux`).
+pub fn flux(scene: &Scene, w: &mut Work) {
+    let pt = &scene.particles;
+    for i in 0..pt.len() {
+        let gamma = w.sea_alpha[i] * (pt.p[i] - w.sea_p[i]);
+        w.sea_q[i] = gamma * pt.m[i] / (w.eps_s[i] * pt.rho[i]);
+    }
+}
+
 /// Exchanges the step's volumes with the sea (see the module's description).
 ///
 /// The band's inflow and outflow in a step have a common part, a swap: sea water mixes

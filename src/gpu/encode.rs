@@ -2,6 +2,7 @@
 //! start and end of a batch of steps (the GPU clock, the target and the sinks' rates).
 
 use super::{GpuSim, Stage};
+use crate::backend::Pass;
 use crate::params::{self, state};
 
 /// Workgroup counts (x, y) for n invocations of 64, 2D above 65 535 groups.
@@ -82,57 +83,56 @@ impl GpuSim {
         }
     }
 
-    /// Records the physics pass of a step, the stages after the sort up to `upto`.
+    /// Records the physics pass of a step: the passes of the scene's schedule after the
+    /// sort (`backend::schedule`; the deletions' volumes and the sort are the sort pass's),
+    /// up to the stage `upto`.
     fn record_physics(&self, enc: &mut wgpu::CommandEncoder, bg: &wgpu::BindGroup, upto: Stage) {
         let p = &self.pipes;
-        let n_sinks = self.scene.sinks.len();
-        let has_heads = self.scene.zones.iter().any(|z| z.head.is_some());
-        let has_sea = self.scene.sea_boundary.is_some();
         let mut pass = begin(enc, bg, "physics");
-        if upto >= Stage::Predictor && has_heads {
-            Self::single(&mut pass, &p.heads);
-        }
-        if upto >= Stage::Predictor {
-            self.indirect(&mut pass, &p.predictor);
-        }
-        if upto >= Stage::Divergence {
-            // the list again at x* where the step moved a particle past its margin
-            self.indirect(&mut pass, &p.relist_predicted);
-            if n_sinks > 0 {
-                Self::single(&mut pass, &p.sink_source);
+        let mut relisted = false;
+        for &step_pass in &self.schedule {
+            if step_pass.stage() > upto {
+                break;
             }
-            self.indirect(&mut pass, &p.divergence);
-        }
-        if upto >= Stage::Pressure {
-            for _ in 0..self.sweeps {
-                self.indirect(&mut pass, &p.sweep);
-                self.indirect(&mut pass, &p.commit);
+            if step_pass.stage() == Stage::Divergence && !relisted {
+                // the list again at x* where the step moved a particle past its margin
+                self.indirect(&mut pass, &p.relist_predicted);
+                relisted = true;
             }
-            if has_sea {
-                self.indirect(&mut pass, &p.sea_flux);
+            match step_pass {
+                Pass::OpenDeletions | Pass::Sort => {}
+                Pass::Heads => Self::single(&mut pass, &p.heads),
+                Pass::Predictor => self.indirect(&mut pass, &p.predictor),
+                Pass::SinkSource => Self::single(&mut pass, &p.sink_source),
+                Pass::Divergence => self.indirect(&mut pass, &p.divergence),
+                Pass::Pressure => {
+                    for _ in 0..self.sweeps {
+                        self.indirect(&mut pass, &p.sweep);
+                        self.indirect(&mut pass, &p.commit);
+                    }
+                }
+                Pass::SeaFlux => self.indirect(&mut pass, &p.sea_flux),
+                Pass::Correct => {
+                    self.indirect(&mut pass, &p.gradient);
+                    self.indirect(&mut pass, &p.advance);
+                }
+                Pass::Dispersion => {
+                    // and at x^{n+1}, where the transport runs
+                    self.indirect(&mut pass, &p.relist_new);
+                    self.indirect(&mut pass, &p.disp_coefficients);
+                    self.indirect(&mut pass, &p.disp_rates);
+                    self.indirect(&mut pass, &p.disp_apply);
+                }
+                Pass::SinkRemove => Self::single(&mut pass, &p.sink_remove),
+                Pass::SeaExchange => {
+                    self.indirect(&mut pass, &p.sea_collect);
+                    Self::single(&mut pass, &p.sea_exchange);
+                }
+                Pass::Boundary => {
+                    self.indirect(&mut pass, &p.boundary);
+                    Self::single(&mut pass, &p.step_end);
+                }
             }
-        }
-        if upto >= Stage::Correct {
-            self.indirect(&mut pass, &p.gradient);
-            self.indirect(&mut pass, &p.advance);
-        }
-        if upto >= Stage::Full {
-            if self.has_salt {
-                // and at x^{n+1}, where the transport runs
-                self.indirect(&mut pass, &p.relist_new);
-                self.indirect(&mut pass, &p.disp_coefficients);
-                self.indirect(&mut pass, &p.disp_rates);
-                self.indirect(&mut pass, &p.disp_apply);
-            }
-            if n_sinks > 0 {
-                Self::single(&mut pass, &p.sink_remove);
-            }
-            if has_sea {
-                self.indirect(&mut pass, &p.sea_collect);
-                Self::single(&mut pass, &p.sea_exchange);
-            }
-            self.indirect(&mut pass, &p.boundary);
-            Self::single(&mut pass, &p.step_end);
         }
     }
 

@@ -31,16 +31,7 @@ use pipelines::{layout, Pipelines};
 use scan::Scan;
 use upload::{Pool, Tables};
 
-/// How far into a step to go (for the stage-by-stage comparison with the CPU).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Stage {
-    Sort,
-    Predictor,
-    Divergence,
-    Pressure,
-    Correct,
-    Full,
-}
+pub use crate::backend::Stage;
 
 /// The GPU backend.
 pub struct GpuSim {
@@ -64,7 +55,8 @@ pub struct GpuSim {
     /// Neighbour-list slots per particle (list_slots).
     nb: usize,
     sweeps: u32,
-    has_salt: bool,
+    /// The passes of a step (`backend::schedule`).
+    schedule: Vec<crate::backend::Pass>,
     vol_unit: f64,
     /// Steps recorded so far: the current particles are in particles[recorded % 2] after
     /// an even count... see `current`.
@@ -148,6 +140,7 @@ impl GpuSim {
             indirect,
             ..
         } = tables;
+        let schedule = crate::backend::schedule(&scene);
         Ok(GpuSim {
             pipes,
             scan,
@@ -167,7 +160,7 @@ impl GpuSim {
             capacity,
             nb,
             sweeps: p.sweeps,
-            has_salt: p.has_salt,
+            schedule,
             vol_unit,
             recorded: 0,
             scene,
