@@ -3,9 +3,11 @@
 
 use bytemuck::{Pod, Zeroable};
 
+/// The GPU's f32 constants of a scene (WGSL `Params`; the CPU's f64 ones are
+/// `scene::Params`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, Default)]
-pub struct Params {
+pub struct GpuParams {
     pub domain_min: [f32; 2],
     pub domain_max: [f32; 2],
     pub gravity: [f32; 2],
@@ -109,9 +111,11 @@ pub struct Particle {
     pub h_list: f32,
 }
 
+/// A particle's per-step work values on the GPU (WGSL `Work`; the CPU path's are the
+/// arrays of `cpu::Work`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, Default)]
-pub struct Work {
+pub struct GpuWork {
     pub xs: [f32; 2],
     pub us: [f32; 2],
     pub eps_s: f32,

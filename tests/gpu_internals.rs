@@ -140,7 +140,7 @@ fn lists_hold(
 fn lists_hold_at_predicted(
     gpu: &GpuSim,
     pt: &[params::Particle],
-    w: &[params::Work],
+    w: &[params::GpuWork],
 ) -> Result<usize, (usize, usize, f32)> {
     let xs: Vec<[f32; 2]> = w.iter().map(|w| w.xs).collect();
     let hs: Vec<f32> = w.iter().map(|w| w.h_s).collect();

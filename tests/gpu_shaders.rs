@@ -111,7 +111,7 @@ fn wgsl_structs_match_their_rust_twins() {
     check_twin!(
         &m,
         "Params",
-        params::Params,
+        params::GpuParams,
         [
             domain_min,
             domain_max,
@@ -193,7 +193,7 @@ fn wgsl_structs_match_their_rust_twins() {
     check_twin!(
         &m,
         "Work",
-        params::Work,
+        params::GpuWork,
         [
             xs, us, eps_s, invk_s, h_s, gfull_s, s, div, a_diag, ksum, rhs, gamma, sea_alpha,
             sea_p, sea_q, pad

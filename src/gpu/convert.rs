@@ -57,7 +57,7 @@ pub(super) fn to_gpu(scene: &Scene, i: usize) -> Particle {
 }
 
 /// GPU parameters of a scene; `capacity` is the particle pool's size.
-pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) -> params::Params {
+pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) -> params::GpuParams {
     // (about 100 lines: one flat struct literal, a line for each of the shaders' parameters)
     let p = &scene.params;
     let wall = |w: WallKind| match w {
@@ -82,7 +82,7 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
     if !porous_coef.is_finite() {
         porous_coef = 0.0;
     }
-    params::Params {
+    params::GpuParams {
         domain_min: [p.domain_min[0] as f32, p.domain_min[1] as f32],
         domain_max: [p.domain_max[0] as f32, p.domain_max[1] as f32],
         gravity: [p.gravity[0] as f32, p.gravity[1] as f32],
@@ -159,12 +159,12 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
 }
 
 /// The sea boundary's part of the parameters (zero without one).
-fn sea_params(scene: &Scene) -> params::Params {
+fn sea_params(scene: &Scene) -> params::GpuParams {
     let Some(sea) = scene.sea_boundary else {
-        return params::Params::default();
+        return params::GpuParams::default();
     };
     let (sx, sy, vp, columns) = crate::sea::insertion_lattice(scene, &sea);
-    params::Params {
+    params::GpuParams {
         sea_side: match sea.side {
             crate::case::Side::Left => 1,
             crate::case::Side::Right => 2,

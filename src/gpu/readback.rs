@@ -3,7 +3,7 @@
 
 use super::{GpuSim, CPU_ADAPTER_LOOPS};
 use crate::error::{Error, Result};
-use crate::params::{self, state, Particle, Work};
+use crate::params::{self, state, GpuWork, Particle};
 use crate::scene::DEAD;
 
 impl GpuSim {
@@ -57,10 +57,10 @@ impl GpuSim {
     }
 
     /// Reads the per-particle work arrays (for the stage comparison).
-    pub fn read_work(&self) -> Result<Vec<Work>> {
+    pub fn read_work(&self) -> Result<Vec<GpuWork>> {
         let st = self.read_state()?;
         let n = (st[state::N_LIVE] as usize).min(self.capacity);
-        let bytes = self.read(&self.work, n * std::mem::size_of::<Work>())?;
+        let bytes = self.read(&self.work, n * std::mem::size_of::<GpuWork>())?;
         Ok(bytemuck::cast_slice(&bytes).to_vec())
     }
 

@@ -9,7 +9,7 @@ use super::scan::{self, Scan};
 use super::GpuContext;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
-use crate::params::{self, state, Particle, Work};
+use crate::params::{self, state, GpuWork, Particle};
 use crate::scene::{Scene, DEAD};
 use wgpu::util::DeviceExt;
 
@@ -130,7 +130,7 @@ pub(super) fn pool_buffers(
     );
     let pa = init("particles a", bytemuck::cast_slice(&host));
     let pb = init("particles b", bytemuck::cast_slice(&host));
-    let work = mk("work", capacity * std::mem::size_of::<Work>());
+    let work = mk("work", capacity * std::mem::size_of::<GpuWork>());
     let p_next = mk("p_next", capacity * 4);
     let cell_start = mk("cell_start", (grid.cells() + 2) * 4);
     let keyrank = mk("keyrank", capacity * 8);
@@ -195,7 +195,7 @@ pub(super) fn table_buffers(
     scene: &Scene,
     capacity: usize,
     vol_unit: f64,
-    gp: &params::Params,
+    gp: &params::GpuParams,
 ) -> Result<Tables> {
     let mk = |label: &str, size: usize| storage(device, label, size);
     let init = |label: &str, data: &[u8]| storage_init(device, label, data);
