@@ -149,10 +149,51 @@ pub fn exclusive_scan(v: &[u32], out: &mut Vec<u32>) {
 /// before a neighbour list must be rebuilt.
 pub const HB_SLACK: f64 = 1.02;
 
-/// The most neighbour candidates a fluid particle has at the positions (x, y) with
-/// smoothing lengths h, binned in `grid` there: every real particle and wall ghost within
-/// (hb_i + hb_j) CELL_MARGIN, hb = HB_SLACK h, the count of the CPU path's candidate list
-/// (`cpu::neighbours::Candidates`), which the GPU path sizes its list slots by.
+/// Visits the neighbour candidates of fluid particle i at the positions (x, y), hb = HB_SLACK
+/// h at the build, binned in `grid` up to `spread` away (0 at the sort): every real particle
+/// and wall ghost within (hb_i + hb_j) CELL_MARGIN, as (j, its image). The CPU path's list
+/// (`cpu::neighbours::Candidates`) and the GPU path's list sizing both take these.
+#[allow(clippy::too_many_arguments)]
+pub fn visit_candidates(
+    params: &Params,
+    grid: &Grid,
+    x: &[f64],
+    y: &[f64],
+    hb: &[f64],
+    i: usize,
+    spread: f64,
+    mut f: impl FnMut(usize, &crate::walls::Image),
+) {
+    let (xi, yi, hi) = (x[i], y[i], hb[i]);
+    let mut imgs = [crate::walls::Image::IDENTITY; 9];
+    let k = crate::walls::images(params, xi, yi, (hi + params.h_max) * CELL_MARGIN, &mut imgs);
+    for img in &imgs[..k] {
+        let (qx, qy) = img.point(xi, yi);
+        let ident = img.is_identity();
+        let visit = |r: std::ops::Range<usize>| {
+            for j in r {
+                if ident && j == i {
+                    continue;
+                }
+                let (dx, dy) = (qx - x[j], qy - y[j]);
+                let reach = (hi + hb[j]) * CELL_MARGIN;
+                if dx * dx + dy * dy < reach * reach {
+                    f(j, img);
+                }
+            }
+        };
+        if spread > 0.0 {
+            let ext = (hi + HB_SLACK * params.h_max) * CELL_MARGIN + spread;
+            grid.for_span(qx, qy, ext, visit);
+        } else {
+            grid.for_block(qx, qy, visit);
+        }
+    }
+}
+
+/// The most neighbour candidates (`visit_candidates`) a fluid particle has at the
+/// positions (x, y) with smoothing lengths h, binned in `grid` there: the CPU path's
+/// list's longest, which the GPU path sizes its list slots by.
 pub fn most_candidates(
     params: &Params,
     grid: &Grid,
@@ -162,34 +203,15 @@ pub fn most_candidates(
     kind: &[u32],
 ) -> usize {
     let hb: Vec<f64> = h.iter().map(|&v| HB_SLACK * v).collect();
-    let mut most = 0;
-    for i in 0..x.len() {
-        if kind[i] != crate::scene::FLUID {
-            continue;
-        }
-        let (xi, yi, hi) = (x[i], y[i], hb[i]);
-        let mut imgs = [crate::walls::Image::IDENTITY; 9];
-        let k = crate::walls::images(params, xi, yi, (hi + params.h_max) * CELL_MARGIN, &mut imgs);
-        let mut count = 0;
-        for img in &imgs[..k] {
-            let (qx, qy) = img.point(xi, yi);
-            let ident = img.is_identity();
-            grid.for_block(qx, qy, |r| {
-                for j in r {
-                    if ident && j == i {
-                        continue;
-                    }
-                    let (dx, dy) = (qx - x[j], qy - y[j]);
-                    let reach = (hi + hb[j]) * CELL_MARGIN;
-                    if dx * dx + dy * dy < reach * reach {
-                        count += 1;
-                    }
-                }
-            });
-        }
-        most = most.max(count);
-    }
-    most
+    (0..x.len())
+        .filter(|&i| kind[i] == crate::scene::FLUID)
+        .map(|i| {
+            let mut count = 0;
+            visit_candidates(params, grid, x, y, &hb, i, 0.0, |_, _| count += 1);
+            count
+        })
+        .max()
+        .unwrap_or(0)
 }
 
 #[cfg(test)]

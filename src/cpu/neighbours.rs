@@ -171,32 +171,19 @@ impl Candidates {
             for i in range {
                 let before = list.len() as u32;
                 if kind[i] == FLUID {
-                    let (xi, yi, hi) = (x[i], y[i], hb[i]);
-                    let mut imgs = [Image::IDENTITY; 9];
-                    let k = images(params, xi, yi, (hi + params.h_max) * CELL_MARGIN, &mut imgs);
-                    for img in &imgs[..k] {
-                        let (qx, qy) = img.point(xi, yi);
-                        let ident = img.is_identity();
-                        let c = code(img) << 28;
-                        let visit = |r: std::ops::Range<usize>| {
-                            for j in r {
-                                if ident && j == i {
-                                    continue;
-                                }
-                                let (dx, dy) = (qx - x[j], qy - y[j]);
-                                let reach = (hi + hb[j]) * CELL_MARGIN;
-                                if dx * dx + dy * dy < reach * reach {
-                                    list.push(j as u32 | c);
-                                }
+                    // the image's code, looked up once per image, not per candidate
+                    let mut last: Option<(*const Image, u32)> = None;
+                    crate::grid::visit_candidates(params, grid, x, y, hb, i, spread, |j, img| {
+                        let c = match last {
+                            Some((p, c)) if std::ptr::eq(p, img) => c,
+                            _ => {
+                                let c = code(img) << 28;
+                                last = Some((img, c));
+                                c
                             }
                         };
-                        if spread > 0.0 {
-                            let ext = (hi + HB_SLACK * params.h_max) * CELL_MARGIN + spread;
-                            grid.for_span(qx, qy, ext, visit);
-                        } else {
-                            grid.for_block(qx, qy, visit);
-                        }
-                    }
+                        list.push(j as u32 | c)
+                    });
                 }
                 spans.push((before, list.len() as u32));
             }
