@@ -152,9 +152,11 @@ pub const HB_SLACK: f64 = 1.02;
 /// Visits the neighbour candidates of fluid particle i at the positions (x, y), hb = HB_SLACK
 /// h at the build, binned in `grid` up to `spread` away (0 at the sort): every real particle
 /// and wall ghost within (hb_i + hb_j) CELL_MARGIN, as (j, its image). The CPU path's list
-/// (`cpu::neighbours::Candidates`) and the GPU path's list sizing both take these.
+/// (`cpu::neighbours::Candidates`) and the GPU path's list sizing both take these:
+/// `per_image` is called once for each image, and `f` with each candidate and that image's
+/// value.
 #[allow(clippy::too_many_arguments)]
-pub fn visit_candidates(
+pub fn visit_candidates<T: Copy>(
     params: &Params,
     grid: &Grid,
     x: &[f64],
@@ -162,7 +164,8 @@ pub fn visit_candidates(
     hb: &[f64],
     i: usize,
     spread: f64,
-    mut f: impl FnMut(usize, &crate::walls::Image),
+    mut per_image: impl FnMut(&crate::walls::Image) -> T,
+    mut f: impl FnMut(usize, T),
 ) {
     let (xi, yi, hi) = (x[i], y[i], hb[i]);
     let mut imgs = [crate::walls::Image::IDENTITY; 9];
@@ -170,6 +173,7 @@ pub fn visit_candidates(
     for img in &imgs[..k] {
         let (qx, qy) = img.point(xi, yi);
         let ident = img.is_identity();
+        let v = per_image(img);
         let visit = |r: std::ops::Range<usize>| {
             for j in r {
                 if ident && j == i {
@@ -178,7 +182,7 @@ pub fn visit_candidates(
                 let (dx, dy) = (qx - x[j], qy - y[j]);
                 let reach = (hi + hb[j]) * CELL_MARGIN;
                 if dx * dx + dy * dy < reach * reach {
-                    f(j, img);
+                    f(j, v);
                 }
             }
         };
@@ -207,7 +211,7 @@ pub fn most_candidates(
         .filter(|&i| kind[i] == crate::scene::FLUID)
         .map(|i| {
             let mut count = 0;
-            visit_candidates(params, grid, x, y, &hb, i, 0.0, |_, _| count += 1);
+            visit_candidates(params, grid, x, y, &hb, i, 0.0, |_| (), |_, ()| count += 1);
             count
         })
         .max()

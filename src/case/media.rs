@@ -25,6 +25,13 @@ pub struct Fluids {
     pub molecular_diffusion_m2_s: f64,
 }
 
+impl Fluids {
+    /// Density of water of salinity C, linear between fresh and salt.
+    pub fn density(&self, c: f64) -> f64 {
+        self.fresh.density + c * (self.salt.density - self.fresh.density)
+    }
+}
+
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum FluidRef {

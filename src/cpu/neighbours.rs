@@ -171,19 +171,11 @@ impl Candidates {
             for i in range {
                 let before = list.len() as u32;
                 if kind[i] == FLUID {
-                    // the image's code, looked up once per image, not per candidate
-                    let mut last: Option<(*const Image, u32)> = None;
-                    crate::grid::visit_candidates(params, grid, x, y, hb, i, spread, |j, img| {
-                        let c = match last {
-                            Some((p, c)) if std::ptr::eq(p, img) => c,
-                            _ => {
-                                let c = code(img) << 28;
-                                last = Some((img, c));
-                                c
-                            }
-                        };
-                        list.push(j as u32 | c)
-                    });
+                    let img_code = |img: &Image| code(img) << 28;
+                    let entry = |j, c| list.push(j as u32 | c);
+                    crate::grid::visit_candidates(
+                        params, grid, x, y, hb, i, spread, img_code, entry,
+                    );
                 }
                 spans.push((before, list.len() as u32));
             }

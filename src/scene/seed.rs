@@ -95,9 +95,7 @@ pub(super) fn particles(
     zones: &[InflowZone],
 ) -> Result<(Particles, u32)> {
     let d = case.domain;
-    let rho_f = case.fluids.fresh.density;
-    let rho_s = case.fluids.salt.density;
-    let density = |c: f64| rho_f + c * (rho_s - rho_f);
+    let density = |c: f64| case.fluids.density(c);
     let in_zone = |p: [f64; 2]| {
         zones.iter().any(|z| {
             let (rx, ry) = (p[0] - z.a[0], p[1] - z.a[1]);

@@ -95,9 +95,7 @@ pub(super) fn zone_spacings([sx, sy]: [f64; 2], t: [f64; 2]) -> (f64, f64) {
 /// refused where a zone reaches outside the domain or its velocity is not normal to it.
 pub(super) fn build(case: &Case, materials: &MaterialMap) -> Result<Vec<InflowZone>> {
     let d = case.domain;
-    let rho_f = case.fluids.fresh.density;
-    let rho_s = case.fluids.salt.density;
-    let density = |c: f64| rho_f + c * (rho_s - rho_f);
+    let density = |c: f64| case.fluids.density(c);
     let mut zones = Vec::new();
     for (k, z) in case.inflows.iter().enumerate() {
         let [a, b] = z.segment;
