@@ -114,10 +114,10 @@ impl Pass {
 /// The passes a step of this scene runs, in order, leaving out those it does not use (no
 /// sinks, no sea, no salt, no head-dependent zone, no deletion zone that holds its volume).
 pub fn schedule(scene: &Scene) -> Vec<Pass> {
-    let sinks = !scene.sinks.is_empty();
+    let sinks = !scene.state.sinks.is_empty();
     let sea = scene.sea_boundary.is_some();
     let mut out = Vec::new();
-    if scene.deletion_hold.iter().any(|h| h.is_some()) {
+    if scene.state.deletion_hold.iter().any(|h| h.is_some()) {
         out.push(Pass::OpenDeletions);
     }
     out.push(Pass::Sort);

@@ -11,7 +11,7 @@
 
 use crate::case::Case;
 use crate::error::{Error, Result};
-use crate::scene::{Particles, Scene, SeaBudget, SinkState};
+use crate::scene::{Particles, RunState, Scene};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -23,25 +23,13 @@ const FORMAT: u32 = 1;
 
 pub use crate::backend::SortState;
 
-/// What of a scene changes as it runs (the rest is rebuilt from the case).
+/// What of a scene changes as it runs: its particles and its run state (the rest is
+/// rebuilt from the case). The run state's fields sit beside the particles in the file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SceneState {
     pub particles: Particles,
-    pub time: f64,
-    pub step: u64,
-    pub next_id: u32,
-    pub inflow_volume: f64,
-    pub deleted_volume: f64,
-    pub deleted_count: u64,
-    pub converted_count: u64,
-    pub initial_volume: f64,
-    pub deletion_hold: Vec<Option<(f64, f64)>>,
-    pub deletion_open: Vec<bool>,
-    pub last_dt: f64,
-    pub sinks: Vec<SinkState>,
-    pub sea: SeaBudget,
-    pub disp_steps: u32,
-    pub disp_dt: f64,
+    #[serde(flatten)]
+    pub state: RunState,
 }
 
 impl SceneState {
@@ -54,47 +42,8 @@ impl SceneState {
                 return Some(format!("the {name} of particle {} (id {})", i, p.id[i]));
             }
         }
-        let sea = &self.sea;
-        let mut scalars = vec![
-            ("the time", self.time),
-            ("the inflow volume", self.inflow_volume),
-            ("the deleted volume", self.deleted_volume),
-            ("the initial volume", self.initial_volume),
-            ("the last dt", self.last_dt),
-            ("the dispersion's summed dt", self.disp_dt),
-        ];
-        for v in [
-            sea.int_out,
-            sea.int_in,
-            sea.deleted,
-            sea.inserted,
-            sea.salt_out,
-            sea.salt_in,
-            sea.held,
-            sea.held_salt,
-            sea.ppe_in,
-            sea.ppe_out,
-        ] {
-            scalars.push(("a sea budget", v));
-        }
-        for s in &self.sinks {
-            for v in [
-                s.rate,
-                s.zeta,
-                s.int_q,
-                s.extracted,
-                s.salt,
-                s.cycle,
-                s.salinity,
-            ] {
-                scalars.push(("a sink budget", v));
-            }
-        }
-        for h in self.deletion_hold.iter().flatten() {
-            scalars.push(("a deletion zone's volume", h.0));
-            scalars.push(("a deletion zone's slack", h.1));
-        }
-        scalars
+        self.state
+            .scalars()
             .into_iter()
             .find(|(_, v)| !v.is_finite())
             .map(|(n, _)| n.to_string())
@@ -103,28 +52,14 @@ impl SceneState {
     pub fn of(s: &Scene) -> SceneState {
         SceneState {
             particles: s.particles.clone(),
-            time: s.time,
-            step: s.step,
-            next_id: s.next_id,
-            inflow_volume: s.inflow_volume,
-            deleted_volume: s.deleted_volume,
-            deleted_count: s.deleted_count,
-            converted_count: s.converted_count,
-            initial_volume: s.initial_volume,
-            deletion_hold: s.deletion_hold.clone(),
-            deletion_open: s.deletion_open.clone(),
-            last_dt: s.last_dt,
-            sinks: s.sinks.clone(),
-            sea: s.sea.clone(),
-            disp_steps: s.disp_steps,
-            disp_dt: s.disp_dt,
+            state: s.state.clone(),
         }
     }
 
     /// Puts this state into `scene`, the case's scene as seeded; fails, naming what does
     /// not fit, where the state is not of this case.
     pub fn restore(self, scene: &mut Scene) -> std::result::Result<(), String> {
-        let p = &self.particles;
+        let (p, st, now) = (&self.particles, &self.state, &scene.state);
         let n = p.x.len();
         let lens = p.f64_arrays().map(|(_, v)| v.len()).into_iter().chain([
             p.kind.len(),
@@ -134,19 +69,19 @@ impl SceneState {
         if lens.into_iter().any(|l| l != n) {
             return Err("its particle arrays differ in length".into());
         }
-        if self.sinks.len() != scene.sinks.len() {
+        if st.sinks.len() != now.sinks.len() {
             return Err(format!(
                 "it has {} sinks and the case {}",
-                self.sinks.len(),
-                scene.sinks.len()
+                st.sinks.len(),
+                now.sinks.len()
             ));
         }
-        if self.deletion_hold.len() != scene.deletion_hold.len()
-            || self.deletion_open.len() != scene.deletions.len()
-            || self
+        if st.deletion_hold.len() != now.deletion_hold.len()
+            || st.deletion_open.len() != scene.deletions.len()
+            || st
                 .deletion_hold
                 .iter()
-                .zip(&scene.deletion_hold)
+                .zip(&now.deletion_hold)
                 .any(|(a, b)| a.is_some() != b.is_some())
         {
             return Err("its deletion zones are not the case's".into());
@@ -167,25 +102,11 @@ impl SceneState {
                 "a particle of inflow zone {z}, and the case has {zones}"
             ));
         }
-        if !(self.time.is_finite() && p.x.iter().chain(&p.y).all(|v| v.is_finite())) {
+        if !(st.time.is_finite() && p.x.iter().chain(&p.y).all(|v| v.is_finite())) {
             return Err("its time or a position is not a number".into());
         }
         scene.particles = self.particles;
-        scene.time = self.time;
-        scene.step = self.step;
-        scene.next_id = self.next_id;
-        scene.inflow_volume = self.inflow_volume;
-        scene.deleted_volume = self.deleted_volume;
-        scene.deleted_count = self.deleted_count;
-        scene.converted_count = self.converted_count;
-        scene.initial_volume = self.initial_volume;
-        scene.deletion_hold = self.deletion_hold;
-        scene.deletion_open = self.deletion_open;
-        scene.last_dt = self.last_dt;
-        scene.sinks = self.sinks;
-        scene.sea = self.sea;
-        scene.disp_steps = self.disp_steps;
-        scene.disp_dt = self.disp_dt;
+        scene.state = self.state;
         Ok(())
     }
 }
@@ -217,8 +138,8 @@ impl Checkpoint {
     pub fn write(&self, dir: &Path) -> Result<()> {
         if let Some(what) = self.scene.not_finite() {
             return Err(Error::Unstable {
-                time: self.scene.time,
-                step: self.scene.step,
+                time: self.scene.state.time,
+                step: self.scene.state.step,
                 reason: format!(
                     "{what} is not a number, so no checkpoint was written (the last one is kept)"
                 ),

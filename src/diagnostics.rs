@@ -31,7 +31,7 @@ pub fn header(scene: &Scene) -> Vec<String> {
     if gain_cap_on(scene) {
         h.push("gain_capped".into());
     }
-    for k in 0..scene.sinks.len() {
+    for k in 0..scene.state.sinks.len() {
         let p = sink_prefix(scene, k);
         for c in [
             "rate_m2_s",
@@ -263,24 +263,24 @@ pub fn row(scene: &Scene) -> Vec<f64> {
     let pt = &scene.particles;
     let vol = scene.fluid_volume();
     let mut r = vec![
-        scene.time,
-        scene.step as f64,
+        scene.state.time,
+        scene.state.step as f64,
         scene.fluid_count() as f64,
         crate::probe::max_speed(scene),
         vol,
-        scene.inflow_volume,
-        scene.deleted_volume,
-        vol - (scene.initial_volume + scene.inflow_volume
-            - scene.deleted_volume
+        scene.state.inflow_volume,
+        scene.state.deleted_volume,
+        vol - (scene.state.initial_volume + scene.state.inflow_volume
+            - scene.state.deleted_volume
             - scene.extracted_volume()),
         particles_outside(scene) as f64,
-        scene.last_dt,
+        scene.state.last_dt,
         scene.salt_volume(),
     ];
     if gain_cap_on(scene) {
-        r.push(scene.gain_capped as f64);
+        r.push(scene.state.gain_capped as f64);
     }
-    for s in &scene.sinks {
+    for (s, spec) in scene.state.sinks.iter().zip(&scene.sink_specs) {
         r.extend([
             s.rate,
             s.int_q,
@@ -293,11 +293,11 @@ pub fn row(scene: &Scene) -> Vec<f64> {
             },
             s.deleted as f64,
         ]);
-        let (lo, mean) = sink_spacing(scene, s.point);
+        let (lo, mean) = sink_spacing(scene, spec.point);
         r.extend([lo, mean]);
     }
     if scene.sea_boundary.is_some() {
-        let s = &scene.sea;
+        let s = &scene.state.sea;
         r.extend([
             s.int_out, s.deleted, s.int_in, s.inserted, s.held, s.salt_in, s.salt_out,
         ]);

@@ -398,7 +398,7 @@ fn real_main(cli: Cli) -> eisph::Result<()> {
             if let Some(note) = &r.note {
                 eprintln!("note: {note}");
             }
-            let (t, end) = (scene.time, r.case.run.end_time_s);
+            let (t, end) = (scene.state.time, r.case.run.end_time_s);
             let n = scene.particles.len();
             let mut b = make_resumed(backend, scene, sort, end)?;
             eprintln!(

@@ -501,12 +501,12 @@ pub fn prepare_resume(dir: &Path, end_time_s: Option<f64>) -> Result<(Resumable,
         },
     )?;
     let every = case.run.output_every_s;
-    if ck.scene.time >= case.run.end_time_s - 1e-9 * every {
+    if ck.scene.state.time >= case.run.end_time_s - 1e-9 * every {
         return Err(resume_err(
             dir,
             format!(
                 "its checkpoint is at t = {} s and the end time is {} s{}",
-                ck.scene.time,
+                ck.scene.state.time,
                 case.run.end_time_s,
                 if end_time_s.is_some() {
                     ""
@@ -758,7 +758,7 @@ fn write_outputs(
     if case.outputs.vtk {
         let f = format!("particles_{k:04}.vtp");
         vtk::write_vtp(&dir.join(&f), scene)?;
-        frames.push((scene.time, f));
+        frames.push((scene.state.time, f));
         vtk::write_pvd(&dir.join("particles.pvd"), frames)?;
     }
     if case.outputs.png {
@@ -779,8 +779,8 @@ fn screens_submerged(case: &Case, scene: &crate::Scene) -> Result<()> {
         let table = diagnostics::water_table(scene, sk.point[0]);
         if table < m.bbox[3] {
             return Err(Error::Unstable {
-                time: scene.time,
-                step: scene.step,
+                time: scene.state.time,
+                step: scene.state.step,
                 reason: format!(
                     "the water table at sinks[{k}] ('{}') fell to {table:.4} m, into its well \
                      screen (top {:.4} m), whose step limits assume it under water; place the \

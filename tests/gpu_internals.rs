@@ -291,17 +291,17 @@ fn gpu_batches_keep_the_particles_their_last_step_added() {
             .filter(|&i| s.particles.kind[i] != eisph::scene::DEAD)
             .count()
     };
-    let (cl, cc) = (live(&cpu.scene), cpu.scene.converted_count);
+    let (cl, cc) = (live(&cpu.scene), cpu.scene.state.converted_count);
     let sorts = gpu.sorts().unwrap();
     let g = gpu.scene().unwrap();
     eprintln!(
         "after 600 steps: gpu {} particles, {} converted, {sorts} sorts; cpu {cl}, {cc}",
         live(g),
-        g.converted_count
+        g.state.converted_count
     );
     assert!(cc > 0, "the test needs inflow particles that turn fluid");
     assert!(sorts < 600, "the test needs steps that do not sort");
-    assert_eq!((live(g), g.converted_count), (cl, cc));
+    assert_eq!((live(g), g.state.converted_count), (cl, cc));
 }
 
 /// The sea exchange runs in one invocation. Lavapipe ends an invocation's loops after

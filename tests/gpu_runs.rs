@@ -26,13 +26,14 @@ fn two_hundred_steps(
 
 /// A scene through a checkpoint's JSON and back, as `eisph resume` reads it.
 fn through_checkpoint(
+    case: &eisph::case::Case,
     scene: &Scene,
     sort: Option<eisph::checkpoint::SortState>,
 ) -> (Scene, Option<eisph::checkpoint::SortState>) {
-    let ck = eisph::checkpoint::Checkpoint::of(&scene.case, "test", 0, 0, 0.0, &[], scene, sort);
+    let ck = eisph::checkpoint::Checkpoint::of(case, "test", 0, 0, 0.0, &[], scene, sort);
     let ck: eisph::checkpoint::Checkpoint =
         serde_json::from_str(&serde_json::to_string(&ck).unwrap()).unwrap();
-    let mut fresh = Scene::from_case(&scene.case).unwrap();
+    let mut fresh = Scene::from_case(case).unwrap();
     ck.scene.restore(&mut fresh).unwrap();
     (fresh, ck.sort)
 }
@@ -59,9 +60,9 @@ fn two_hundred_steps_resumed(
     for k in 0..200 / chunk {
         if resume && k == 100 / chunk {
             gpu.sync().unwrap();
-            let (g, _) = through_checkpoint(&gpu.scene, None);
+            let (g, _) = through_checkpoint(&case, &gpu.scene, None);
             gpu = GpuSim::new(ctx.clone(), g, span).unwrap();
-            let (c, sort) = through_checkpoint(&cpu.scene, cpu.sort_state());
+            let (c, sort) = through_checkpoint(&case, &cpu.scene, cpu.sort_state());
             cpu = CpuSim::resume(c, sort);
         }
         gpu.step_n(chunk).unwrap();
@@ -73,13 +74,13 @@ fn two_hundred_steps_resumed(
             cpu.step_with(dt);
         }
         gpu.sync().unwrap();
-        let sunk = |s: &Scene| s.sinks.iter().map(|k| k.deleted).sum::<u64>();
+        let sunk = |s: &Scene| s.state.sinks.iter().map(|k| k.deleted).sum::<u64>();
         events.push((
             k,
-            gpu.scene.converted_count,
-            cpu.scene.converted_count,
-            gpu.scene.deleted_count + sunk(&gpu.scene),
-            cpu.scene.deleted_count + sunk(&cpu.scene),
+            gpu.scene.state.converted_count,
+            cpu.scene.state.converted_count,
+            gpu.scene.state.deleted_count + sunk(&gpu.scene),
+            cpu.scene.state.deleted_count + sunk(&cpu.scene),
         ));
         // the same particles, by id
         let ids = |s: &Scene| {

@@ -90,7 +90,7 @@ fn stages_agree_with(name: &str, extra: &[(&str, serde_json::Value)]) {
     }
     eprintln!(
         "{name}: warmed up {} steps of {dt} s, {} particles, max speed {:.2e} m/s",
-        warm.scene.step,
+        warm.scene.state.step,
         warm.scene.particles.len(),
         eisph::cpu::timestep::max_speed(&warm.scene)
     );
@@ -195,11 +195,11 @@ fn stages_agree_with(name: &str, extra: &[(&str, serde_json::Value)]) {
         if upto == Stage::Full {
             gpu.sync().unwrap();
             assert_eq!(
-                gpu.scene.converted_count, cpu.scene.converted_count,
+                gpu.scene.state.converted_count, cpu.scene.state.converted_count,
                 "conversions"
             );
             assert_eq!(
-                gpu.scene.deleted_count, cpu.scene.deleted_count,
+                gpu.scene.state.deleted_count, cpu.scene.state.deleted_count,
                 "deletions"
             );
         }

@@ -26,10 +26,12 @@ fn on_both_paths(test: &str, case: &eisph::Case, end: f64, check: impl Fn(&str, 
         );
         // the volume balance closes: to round-off on the CPU, to f32 sums on the GPU
         let vol = s.fluid_volume();
-        let balance =
-            vol - (s.initial_volume + s.inflow_volume - s.deleted_volume - s.extracted_volume());
+        let balance = vol
+            - (s.state.initial_volume + s.state.inflow_volume
+                - s.state.deleted_volume
+                - s.extracted_volume());
         assert!(
-            balance.abs() < 1e-6 * s.initial_volume,
+            balance.abs() < 1e-6 * s.state.initial_volume,
             "{test} on {name}: volume balance {balance:.3e} m^2"
         );
         check(&name, s);
@@ -99,7 +101,7 @@ fn a_clay_lens_in_sand_runs() {
     );
     on_both_paths("clay lens", &case, 10.0, |name, s| {
         assert!(
-            s.inflow_volume > 0.0,
+            s.state.inflow_volume > 0.0,
             "clay lens on {name}: no recharge entered"
         );
         let pt = &s.particles;
@@ -125,9 +127,9 @@ fn a_well_pumping_five_times_the_rate_runs() {
     let rate = 5.0 * 3.3e-5;
     let case = case_with("upconing_box.json", &[("/sinks/0/rate_m2_s", json!(rate))]);
     on_both_paths("well at five times", &case, 5.0, |name, s| {
-        let sink = &s.sinks[0];
+        let sink = &s.state.sinks[0];
         let vp = s.particles.vp0.iter().cloned().fold(0.0, f64::max);
-        let want = rate * s.time;
+        let want = rate * s.state.time;
         assert!(
             (sink.extracted - want).abs() <= vp * (1.0 + 1e-6),
             "well on {name}: extracted {:.4e} m^2 against {want:.4e}",

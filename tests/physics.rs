@@ -29,7 +29,7 @@ fn rest_checks(name: &str) {
     let u = max_speed(s);
     eprintln!(
         "{name}: pressure L2 error {err:.4}, max speed {u:.3e} m/s, {} steps",
-        s.step
+        s.state.step
     );
     // 2 %: the bound; the SPH gradient reads a linear field about 0.8-0.9 % off on
     // a lattice (docs/method.md), and the top rows' p = 0 sits within a row of the surface.
@@ -192,7 +192,7 @@ fn stability_limits_are_where_the_runs_fail() {
                 particles_outside(&sim.scene),
                 hydrostatic_error(&sim.scene),
                 max_speed(&sim.scene),
-                sim.scene.gain_capped,
+                sim.scene.state.gain_capped,
             )),
         }
     };
@@ -274,17 +274,17 @@ fn inflow_adds_its_rate_and_deletion_removes_what_it_counts() {
         let s = &sim.scene;
         // f64 budgets: what entered and left are sums of the same constants as the fluid
         // volume, so the balance closes to round-off
-        let balance = s.fluid_volume() - (v0 + s.inflow_volume - s.deleted_volume);
+        let balance = s.fluid_volume() - (v0 + s.state.inflow_volume - s.state.deleted_volume);
         assert!(balance.abs() < 1e-12 * v0, "t {t}: balance {balance}");
         // a sum of converted volumes: equal to count x vp to summation round-off
-        let conv = s.converted_count as f64 * zone.vp;
-        assert!((s.inflow_volume - conv).abs() < 1e-12 * conv.max(v0));
+        let conv = s.state.converted_count as f64 * zone.vp;
+        assert!((s.state.inflow_volume - conv).abs() < 1e-12 * conv.max(v0));
         // inflow arrives a row at a time: within one row of rate x time
-        let expect = zone.rate * (s.time - case.run.start_time_s);
+        let expect = zone.rate * (s.state.time - case.run.start_time_s);
         assert!(
-            (s.inflow_volume - expect).abs() <= row_volume * (1.0 + 1e-9),
+            (s.state.inflow_volume - expect).abs() <= row_volume * (1.0 + 1e-9),
             "t {t}: inflow {} against rate x time {expect} (row {row_volume})",
-            s.inflow_volume
+            s.state.inflow_volume
         );
         let r = row(s);
         assert!(
@@ -295,12 +295,12 @@ fn inflow_adds_its_rate_and_deletion_removes_what_it_counts() {
     }
     let s = &sim.scene;
     assert!(
-        s.converted_count > 0 && s.deleted_count > 0,
+        s.state.converted_count > 0 && s.state.deleted_count > 0,
         "the scene must both add and delete"
     );
     assert!(
-        (s.deleted_volume - s.deleted_count as f64 * zone.vp).abs()
-            < 1e-15 * s.deleted_volume.max(1.0) + 1e-18
+        (s.state.deleted_volume - s.state.deleted_count as f64 * zone.vp).abs()
+            < 1e-15 * s.state.deleted_volume.max(1.0) + 1e-18
     );
 }
 
@@ -500,7 +500,7 @@ fn candidates_match_a_fresh_search(case: &eisph::Case) -> (usize, u64) {
                     "{}: particle {} at step {}: the candidates miss or add pairs at x^n",
                     case.name,
                     pt.id[i],
-                    sim.scene.step
+                    sim.scene.state.step
                 );
                 checked += 1;
             }
@@ -656,7 +656,11 @@ fn a_deletion_zone_that_holds_its_volume_never_drains_below_it() {
         let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
         let v0 = sim.scene.volume_in([0.0, 0.1]);
         sim.advance(1.0, u64::MAX).unwrap();
-        (sim.scene.deleted_count, v0, sim.scene.volume_in([0.0, 0.1]))
+        (
+            sim.scene.state.deleted_count,
+            v0,
+            sim.scene.volume_in([0.0, 0.1]),
+        )
     };
     let (plain, _, _) = at_rest(false);
     let (held, v0, v1) = at_rest(true);
@@ -674,14 +678,14 @@ fn a_deletion_zone_that_holds_its_volume_never_drains_below_it() {
     );
     let mut sim = CpuSim::new(Scene::from_case(&case).unwrap());
     let range = case.deletions[0].x_range_m;
-    let (v0, slack) = sim.scene.deletion_hold[0].expect("a holding zone");
+    let (v0, slack) = sim.scene.state.deletion_hold[0].expect("a holding zone");
     let dt = 0.02;
     let mut steps_that_deleted = 0;
     for _ in 0..300 {
         let before = sim.scene.volume_in(range);
-        let n = sim.scene.deleted_count;
+        let n = sim.scene.state.deleted_count;
         sim.step_with(dt);
-        if sim.scene.deleted_count > n {
+        if sim.scene.state.deleted_count > n {
             steps_that_deleted += 1;
             assert!(
                 before > v0 + slack,
@@ -691,7 +695,7 @@ fn a_deletion_zone_that_holds_its_volume_never_drains_below_it() {
     }
     eprintln!(
         "recharge box, holding zone: {} particles deleted in {steps_that_deleted} steps",
-        sim.scene.deleted_count
+        sim.scene.state.deleted_count
     );
     assert!(
         steps_that_deleted > 0,
@@ -775,14 +779,14 @@ fn staggered_zone_converts_a_lane_at_a_time() {
         let mut worst: f64 = 0.0;
         for _ in 0..300 {
             sim.step(f64::INFINITY).unwrap();
-            let travel = speed * sim.scene.time / row;
+            let travel = speed * sim.scene.state.time / row;
             if travel >= 0.5 {
-                let expected = z.rate * sim.scene.time - 0.5 * z.cols as f64 * z.vp;
-                worst = worst.max((sim.scene.inflow_volume - expected).abs() / z.vp);
+                let expected = z.rate * sim.scene.state.time - 0.5 * z.cols as f64 * z.vp;
+                worst = worst.max((sim.scene.state.inflow_volume - expected).abs() / z.vp);
             }
         }
         assert!(
-            speed * sim.scene.time / row > 3.5,
+            speed * sim.scene.state.time / row > 3.5,
             "three rows crossed and more"
         );
         eprintln!(
@@ -809,9 +813,9 @@ fn advance_without_a_target_takes_its_steps() {
         assert_eq!(sim.advance(f64::INFINITY, 1).unwrap(), 1);
     }
     assert!(
-        (sim.scene.time - natural).abs() < 1e-12,
+        (sim.scene.state.time - natural).abs() < 1e-12,
         "{} s against {natural} s",
-        sim.scene.time
+        sim.scene.state.time
     );
     assert!(
         !eisph::run::before(1.0, f64::NAN, 1e-12),

@@ -40,8 +40,8 @@ fn porous_box_at_sea_level_stays_at_rest() {
         eprintln!(
             "sea boundary at rest, 20 s, {name}: max speed {speed:.2e} m/s, pressure L2 error {:.3} %, particles {n0} -> {n}, exchanged out {:.2e} in {:.2e} m^2",
             100.0 * err,
-            s.sea.int_out,
-            s.sea.int_in
+            s.state.sea.int_out,
+            s.state.sea.int_in
         );
         // the bounds: speeds about 1e-5 m/s, pressure within 1 %, count within 1 %
         assert!(speed < 2e-5, "{name}: max speed {speed}");
@@ -74,11 +74,11 @@ fn box_drains_to_sea_level_as_darcy_says() {
         eprintln!(
             "drainage, {name}: worst {:.2} mm; outflow integral {:.3e}, deleted {:.3e} ({} particles); inflow integral {:.3e}, inserted {:.3e}",
             worst * 1e3,
-            s.sea.int_out,
-            s.sea.deleted,
-            s.sea.deleted_count,
-            s.sea.int_in,
-            s.sea.inserted
+            s.state.sea.int_out,
+            s.state.sea.deleted,
+            s.state.sea.deleted_count,
+            s.state.sea.int_in,
+            s.state.sea.inserted
         );
         // the bound: 3 mm (the base scheme keeps a draining surface 2-3 mm high)
         assert!(
@@ -87,7 +87,7 @@ fn box_drains_to_sea_level_as_darcy_says() {
         );
         // the particles deleted and inserted follow the exchange's integral: what is held
         // back is under one particle's volume, and the balance closes to round-off
-        let b = &s.sea;
+        let b = &s.state.sea;
         let gap = (b.int_in - b.int_out) - (b.inserted - b.deleted + b.held);
         let tol = balance_tolerance(&name, b);
         assert!(gap.abs() < tol, "{name}: exchange balance off by {gap}");
@@ -147,7 +147,7 @@ fn salt_wedge_enters_a_fresh_box() {
         );
         // salt: what the aquifer holds plus what is held in transit is what came in less
         // what went out
-        let b = &s.sea;
+        let b = &s.state.sea;
         let tol = balance_tolerance(&name, b);
         // on the GPU each particle's salinity is an f32 that dispersion and the exchange
         // update every step: at most 6e-8 of a particle's salt (C vp <= 2.5e-5 m^2) per
@@ -269,19 +269,19 @@ fn salt_island_band_books_little_exchange_at_rest() {
     let recharge = 1.33e-5 * 0.46 * 120.0;
     eprintln!(
         "salt island at rest, c = {c}: booked in {:.2e}, out {:.2e} m^2 ({:.2} and {:.2} of the lens's recharge), particles {n0} -> {n}, max speed {:.2e} m/s",
-        s.sea.int_in,
-        s.sea.int_out,
-        s.sea.int_in / recharge,
-        s.sea.int_out / recharge,
+        s.state.sea.int_in,
+        s.state.sea.int_out,
+        s.state.sea.int_in / recharge,
+        s.state.sea.int_out / recharge,
         eisph::cpu::timestep::max_speed(s)
     );
     assert_eq!(c, eisph::cpu::sea::LATTICE_FACTOR_CAPPED);
     // half the recharge: the measured 0.23 with room for the band's noise, and far under
     // the 1.38 that 1.008 books
     assert!(
-        s.sea.int_in < 0.5 * recharge,
+        s.state.sea.int_in < 0.5 * recharge,
         "the band booked {} m^2 of inflow at rest",
-        s.sea.int_in
+        s.state.sea.int_in
     );
     assert!((n - n0).abs() <= 0.01 * n0, "particles {n0} -> {n}");
     assert_eq!(particles_outside(s), 0);
@@ -315,14 +315,14 @@ fn the_drawdown_and_sea_columns_keep_their_order() {
     let hd = z.head.as_ref().unwrap();
     let want = hd.boundary_head_m - eisph::probe::internal_head(scene, hd, z.head_offset);
     assert!(
-        want != 0.0 && scene.sea.int_out != want,
+        want != 0.0 && scene.state.sea.int_out != want,
         "the columns do not differ"
     );
     let k = h.iter().position(|c| c == "drawdown_m").unwrap();
     assert_eq!(r[k].to_bits(), want.to_bits(), "drawdown_m reads {}", r[k]);
     let k = h.iter().position(|c| c == "sea_out_integral_m2").unwrap();
     assert_eq!(
-        r[k], scene.sea.int_out,
+        r[k], scene.state.sea.int_out,
         "sea_out_integral_m2 reads {}",
         r[k]
     );

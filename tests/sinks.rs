@@ -81,31 +81,31 @@ fn run_sink_box(method: &str, screen: Option<serde_json::Value>) -> Measured {
     let mut last_deletion = f64::NAN;
     let mut next_table = 20.0;
     while sim.time() < 60.0 - 1e-9 {
-        let before = sim.scene.sinks[0].deleted;
+        let before = sim.scene.state.sinks[0].deleted;
         sim.step(60.0 - sim.time()).unwrap();
         let s = &sim.scene;
-        let k = &s.sinks[0];
+        let k = &s.state.sinks[0];
         if k.deleted > before {
-            last_deletion = s.time;
+            last_deletion = s.state.time;
         }
         // the kernel sum at the sink, as the step's source stage measured it
-        if (s.time - last_deletion - 0.5 * t_p).abs() <= 0.5 * s.last_dt {
+        if (s.state.time - last_deletion - 0.5 * t_p).abs() <= 0.5 * s.state.last_dt {
             m.worst_recovery = m.worst_recovery.min(1.0 / k.zeta);
         }
         m.worst_budget = m.worst_budget.max((k.extracted - k.int_q).abs() / vp);
-        if s.time >= 20.0 {
+        if s.state.time >= 20.0 {
             ring_sum += ring_flux(s, c, 0.03, 0.01);
             ring_n += 1;
         }
-        if s.time >= next_table - 1e-9 {
-            ts.push(s.time);
+        if s.state.time >= next_table - 1e-9 {
+            ts.push(s.state.time);
             // four columns away from the sink: the surface jitters by a fraction of a row
             let xs = [0.02, 0.06, 0.14, 0.18];
             tables.push(xs.iter().map(|&x| water_table(s, x)).sum::<f64>() / 4.0);
             next_table += 1.0;
         }
     }
-    m.deleted = sim.scene.sinks[0].deleted;
+    m.deleted = sim.scene.state.sinks[0].deleted;
     m.drawdown = -slope(&ts, &tables) / (q / (w * eps));
     m.ring = ring_sum / ring_n as f64 / q;
     eprintln!(
@@ -516,9 +516,9 @@ fn screen_deep_in_fine_sand_holds_still_under_the_gain_cap() {
         eisph::cpu::timestep::check_fixed(&scene).expect("dt within the limits");
         let mut sim = CpuSim::new(scene);
         let mut speeds = Vec::new();
-        while sim.scene.time < 30.0 {
+        while sim.scene.state.time < 30.0 {
             sim.step_with(0.027);
-            if sim.scene.time > 10.0 {
+            if sim.scene.state.time > 10.0 {
                 speeds.push(eisph::cpu::timestep::max_speed(&sim.scene));
             }
         }

@@ -61,7 +61,7 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
             (ux, uy, sx, sy, held)
         })
     };
-    scene.gain_capped = new_u.iter().filter(|u| u.4).count() as u64;
+    scene.state.gain_capped = new_u.iter().filter(|u| u.4).count() as u64;
     let pt = &mut scene.particles;
     for i in 0..n {
         match pt.kind[i] {

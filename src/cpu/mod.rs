@@ -491,9 +491,9 @@ impl CpuSim {
         for k in 0..self.schedule.len() {
             self.run_pass(self.schedule[k], dt);
         }
-        self.scene.time += dt;
-        self.scene.step += 1;
-        self.scene.last_dt = dt;
+        self.scene.state.time += dt;
+        self.scene.state.step += 1;
+        self.scene.state.last_dt = dt;
     }
 
     /// One pass of a step of dt (`backend::Pass`), as the GPU's dispatches of it do.
@@ -535,18 +535,18 @@ impl CpuSim {
                 correct::run(&mut self.scene, &self.work, dt)
             ),
             Pass::Dispersion => {
-                self.scene.disp_steps += 1;
-                self.scene.disp_dt += dt;
-                if self.scene.disp_steps >= self.scene.params.disp_every {
-                    let span = self.scene.disp_dt;
+                self.scene.state.disp_steps += 1;
+                self.scene.state.disp_dt += dt;
+                if self.scene.state.disp_steps >= self.scene.params.disp_every {
+                    let span = self.scene.state.disp_dt;
                     timed!(self, "sort check", self.ensure_candidates(false));
                     timed!(
                         self,
                         "dispersion",
                         dispersion::run(&mut self.scene, &self.cand, span)
                     );
-                    self.scene.disp_steps = 0;
-                    self.scene.disp_dt = 0.0;
+                    self.scene.state.disp_steps = 0;
+                    self.scene.state.disp_dt = 0.0;
                 }
             }
             Pass::SinkRemove => timed!(self, "sink remove", {
@@ -572,8 +572,8 @@ impl CpuSim {
             // an inflow particle's prescribed pressure enters its neighbours' sums
             if pt.kind[i] == INFLOW && !pt.p[i].is_finite() {
                 return Err(Error::Unstable {
-                    time: s.time,
-                    step: s.step,
+                    time: s.state.time,
+                    step: s.state.step,
                     reason: format!("inflow particle {} has a non-finite pressure", pt.id[i]),
                 });
             }
@@ -587,15 +587,15 @@ impl CpuSim {
                 || !pt.y[i].is_finite()
             {
                 return Err(Error::Unstable {
-                    time: s.time,
-                    step: s.step,
+                    time: s.state.time,
+                    step: s.state.step,
                     reason: format!("particle {} has a non-finite state", pt.id[i]),
                 });
             }
             if speed > limit {
                 return Err(Error::Unstable {
-                    time: s.time,
-                    step: s.step,
+                    time: s.state.time,
+                    step: s.state.step,
                     reason: format!(
                         "particle {} moves at {speed:.3e} m/s, above {} sqrt(g H) = {limit:.3} m/s; reduce dt",
                         pt.id[i],
@@ -605,8 +605,8 @@ impl CpuSim {
             }
             if let Some(wall) = crate::probe::through_wall(s, i) {
                 return Err(Error::Unstable {
-                    time: s.time,
-                    step: s.step,
+                    time: s.state.time,
+                    step: s.state.step,
                     reason: format!(
                         "particle {} left the domain through the {wall} wall, at ({:.4}, {:.4}) m",
                         pt.id[i], pt.x[i], pt.y[i]
@@ -739,7 +739,7 @@ impl crate::backend::Backend for CpuSim {
         };
         self.step_with(dt);
         // report the step the limits allow, not one shortened to land on an output time
-        self.scene.last_dt = natural;
+        self.scene.state.last_dt = natural;
         let t0 = std::time::Instant::now();
         self.check()?;
         if let Some(c) = self.clock.as_mut() {
@@ -748,7 +748,7 @@ impl crate::backend::Backend for CpuSim {
         Ok(dt)
     }
     fn time(&self) -> f64 {
-        self.scene.time
+        self.scene.state.time
     }
     fn profile(&self) -> Option<String> {
         self.clock.as_ref().map(|c| {

@@ -52,9 +52,9 @@ pub fn sweep(scene: &Scene, w: &mut Work, dt: f64) {
         // part the exchange realises as volume
         let ps = w.sea_p[i];
         let part = if pt.p[i] < ps {
-            scene.sea.ppe_in
+            scene.state.sea.ppe_in
         } else {
-            scene.sea.ppe_out
+            scene.state.sea.ppe_out
         };
         let al = part * w.sea_alpha[i] / dt;
         if w.a_diag[i] + al > 0.0 {

@@ -103,7 +103,7 @@ pub fn coefficients(
     // water held in transit counts as if it already stood in the band: held / (eps band)
     // on the head, so placing it as a particle does not step the heads (without this, a
     // box at rest cycled a particle in and out every 20 s)
-    let lift = scene.sea.held.max(0.0) / (w.eps_s[i] * band);
+    let lift = scene.state.sea.held.max(0.0) / (w.eps_s[i] * band);
     let p_sea = c * p.g_abs * (p.density(sea.salinity) * (sl - y) - pt.rho[i] * lift);
     (alpha, p_sea)
 }
@@ -161,12 +161,12 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
     let swap = q_in.min(q_out);
     let net_in = if q_in > 0.0 { 1.0 - swap / q_in } else { 0.0 };
     let net_out = if q_out > 0.0 { 1.0 - swap / q_out } else { 0.0 };
-    scene.sea.ppe_in = net_in;
-    scene.sea.ppe_out = net_out;
+    scene.state.sea.ppe_in = net_in;
+    scene.state.sea.ppe_out = net_out;
     // the water above the band's top face: the held water when there is some, else the
     // top rows' water that the deletions will take
     let c_above = {
-        let s = &scene.sea;
+        let s = &scene.state.sea;
         let pt = &scene.particles;
         let top_rows = band.iter().filter(|&&i| in_top_rows(scene, i, top));
         let (v, c) = top_rows.fold((0.0, 0.0), |(v, c), &i| {
@@ -203,7 +203,7 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
     };
     for (k, &j) in band.iter().enumerate() {
         let dv = -w.sea_q[j] * dt;
-        let s = &mut scene.sea;
+        let s = &mut scene.state.sea;
         let mut salt = face_c(k) * flux[k] - face_c(k + 1) * flux[k + 1];
         if dv > 0.0 {
             // the swap: sea water in, the particle's water out; and the net inflow
@@ -224,8 +224,8 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
         pt.m[j] = pt.rho[j] * pt.vp[j];
     }
     let top_flux = flux[band.len()];
-    scene.sea.held += top_flux;
-    scene.sea.held_salt += face_c(band.len()) * top_flux;
+    scene.state.sea.held += top_flux;
+    scene.state.sea.held_salt += face_c(band.len()) * top_flux;
     // a particle owed to the sea: among the top three rows of the band, the one with the
     // largest accumulated outflow
     for _ in 0..MAX_PER_STEP {
@@ -240,14 +240,14 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
                     .then(pt.id[b].cmp(&pt.id[a]))
             });
         let Some(j) = pick else { break };
-        if -scene.sea.held < pt.vp[j] {
+        if -scene.state.sea.held < pt.vp[j] {
             break;
         }
         let pt = &mut scene.particles;
-        scene.sea.held += pt.vp[j];
-        scene.sea.held_salt += pt.vp[j] * pt.c[j];
-        scene.sea.deleted += pt.vp[j];
-        scene.sea.deleted_count += 1;
+        scene.state.sea.held += pt.vp[j];
+        scene.state.sea.held_salt += pt.vp[j] * pt.c[j];
+        scene.state.sea.deleted += pt.vp[j];
+        scene.state.sea.deleted_count += 1;
         pt.kind[j] = DEAD;
     }
     // a particle's volume held: it enters on the surface over the band, at the lowest free
@@ -256,7 +256,7 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
         let p = &scene.params;
         let pt = &scene.particles;
         let (sx, sy, vp, columns) = insertion_lattice(scene, &sea);
-        if scene.sea.held < vp {
+        if scene.state.sea.held < vp {
             break;
         }
         let mut site: Option<(f64, f64)> = None;
@@ -279,11 +279,11 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
             }
         }
         let Some((x, y)) = site else { break };
-        let c = scene.sea.held_salt / scene.sea.held;
+        let c = scene.state.sea.held_salt / scene.state.sea.held;
         let rho = p.density(c);
         let pressure = 0.0;
-        let id = scene.next_id;
-        scene.next_id += 1;
+        let id = scene.state.next_id;
+        scene.state.next_id += 1;
         let pt = &mut scene.particles;
         pt.push(x, y, [0.0, 0.0], pressure, c, rho, vp, FLUID, 0, id);
         let k = pt.len() - 1;
@@ -291,9 +291,9 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
         pt.eps[k] = at.eps;
         pt.inv_kappa[k] = at.inv_kappa;
         pt.h[k] = scene.materials.h(at.eps);
-        scene.sea.held -= vp;
-        scene.sea.held_salt -= c * vp;
-        scene.sea.inserted += vp;
-        scene.sea.inserted_count += 1;
+        scene.state.sea.held -= vp;
+        scene.state.sea.held_salt -= c * vp;
+        scene.state.sea.inserted += vp;
+        scene.state.sea.inserted_count += 1;
     }
 }

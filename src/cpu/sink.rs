@@ -75,10 +75,10 @@ pub fn candidates(
 /// `spread` bounds the displacement to x* since the sort (`CpuSim::moved_since_sort`).
 pub fn source(scene: &mut Scene, grid: &Grid, w: &mut Work, spread: f64) {
     w.gamma.iter_mut().for_each(|g| *g = 0.0);
-    let t = scene.time;
-    for k in 0..scene.sinks.len() {
+    let t = scene.state.time;
+    for k in 0..scene.state.sinks.len() {
         let rate = scene.sink_specs[k].rate_at(t);
-        let pk = scene.sinks[k].point;
+        let pk = scene.sink_specs[k].point;
         let cand = candidates(scene, grid, &w.xs, &w.ys, pk, spread);
         let pt = &scene.particles;
         let kernel = scene.params.kernel;
@@ -94,7 +94,7 @@ pub fn source(scene: &mut Scene, grid: &Grid, w: &mut Work, spread: f64) {
         for &j in &cand {
             w.gamma[j] += rate * zeta * weight(j);
         }
-        let s = &mut scene.sinks[k];
+        let s = &mut scene.state.sinks[k];
         s.rate = rate;
         s.zeta = zeta;
     }
@@ -117,11 +117,12 @@ fn book(s: &mut crate::scene::SinkState, v: f64, c: f64, vref: f64) {
 /// Removes the extracted fluid (after the correction, at x^{n+1}); `spread` bounds the
 /// displacement there since the sort.
 pub fn remove(scene: &mut Scene, grid: &Grid, dt: f64, spread: f64) {
-    for k in 0..scene.sinks.len() {
-        let pk = scene.sinks[k].point;
+    for k in 0..scene.state.sinks.len() {
+        let pk = scene.sink_specs[k].point;
         let pt = &scene.particles;
         let cand = candidates(scene, grid, &pt.x, &pt.y, pk, spread);
-        let mut s = scene.sinks[k].clone();
+        let mut s = scene.state.sinks[k].clone();
+        let method = scene.sink_specs[k].method;
         let kw = |r: f64, h: f64| scene.params.kernel.w(r, h);
         let pt = &mut scene.particles;
         let dv = s.rate * dt;
@@ -143,7 +144,7 @@ pub fn remove(scene: &mut Scene, grid: &Grid, dt: f64, spread: f64) {
             .filter(|&j| r2(pt, j) <= best + tie)
             .min_by_key(|&j| pt.id[j]);
         let Some(n) = nearest else {
-            scene.sinks[k] = s;
+            scene.state.sinks[k] = s;
             continue;
         };
         let vref = pt.vp0[n];
@@ -157,7 +158,7 @@ pub fn remove(scene: &mut Scene, grid: &Grid, dt: f64, spread: f64) {
             pt.kind[j] = DEAD;
             s.deleted += 1;
         };
-        match s.method {
+        match method {
             SinkMethod::Spr => {
                 s.cycle += dv;
                 if s.cycle >= pt.vp[n] {
@@ -168,7 +169,7 @@ pub fn remove(scene: &mut Scene, grid: &Grid, dt: f64, spread: f64) {
             SinkMethod::MrprK | SinkMethod::MrprE => {
                 let wsum: f64 = support.iter().map(|&j| kw(r2(pt, j).sqrt(), pt.h[j])).sum();
                 for &j in &support {
-                    let f = if s.method == SinkMethod::MrprK {
+                    let f = if method == SinkMethod::MrprK {
                         kw(r2(pt, j).sqrt(), pt.h[j]) / wsum
                     } else {
                         1.0 / support.len() as f64
@@ -209,7 +210,7 @@ pub fn remove(scene: &mut Scene, grid: &Grid, dt: f64, spread: f64) {
                 }
             }
         }
-        scene.sinks[k] = s;
+        scene.state.sinks[k] = s;
     }
 }
 

@@ -38,12 +38,12 @@ pub fn heads(scene: &mut Scene) {
 /// those holding their volume that hold no more than it, `hold_volume`).
 pub fn open_deletions(scene: &mut Scene) {
     let open: Vec<bool> = (0..scene.deletions.len())
-        .map(|k| match scene.deletion_hold[k] {
+        .map(|k| match scene.state.deletion_hold[k] {
             Some((v0, slack)) => scene.volume_in(scene.deletions[k].x_range_m) > v0 + slack,
             None => true,
         })
         .collect();
-    scene.deletion_open = open;
+    scene.state.deletion_open = open;
 }
 
 pub fn run(scene: &mut Scene, _dt: f64) {
@@ -56,8 +56,8 @@ pub fn run(scene: &mut Scene, _dt: f64) {
             let past = (pt.x[i] - z.a[0]) * z.n[0] + (pt.y[i] - z.a[1]) * z.n[1];
             if past > z.conversion_depth([pt.x[i], pt.y[i]]) {
                 pt.kind[i] = FLUID;
-                scene.converted_count += 1;
-                scene.inflow_volume += pt.vp[i];
+                scene.state.converted_count += 1;
+                scene.state.inflow_volume += pt.vp[i];
                 let (nx, ny) = (
                     pt.x[i] - z.n[0] * z.thickness,
                     pt.y[i] - z.n[1] * z.thickness,
@@ -65,8 +65,8 @@ pub fn run(scene: &mut Scene, _dt: f64) {
                 let p = z.pressure_at(ny, g_abs);
                 let zone = pt.zone[i];
                 let (v, c, rho, vp) = (z.v, z.salinity, z.rho, z.vp);
-                pt.push(nx, ny, v, p, c, rho, vp, INFLOW, zone, scene.next_id);
-                scene.next_id += 1;
+                pt.push(nx, ny, v, p, c, rho, vp, INFLOW, zone, scene.state.next_id);
+                scene.state.next_id += 1;
                 let k = pt.len() - 1;
                 let loc = scene.materials.at([nx, ny]);
                 pt.eps[k] = loc.eps;
@@ -96,14 +96,14 @@ pub fn run(scene: &mut Scene, _dt: f64) {
             || scene
                 .deletions
                 .iter()
-                .zip(&scene.deletion_open)
+                .zip(&scene.state.deletion_open)
                 .any(|(d, &open)| {
                     open && x >= d.x_range_m[0] && x <= d.x_range_m[1] && y > d.above_y_m
                 })
         {
             pt.kind[i] = DEAD;
-            scene.deleted_volume += pt.vp[i];
-            scene.deleted_count += 1;
+            scene.state.deleted_volume += pt.vp[i];
+            scene.state.deleted_count += 1;
         }
     }
 }

@@ -2,22 +2,23 @@
 //! and the tables of media, inflow and deletion zones, sinks and the sea boundary.
 
 use crate::case::{Drag, FreeSurface, InflowPressure, TimeStep, WallKind};
-use crate::error::Result;
 use crate::grid::Grid;
 use crate::limits::{static_limits, Depth};
 use crate::params::{self, Deletion, Medium, Particle, Zone};
 use crate::scene::Scene;
 
-pub(super) fn to_gpu_sink(s: &crate::scene::SinkState) -> params::Sink {
+pub(super) fn to_gpu_sink(
+    (s, spec): (&crate::scene::SinkState, &crate::case::Sink),
+) -> params::Sink {
     use crate::case::SinkMethod;
     let split = |v: f64| {
         let hi = v as f32;
         [hi, (v - hi as f64) as f32]
     };
     params::Sink {
-        pos: [s.point[0] as f32, s.point[1] as f32],
+        pos: [spec.point[0] as f32, spec.point[1] as f32],
         rate: s.rate as f32,
-        method: match s.method {
+        method: match spec.method {
             SinkMethod::Spr => 0,
             SinkMethod::MrprK => 1,
             SinkMethod::MrprE => 2,
@@ -147,7 +148,7 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
             0.0
         },
         cap_porous_only: p.cap_porous_only as u32,
-        n_sinks: scene.sinks.len() as u32,
+        n_sinks: scene.state.sinks.len() as u32,
         p_clamp: p.clamp_negative as u32,
         one: 1.0,
         shift_a: p.shifting as f32,
@@ -328,36 +329,21 @@ pub(super) fn zone_table(scene: &Scene, probe_at: &[u32]) -> Vec<Zone> {
 
 /// The deletion zones as the shaders' structs, with a held zone's volume threshold in the
 /// reduction's units (`vol_unit`).
-pub(super) fn deletion_table(scene: &Scene, vol_unit: f64) -> Result<Vec<Deletion>> {
-    // a resumed scene's particles are not the start's, whose volume a held deletion
-    // zone keeps: the start's particles are seeded again, so that the threshold is
-    // the uninterrupted run's, rounded as it rounds it
-    let seeded;
-    let start_pt = if scene.step > 0 && scene.deletion_hold.iter().any(|h| h.is_some()) {
-        seeded = Scene::from_case(&scene.case)?;
-        &seeded.particles
-    } else {
-        &scene.particles
-    };
-    Ok(scene
+pub(super) fn deletion_table(scene: &Scene, vol_unit: f64) -> Vec<Deletion> {
+    scene
         .deletions
         .iter()
         .enumerate()
         .map(|(k, d)| {
             // the start's volume plus slack in the reduction's units, each particle
             // rounded as the reduction rounds it (f32 vp over f32 vol_unit)
-            let t = match scene.deletion_hold[k] {
+            let t = match scene.state.deletion_hold[k] {
+                // the start's volume plus slack in the reduction's units, each particle
+                // rounded as the reduction rounds it (f32 vp over f32 vol_unit); the
+                // start's particles, not a resumed scene's
                 Some((_, slack)) => {
-                    let pt = start_pt;
                     let units = |v: f64| ((v as f32) / (vol_unit as f32)).round() as u64;
-                    let v0: u64 = (0..pt.len())
-                        .filter(|&i| {
-                            pt.kind[i] == crate::scene::FLUID
-                                && (pt.x[i] as f32) >= d.x_range_m[0] as f32
-                                && (pt.x[i] as f32) <= d.x_range_m[1] as f32
-                        })
-                        .map(|i| units(pt.vp[i]))
-                        .sum();
+                    let v0: u64 = scene.deletion_start[k].iter().map(|&v| units(v)).sum();
                     v0 + units(slack)
                 }
                 None => 0,
@@ -372,5 +358,5 @@ pub(super) fn deletion_table(scene: &Scene, vol_unit: f64) -> Result<Vec<Deletio
                 pad: [0; 2],
             }
         })
-        .collect())
+        .collect()
 }

@@ -115,14 +115,14 @@ impl GpuSim {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let time0 = scene.time;
-        let steps0 = scene.step;
+        let time0 = scene.state.time;
+        let steps0 = scene.state.step;
         // the GPU counts inflow and deletion from zero: a resumed scene's budgets so far
         let base = Budgets {
-            converted: scene.converted_count,
-            inflow: scene.inflow_volume,
-            deleted_count: scene.deleted_count,
-            deleted: scene.deleted_volume,
+            converted: scene.state.converted_count,
+            inflow: scene.state.inflow_volume,
+            deleted_count: scene.state.deleted_count,
+            deleted: scene.state.deleted_volume,
         };
         let Pool {
             particles,

@@ -151,7 +151,7 @@ impl GpuSim {
         }
         let st = self.read_state()?;
         let parts = self.read_particles()?;
-        let gs: Vec<params::Sink> = match self.scene.sinks.len() {
+        let gs: Vec<params::Sink> = match self.scene.state.sinks.len() {
             0 => Vec::new(),
             n => bytemuck::cast_slice(
                 &self.read(&self.sinks, n * std::mem::size_of::<params::Sink>())?,
@@ -188,22 +188,22 @@ impl GpuSim {
             np.h[k] = q.h as f64;
         }
         s.particles = np;
-        s.time = self.time0;
-        s.step = self.steps0;
-        s.last_dt = self.last_dt;
-        s.next_id = st[state::NEXT_ID];
-        s.disp_steps = st[state::DISP_STEPS];
-        s.disp_dt = f32::from_bits(st[state::DISP_DT]) as f64;
-        s.gain_capped = st[state::GAIN_CAPPED] as u64;
-        s.converted_count = self.base.converted;
-        s.inflow_volume = self.base.inflow;
+        s.state.time = self.time0;
+        s.state.step = self.steps0;
+        s.state.last_dt = self.last_dt;
+        s.state.next_id = st[state::NEXT_ID];
+        s.state.disp_steps = st[state::DISP_STEPS];
+        s.state.disp_dt = f32::from_bits(st[state::DISP_DT]) as f64;
+        s.state.gain_capped = st[state::GAIN_CAPPED] as u64;
+        s.state.converted_count = self.base.converted;
+        s.state.inflow_volume = self.base.inflow;
         for (z, zone) in s.zones.iter().enumerate() {
             let c = st[state::ZONE0 + z] as u64;
-            s.converted_count += c;
-            s.inflow_volume += c as f64 * zone.vp;
+            s.state.converted_count += c;
+            s.state.inflow_volume += c as f64 * zone.vp;
         }
-        let t = s.time;
-        for ((st_k, g), c) in s.sinks.iter_mut().zip(&gs).zip(&s.sink_specs) {
+        let t = s.state.time;
+        for ((st_k, g), c) in s.state.sinks.iter_mut().zip(&gs).zip(&s.sink_specs) {
             let ds = |v: [f32; 2]| v[0] as f64 + v[1] as f64;
             st_k.rate = c.rate_at(t);
             st_k.zeta = g.zeta as f64;
@@ -216,7 +216,7 @@ impl GpuSim {
         }
         if let Some(h) = sea {
             let ds = |v: [f32; 2]| v[0] as f64 + v[1] as f64;
-            let b = &mut s.sea;
+            let b = &mut s.state.sea;
             b.int_out = ds(h.int_out);
             b.int_in = ds(h.int_in);
             b.deleted = ds(h.deleted);
@@ -230,8 +230,8 @@ impl GpuSim {
             b.deleted_count = h.deleted_count as u64;
             b.inserted_count = h.inserted_count as u64;
         }
-        s.deleted_count = self.base.deleted_count + st[state::DEL_COUNT] as u64;
-        s.deleted_volume = self.base.deleted
+        s.state.deleted_count = self.base.deleted_count + st[state::DEL_COUNT] as u64;
+        s.state.deleted_volume = self.base.deleted
             + ((st[state::DEL_HI] as u64) << 32 | st[state::DEL_LO] as u64) as f64 * self.vol_unit;
         self.synced = true;
         Ok(())

@@ -24,7 +24,7 @@ pub(super) fn pool_size(
 ) -> Result<(usize, usize)> {
     let p = &scene.params;
     let n = scene.particles.len();
-    let span = (end_time - scene.time).max(0.0);
+    let span = (end_time - scene.state.time).max(0.0);
     let extra: f64 = scene
         .zones
         .iter()
@@ -141,10 +141,10 @@ pub(super) fn pool_buffers(
     let disp = mk("dispersion coefficients", capacity * 16);
     let mut words = vec![0u32; state::WORDS];
     words[state::N_TOTAL] = n as u32;
-    words[state::NEXT_ID] = scene.next_id;
-    words[state::DISP_STEPS] = scene.disp_steps;
+    words[state::NEXT_ID] = scene.state.next_id;
+    words[state::DISP_STEPS] = scene.state.disp_steps;
     words[state::MUST_SORT] = 1;
-    words[state::DISP_DT] = (scene.disp_dt as f32).to_bits();
+    words[state::DISP_DT] = (scene.state.disp_dt as f32).to_bits();
     let state_buf = init("state", bytemuck::cast_slice(&words));
     // the cell counts are the scan's input, scanned in place on the steps that sort
     let scan = Scan::new(
@@ -206,15 +206,21 @@ pub(super) fn table_buffers(
         probe_at,
     } = media_tables(scene);
     let zones = zone_table(scene, &probe_at);
-    let dels = deletion_table(scene, vol_unit)?;
+    let dels = deletion_table(scene, vol_unit);
     let media_buf = init("media", bytemuck::cast_slice(&media));
     let verts_buf = init("verts", bytemuck::cast_slice(&verts));
     let edges_buf = init("ramp edges", bytemuck::cast_slice(&edges));
     let zones_buf = init("zones", bytemuck::cast_slice(&zones));
     let dels_buf = init("deletions", bytemuck::cast_slice(&dels));
-    let sinks: Vec<params::Sink> = scene.sinks.iter().map(to_gpu_sink).collect();
+    let sinks: Vec<params::Sink> = scene
+        .state
+        .sinks
+        .iter()
+        .zip(&scene.sink_specs)
+        .map(to_gpu_sink)
+        .collect();
     let sinks_buf = init("sinks", bytemuck::cast_slice(&sinks));
-    let mut sea_words: Vec<u8> = bytemuck::bytes_of(&to_gpu_sea(&scene.sea)).to_vec();
+    let mut sea_words: Vec<u8> = bytemuck::bytes_of(&to_gpu_sea(&scene.state.sea)).to_vec();
     let sea_len = if scene.sea_boundary.is_some() {
         2 * capacity
     } else {

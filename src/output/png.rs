@@ -298,7 +298,7 @@ fn draw_field(
         format!(" ({})", field.unit)
     };
     let bar_desc = text::scaled_label(&format!("{}{unit}", field.name), eb);
-    let title = format!("{} at t = {}", field.name, text::time(scene.time));
+    let title = format!("{} at t = {}", field.name, text::time(scene.state.time));
     // the layout: title lines, the field with its axes, the colour bar and its labels
     let top = (10.0 + TITLE + 2.0 + SUBTITLE + 12.0) as u32;
     let bottom = (8.0 + TICKS + 8.0 + DESC + 8.0) as u32;
@@ -311,7 +311,7 @@ fn draw_field(
     let extra = (left + title_w).saturating_sub(left + pw + right);
     right += extra;
     let (w, h) = (left + pw + right, top + ph + bottom);
-    let subtitle = text::fit(&scene.case.name, SUBTITLE, (w - left - 10) as f64);
+    let subtitle = text::fit(&scene.name, SUBTITLE, (w - left - 10) as f64);
     let mut buf = vec![255u8; (w * h * 3) as usize];
     let mut labels = Vec::new();
     text::register_with_plotters();
@@ -368,7 +368,7 @@ fn draw_field(
                 .map_err(de)?;
         }
         chart
-            .draw_series(scene.sinks.iter().flat_map(|sk| {
+            .draw_series(scene.sink_specs.iter().flat_map(|sk| {
                 let at = (sk.point[0], sk.point[1]);
                 [
                     Circle::new(at, 5, WHITE.stroke_width(3)),

@@ -60,7 +60,7 @@ pub fn write_vtp(path: &Path, scene: &Scene) -> Result<()> {
     ));
     xml.push_str(&format!(
         "<FieldData><DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">{}</DataArray></FieldData>\n",
-        scene.time
+        scene.state.time
     ));
     xml.push_str("<PointData Scalars=\"pressure\" Vectors=\"velocity\">\n");
     for (k, (name, comp)) in ARRAYS.iter().enumerate() {

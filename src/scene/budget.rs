@@ -49,8 +49,6 @@ impl Default for SeaBudget {
 /// thickness (m^2) in f64.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SinkState {
-    pub point: [f64; 2],
-    pub method: crate::case::SinkMethod,
     /// Rate (m^2/s) of the current step.
     pub rate: f64,
     /// 1 / sum_j V_j W_jk at the predicted positions of the current step (eq 10).
@@ -72,8 +70,6 @@ pub struct SinkState {
 impl SinkState {
     pub fn new(s: &crate::case::Sink, t: f64) -> SinkState {
         SinkState {
-            point: s.point,
-            method: s.method,
             rate: s.rate_at(t),
             zeta: 0.0,
             int_q: 0.0,

@@ -10,12 +10,14 @@ mod budget;
 mod particles;
 pub mod probe;
 mod seed;
+mod state;
 mod zones;
 
 pub use budget::{SeaBudget, SinkState};
 pub use particles::Particles;
 use seed::check_sea_medium;
 pub use seed::{surface_heights, Surface};
+pub use state::RunState;
 pub use zones::{lane_phase, InflowZone};
 
 /// The repulsion cap k of `pressure_gradient: auto` where salinity varies, in porous
@@ -99,6 +101,80 @@ pub struct Params {
 }
 
 impl Params {
+    /// The constants of a case's scene, from its seeding: the water's depth, whether it
+    /// has open water, porous media, a confined top, varying salinity.
+    fn of(
+        case: &Case,
+        materials: &MaterialMap,
+        parts: &Particles,
+        zones: &[InflowZone],
+        seeded: &seed::Seeded,
+    ) -> Params {
+        let n = &case.numerics;
+        let dx = n.dx_m;
+        let g_abs = (case.gravity[0].powi(2) + case.gravity[1].powi(2)).sqrt();
+        let d = case.domain;
+        let water_depth = (seeded.ymax - seeded.ymin + dx).max(dx);
+        let confined = case.walls.top != crate::case::WallKind::Open
+            && seeded.fluid_idx.iter().any(|&i| {
+                parts.y[i] + materials.lattice_at([parts.x[i], parts.y[i]])[1] > d.max[1]
+            });
+        let c0 = parts.c.first().copied().unwrap_or(0.0);
+        let has_salt = parts.c.iter().any(|&c| c != c0)
+            || zones.iter().any(|z| z.salinity != c0)
+            || case.sea.is_some_and(|s| s.salinity != c0);
+        let wall_spacing = dx / 2.0;
+        Params {
+            dx,
+            h_factor: n.h_factor,
+            gravity: case.gravity,
+            g_abs,
+            rho_fresh: case.fluids.fresh.density,
+            rho_salt: case.fluids.salt.density,
+            mu_fresh: case.fluids.fresh.viscosity,
+            mu_salt: case.fluids.salt.viscosity,
+            domain_min: d.min,
+            domain_max: d.max,
+            walls: [
+                case.walls.left,
+                case.walls.right,
+                case.walls.bottom,
+                case.walls.top,
+            ],
+            dt: n.dt,
+            sweeps: n.pressure_sweeps,
+            disp_every: n.dispersion_every_steps,
+            shifting: n.shifting,
+            density_relaxation: n.density_relaxation,
+            kernel: n.kernel,
+            drag: n.drag,
+            free_surface: n.free_surface,
+            clamp_negative: n.negative_pressure == crate::case::NegativePressure::Clamp,
+            h_max: materials.h(materials.min_eps()),
+            wall_spacing,
+            r_c: 0.8 * wall_spacing,
+            lj_floor: n.wall_force_floor_gh * g_abs * water_depth,
+            water_depth,
+            has_open_water: seeded.has_open_water,
+            has_porous: seeded.has_porous,
+            confined,
+            has_salt,
+            molecular_diffusion: case.fluids.molecular_diffusion_m2_s,
+            salt_weight: n.salt_weight,
+            dispersion_form: n.dispersion_form,
+            repulsion_cap: match n.pressure_gradient {
+                crate::case::PressureGradient::Symmetric => f64::INFINITY,
+                crate::case::PressureGradient::Auto if !has_salt && !confined => f64::INFINITY,
+                crate::case::PressureGradient::Auto => AUTO_REPULSION_CAP * g_abs * dx,
+                crate::case::PressureGradient::CappedRepulsion(k) => k * g_abs * dx,
+            },
+            cap_porous_only: n.pressure_gradient == crate::case::PressureGradient::Auto,
+            rep_stab: n.repulsion_gain_max.map_or(0.0, |a| {
+                a / (2.0 * crate::kernel::repulsion_stiffness(n.kernel, 1.0 / n.h_factor))
+            }),
+        }
+    }
+
     #[inline]
     pub fn density(&self, c: f64) -> f64 {
         self.rho_fresh + c * (self.rho_salt - self.rho_fresh)
@@ -111,44 +187,26 @@ impl Params {
 
 #[derive(Debug, Clone)]
 pub struct Scene {
-    pub case: Case,
+    /// The case's name (the pictures' subtitle).
+    pub name: String,
     pub params: Params,
     pub materials: MaterialMap,
     pub particles: Particles,
     pub zones: Vec<InflowZone>,
-    pub time: f64,
-    pub step: u64,
-    pub next_id: u32,
-    /// Budgets in f64: volume added by inflow and removed by deletion (m^2).
-    pub inflow_volume: f64,
-    pub deleted_volume: f64,
-    pub deleted_count: u64,
-    pub converted_count: u64,
-    /// Fluid volume at the start (m^2).
-    pub initial_volume: f64,
-    /// Per deletion zone that holds its volume (`hold_volume`): the fluid volume in its
-    /// x-range at the start and the slack, half the smallest particle volume (m^2).
-    pub deletion_hold: Vec<Option<(f64, f64)>>,
-    /// Per deletion zone: whether this step may remove particles (set at the step's start).
-    pub deletion_open: Vec<bool>,
-    /// Time step of the last step (s).
-    pub last_dt: f64,
-    /// The point sinks and their budgets, in the order of the case's `sinks`.
-    pub sinks: Vec<SinkState>,
-    /// The sea boundary's budgets (all zero without one).
-    pub sea: SeaBudget,
+    /// What changes as the scene runs, apart from its particles (the checkpoint's state).
+    pub state: RunState,
     /// What the stages read of the case, resolved once: the sea boundary, the deletion
     /// zones, the sinks as the case gives them (their schedules), the diagnostics.
     pub sea_boundary: Option<crate::case::Sea>,
     pub deletions: Vec<crate::case::Deletion>,
     pub sink_specs: Vec<crate::case::Sink>,
     pub diagnostics: Vec<crate::case::Diagnostic>,
-    /// Steps, and their summed dt, since the salinity transport last ran.
-    pub disp_steps: u32,
-    pub disp_dt: f64,
-    /// Fluid particles whose repulsion the gain cap (numerics.repulsion_gain_max) held in
-    /// the last step.
-    pub gain_capped: u64,
+    /// Per deletion zone that holds its volume: the fluid volume Vp of each of the start's
+    /// particles in its x-range, as the GPU's f32 reduction tests the range, so that a
+    /// resumed GPU run takes the uninterrupted run's threshold (empty for other zones).
+    pub deletion_start: Vec<Vec<f64>>,
+    /// What the seeding changed from the case, one line each (`notes`).
+    notes: Vec<String>,
 }
 
 /// Bytes per particle the CPU path needs: the state arrays, the step's work arrays and the
@@ -223,97 +281,23 @@ impl Scene {
     }
 
     pub fn from_case_with_memory(case: &Case, available: u64) -> Result<Scene> {
-        let n = &case.numerics;
-        let dx = n.dx_m;
-        let g_abs = (case.gravity[0].powi(2) + case.gravity[1].powi(2)).sqrt();
-        let d = case.domain;
         Self::check_memory(case, available)?;
-
         let materials = MaterialMap::from_case(case);
         crate::material::check_screens(case, &materials)?;
         if let Some(sea) = &case.sea {
             check_sea_medium(case, sea, &materials)?;
         }
-        let rho_f = case.fluids.fresh.density;
-        let rho_s = case.fluids.salt.density;
-
         let zones = zones::build(case, &materials)?;
         let (mut parts, next_id) = seed::particles(case, &materials, &zones)?;
-        let seed::Seeded {
-            fluid_idx,
-            ymin,
-            ymax,
-            has_open_water,
-            has_porous,
-        } = seed::initial_pressure(&mut parts, case, &materials, &zones);
-        let water_depth = (ymax - ymin + dx).max(dx);
-        let confined = case.walls.top != crate::case::WallKind::Open
-            && fluid_idx.iter().any(|&i| {
-                parts.y[i] + materials.lattice_at([parts.x[i], parts.y[i]])[1] > d.max[1]
-            });
-        let c0 = parts.c.first().copied().unwrap_or(0.0);
-        let has_salt = parts.c.iter().any(|&c| c != c0)
-            || zones.iter().any(|z| z.salinity != c0)
-            || case.sea.is_some_and(|s| s.salinity != c0);
-        let h_max = materials.h(materials.min_eps());
-        let wall_spacing = dx / 2.0;
-        let params = Params {
-            dx,
-            h_factor: n.h_factor,
-            gravity: case.gravity,
-            g_abs,
-            rho_fresh: rho_f,
-            rho_salt: rho_s,
-            mu_fresh: case.fluids.fresh.viscosity,
-            mu_salt: case.fluids.salt.viscosity,
-            domain_min: d.min,
-            domain_max: d.max,
-            walls: [
-                case.walls.left,
-                case.walls.right,
-                case.walls.bottom,
-                case.walls.top,
-            ],
-            dt: n.dt,
-            sweeps: n.pressure_sweeps,
-            disp_every: n.dispersion_every_steps,
-            shifting: n.shifting,
-            density_relaxation: n.density_relaxation,
-            kernel: n.kernel,
-            drag: n.drag,
-            free_surface: n.free_surface,
-            clamp_negative: n.negative_pressure == crate::case::NegativePressure::Clamp,
-            h_max,
-            wall_spacing,
-            r_c: 0.8 * wall_spacing,
-            lj_floor: n.wall_force_floor_gh * g_abs * water_depth,
-            water_depth,
-            has_open_water,
-            has_porous,
-            confined,
-            has_salt,
-            molecular_diffusion: case.fluids.molecular_diffusion_m2_s,
-            salt_weight: n.salt_weight,
-            dispersion_form: n.dispersion_form,
-            repulsion_cap: match n.pressure_gradient {
-                crate::case::PressureGradient::Symmetric => f64::INFINITY,
-                crate::case::PressureGradient::Auto if !has_salt && !confined => f64::INFINITY,
-                crate::case::PressureGradient::Auto => AUTO_REPULSION_CAP * g_abs * dx,
-                crate::case::PressureGradient::CappedRepulsion(k) => k * g_abs * dx,
-            },
-            cap_porous_only: n.pressure_gradient == crate::case::PressureGradient::Auto,
-            rep_stab: n.repulsion_gain_max.map_or(0.0, |a| {
-                a / (2.0 * crate::kernel::repulsion_stiffness(n.kernel, 1.0 / n.h_factor))
-            }),
-        };
-        let initial_volume = fluid_idx.iter().map(|&i| parts.vp[i]).sum();
-        let mut scene = Scene {
-            case: case.clone(),
-            params,
-            materials,
-            particles: parts,
-            zones,
-            time: case.run.start_time_s,
+        let seeded = seed::initial_pressure(&mut parts, case, &materials, &zones);
+        let params = Params::of(case, &materials, &parts, &zones, &seeded);
+        let fluid_vp = seeded.fluid_idx.iter().map(|&i| parts.vp[i]);
+        let initial_volume = fluid_vp.clone().sum();
+        // a held deletion zone may keep the start's volume plus half the smallest particle
+        let slack = 0.5 * fluid_vp.fold(f64::INFINITY, f64::min);
+        let t0 = case.run.start_time_s;
+        let state = RunState {
+            time: t0,
             step: 0,
             next_id,
             inflow_volume: 0.0,
@@ -321,33 +305,43 @@ impl Scene {
             deleted_count: 0,
             converted_count: 0,
             initial_volume,
-            deletion_hold: Vec::new(),
+            deletion_hold: case
+                .deletions
+                .iter()
+                .map(|d| {
+                    d.hold_volume
+                        .then(|| (volume_in(&parts, d.x_range_m), slack))
+                })
+                .collect(),
             deletion_open: vec![true; case.deletions.len()],
             last_dt: 0.0,
-            sinks: case
-                .sinks
-                .iter()
-                .map(|s| SinkState::new(s, case.run.start_time_s))
-                .collect(),
+            sinks: case.sinks.iter().map(|s| SinkState::new(s, t0)).collect(),
             sea: SeaBudget::default(),
-            sea_boundary: case.sea,
-            deletions: case.deletions.clone(),
-            sink_specs: case.sinks.clone(),
-            diagnostics: case.diagnostics.clone(),
             disp_steps: 0,
             disp_dt: 0.0,
             gain_capped: 0,
         };
-        let slack = 0.5
-            * fluid_idx
+        let mut scene = Scene {
+            name: case.name.clone(),
+            params,
+            materials,
+            deletion_start: case
+                .deletions
                 .iter()
-                .map(|&i| scene.particles.vp[i])
-                .fold(f64::INFINITY, f64::min);
-        scene.deletion_hold = case
-            .deletions
-            .iter()
-            .map(|d| d.hold_volume.then(|| (scene.volume_in(d.x_range_m), slack)))
-            .collect();
+                .map(|d| match d.hold_volume {
+                    true => volumes_in_f32(&parts, d.x_range_m),
+                    false => Vec::new(),
+                })
+                .collect(),
+            notes: notes(case, &zones),
+            particles: parts,
+            zones,
+            state,
+            sea_boundary: case.sea,
+            deletions: case.deletions.clone(),
+            sink_specs: case.sinks.clone(),
+            diagnostics: case.diagnostics.clone(),
+        };
         for k in 0..scene.zones.len() {
             if let Some(hd) = scene.zones[k].head.clone() {
                 scene.zones[k].head_offset =
@@ -358,35 +352,14 @@ impl Scene {
     }
 
     /// Fluid volume Vp of the particles whose x lies in [x0, x1] (m^2), in f64.
-    pub fn volume_in(&self, [x0, x1]: [f64; 2]) -> f64 {
-        let pt = &self.particles;
-        (0..pt.len())
-            .filter(|&i| pt.kind[i] == FLUID && pt.x[i] >= x0 && pt.x[i] <= x1)
-            .map(|i| pt.vp[i])
-            .sum()
+    pub fn volume_in(&self, range: [f64; 2]) -> f64 {
+        volume_in(&self.particles, range)
     }
 
     /// What the seeding changed from the case, one line each: inflow zones whose thickness
     /// was rounded up to whole rows of the medium's lattice.
     pub fn notes(&self) -> Vec<String> {
-        self.case
-            .inflows
-            .iter()
-            .zip(&self.zones)
-            .filter(|(c, z)| (z.thickness - c.thickness_m).abs() > 1e-3 * c.thickness_m)
-            .map(|(c, z)| {
-                format!(
-                    "note: inflow zone '{}' is {} rows of {:.2} mm, {:.2} mm thick where the case \
-                     asks {:.2} mm: whole rows of the medium's lattice, so that its particles \
-                     have the volume of the fluid particles around them",
-                    c.name,
-                    z.rows,
-                    1e3 * z.thickness / z.rows as f64,
-                    1e3 * z.thickness,
-                    1e3 * c.thickness_m
-                )
-            })
-            .collect()
+        self.notes.clone()
     }
 
     /// Number of fluid particles.
@@ -405,7 +378,8 @@ impl Scene {
 
     /// Fluid volume extracted by all sinks, less what a sea boundary put in (m^2).
     pub fn extracted_volume(&self) -> f64 {
-        self.sinks.iter().map(|s| s.extracted).sum::<f64>() + self.sea.deleted - self.sea.inserted
+        self.state.sinks.iter().map(|s| s.extracted).sum::<f64>() + self.state.sea.deleted
+            - self.state.sea.inserted
     }
 
     /// Fluid volume sum Vp of the fluid particles, in f64.
@@ -416,4 +390,44 @@ impl Scene {
             .map(|i| p.vp[i])
             .sum()
     }
+}
+
+/// Fluid volume Vp of the particles whose x lies in [x0, x1] (m^2), in f64.
+fn volume_in(pt: &Particles, [x0, x1]: [f64; 2]) -> f64 {
+    (0..pt.len())
+        .filter(|&i| pt.kind[i] == FLUID && pt.x[i] >= x0 && pt.x[i] <= x1)
+        .map(|i| pt.vp[i])
+        .sum()
+}
+
+/// The volumes Vp of the fluid particles whose x lies in [x0, x1], x and the range each
+/// rounded to f32 as the GPU's reduction tests them.
+fn volumes_in_f32(pt: &Particles, [x0, x1]: [f64; 2]) -> Vec<f64> {
+    let (x0, x1) = (x0 as f32, x1 as f32);
+    (0..pt.len())
+        .filter(|&i| pt.kind[i] == FLUID && (pt.x[i] as f32) >= x0 && (pt.x[i] as f32) <= x1)
+        .map(|i| pt.vp[i])
+        .collect()
+}
+
+/// The inflow zones whose thickness the seeding rounded up to whole rows of the medium's
+/// lattice, one line each.
+fn notes(case: &Case, zones: &[InflowZone]) -> Vec<String> {
+    case.inflows
+        .iter()
+        .zip(zones)
+        .filter(|(c, z)| (z.thickness - c.thickness_m).abs() > 1e-3 * c.thickness_m)
+        .map(|(c, z)| {
+            format!(
+                "note: inflow zone '{}' is {} rows of {:.2} mm, {:.2} mm thick where the case \
+                 asks {:.2} mm: whole rows of the medium's lattice, so that its particles \
+                 have the volume of the fluid particles around them",
+                c.name,
+                z.rows,
+                1e3 * z.thickness / z.rows as f64,
+                1e3 * z.thickness,
+                1e3 * c.thickness_m
+            )
+        })
+        .collect()
 }
