@@ -201,17 +201,7 @@ pub fn run(
     announce: &mut dyn FnMut(&str),
 ) -> Result<Vec<Row>> {
     let (base, _) = crate::run::prepare(path, ov)?;
-    if !base
-        .diagnostics
-        .iter()
-        .any(|d| matches!(d, Diagnostic::LensDepth { .. }))
-    {
-        return Err(Error::Invalid {
-            field: "diagnostics".into(),
-            reason: "the sweep reads lens_depth_max_m: the case needs a lens_depth diagnostic"
-                .into(),
-        });
-    }
+    need_lens_depth(&base)?;
     // the curves' inputs, found (or refused) once before any run: a rate changes only the
     // recharge, not the island, its zone or the shoreline
     let (strip, beach) = (strip(&base)?, beach(&base)?);
@@ -222,47 +212,13 @@ pub fn run(
     })?;
     let mut out = Vec::new();
     for (k, &w) in rates.iter().enumerate() {
-        let mut case = base.clone();
-        for z in &mut case.inflows {
-            let v = z.velocity_m_s;
-            let speed = v[0].hypot(v[1]);
-            z.velocity_m_s = [v[0] / speed * w, v[1] / speed * w];
-        }
-        case.validate()?;
+        let case = at_rate(&base, w)?;
         let sub = dir.join(format!("recharge_{w:.3e}"));
         let label = format!("recharge {w:.3e} m/s ({} of {})", k + 1, rates.len());
-        let earlier = (!force)
-            .then(|| crate::run::completed(&sub, &case))
-            .flatten();
-        if let Some(backend) = earlier {
-            announce(&format!(
-                "{label}: reusing the complete run of this case in {} (made on {backend})",
-                sub.display()
-            ));
-        } else {
-            let scene = Scene::from_case(&case)?;
-            crate::limits::check_fixed(&scene)?;
-            let mut backend = make_backend(scene, case.run.end_time_s)?;
-            announce(&format!(
-                "{label}: running on the {} backend into {}",
-                backend.name(),
-                sub.display()
-            ));
-            crate::run::run(&case, backend.as_mut(), &sub, force, progress)?;
-        }
-        let (header, rows) =
-            crate::output::csv::read(&sub.join("diagnostics.csv")).map_err(|e| Error::Io {
-                what: format!("cannot read {}", sub.join("diagnostics.csv").display()),
-                source: e,
-            })?;
-        let col = header
-            .iter()
-            .position(|h| h == "lens_depth_max_m")
-            .expect("the lens diagnostic is there");
-        let depth = rows.last().map(|r| r[col]).unwrap_or(f64::NAN);
+        run_or_reuse(&case, &sub, &label, force, make_backend, progress, announce)?;
         out.push(Row {
             recharge_m_s: w,
-            depth_m: depth,
+            depth_m: final_depth(&sub)?,
             dupuit_m: strip.depth(w, 0.0),
             beach_m: strip.depth(w, beach),
             glover_m: strip.depth_glover(w, beach),
@@ -271,15 +227,102 @@ pub fn run(
     if !summary {
         return Ok(out);
     }
+    write_csv(dir, &out, &strip, beach)?;
+    write_png(dir, &rates, &out, &strip, beach)?;
+    Ok(out)
+}
+
+/// Refuses a case without the lens_depth diagnostic, whose column the sweep reads.
+fn need_lens_depth(case: &Case) -> Result<()> {
+    if case
+        .diagnostics
+        .iter()
+        .any(|d| matches!(d, Diagnostic::LensDepth { .. }))
+    {
+        return Ok(());
+    }
+    Err(Error::Invalid {
+        field: "diagnostics".into(),
+        reason: "the sweep reads lens_depth_max_m: the case needs a lens_depth diagnostic".into(),
+    })
+}
+
+/// The case at recharge `w`: every inflow zone's velocity scaled to speed `w`, its direction
+/// kept, and the case validated again.
+fn at_rate(base: &Case, w: f64) -> Result<Case> {
+    let mut case = base.clone();
+    for z in &mut case.inflows {
+        let v = z.velocity_m_s;
+        let speed = v[0].hypot(v[1]);
+        z.velocity_m_s = [v[0] / speed * w, v[1] / speed * w];
+    }
+    case.validate()?;
+    Ok(case)
+}
+
+/// One rate's run into `sub`, or, unless `force`, the complete run of the same case already
+/// there; `announce` hears which, after `label`.
+fn run_or_reuse(
+    case: &Case,
+    sub: &Path,
+    label: &str,
+    force: bool,
+    make_backend: &mut dyn FnMut(Scene, f64) -> Result<Box<dyn Backend>>,
+    progress: &mut dyn FnMut(crate::run::Progress),
+    announce: &mut dyn FnMut(&str),
+) -> Result<()> {
+    let earlier = (!force).then(|| crate::run::completed(sub, case)).flatten();
+    if let Some(backend) = earlier {
+        announce(&format!(
+            "{label}: reusing the complete run of this case in {} (made on {backend})",
+            sub.display()
+        ));
+        return Ok(());
+    }
+    let scene = Scene::from_case(case)?;
+    crate::limits::check_fixed(&scene)?;
+    let mut backend = make_backend(scene, case.run.end_time_s)?;
+    announce(&format!(
+        "{label}: running on the {} backend into {}",
+        backend.name(),
+        sub.display()
+    ));
+    crate::run::run(case, backend.as_mut(), sub, force, progress)?;
+    Ok(())
+}
+
+/// The last lens_depth_max_m of the run in `sub` (NaN where its diagnostics.csv has no rows).
+fn final_depth(sub: &Path) -> Result<f64> {
+    let (header, rows) =
+        crate::output::csv::read(&sub.join("diagnostics.csv")).map_err(|e| Error::Io {
+            what: format!("cannot read {}", sub.join("diagnostics.csv").display()),
+            source: e,
+        })?;
+    let col = header
+        .iter()
+        .position(|h| h == "lens_depth_max_m")
+        .expect("the lens diagnostic is there");
+    Ok(rows.last().map(|r| r[col]).unwrap_or(f64::NAN))
+}
+
+/// Writes `dir/sweep.csv`: a comment naming the curves' half-width and beach, then a row per
+/// rate.
+fn write_csv(dir: &Path, out: &[Row], strip: &Strip, beach: f64) -> Result<()> {
     let half_width = strip.l;
     let mut csv = format!("# Dupuit-Ghyben-Herzberg strip island with half-width L = {half_width:.3} m (the recharge zone's length); the _beach column adds the unrecharged {beach:.3} m between the zone and the shoreline, and the _glover column to that Glover's outflow gap (the interface meets the shoreline at alpha W L / K, not at 0)\nrecharge_m_s,lens_depth_max_m,dupuit_ghyben_herzberg_m,dupuit_ghyben_herzberg_beach_m,dupuit_ghyben_herzberg_beach_glover_m\n");
-    for r in &out {
+    for r in out {
         csv.push_str(&format!(
             "{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}\n",
             r.recharge_m_s, r.depth_m, r.dupuit_m, r.beach_m, r.glover_m
         ));
     }
-    write_atomic(&dir.join("sweep.csv"), csv.as_bytes())?;
+    write_atomic(&dir.join("sweep.csv"), csv.as_bytes())
+}
+
+/// Writes `dir/sweep.png`: the runs' depths as markers over the three curves from 0 to the
+/// largest rate.
+fn write_png(dir: &Path, rates: &[f64], out: &[Row], strip: &Strip, beach: f64) -> Result<()> {
+    let half_width = strip.l;
     let wmax = rates.iter().cloned().fold(0.0, f64::max);
     let curve = |f: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> {
         (0..=40)
@@ -320,6 +363,5 @@ pub fn run(
                 markers: false,
             },
         ],
-    )?;
-    Ok(out)
+    )
 }
