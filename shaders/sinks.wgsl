@@ -1,5 +1,5 @@
 // Point sinks (src/cpu/sink.rs). One invocation does every sink in turn, visiting the fluid
-// particles within one cell of the sink in id order (common.wgsl, gather), as the CPU does, so both
+// particles within one cell of the sink in id order (common/list.wgsl, gather), as the CPU does, so both
 // paths pick the same particles. `source` (after the predictor) sets zeta; the divergence
 // pass then adds Gamma. `remove` (after the correction and dispersion) takes the fluid out.
 

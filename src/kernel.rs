@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// eta^2 / h^2 of the regularised 1 / (r^2 + eta^2) in the Laplacian, dispersion and
-/// viscous sums (both paths; shaders/common.wgsl ETA2).
+/// viscous sums (both paths; shaders/common/walls.wgsl ETA2).
 pub const ETA2: f64 = 1e-6;
 
 /// Which kernel a scene uses (`numerics.kernel`).
@@ -22,7 +22,7 @@ pub enum Kernel {
 }
 
 impl Kernel {
-    /// The id the GPU reads (Params.kernel, shaders/common.wgsl).
+    /// The id the GPU reads (Params.kernel, shaders/common/types.wgsl).
     pub fn gpu_id(self) -> u32 {
         match self {
             Kernel::CubicSpline => 0,

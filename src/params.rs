@@ -1,4 +1,4 @@
-//! `#[repr(C)]` Pod twins of the WGSL structs in `shaders/common.wgsl`. A test checks each
+//! `#[repr(C)]` Pod twins of the WGSL structs in `shaders/common/types.wgsl`. A test checks each
 //! one's size and field offsets against naga's layouter.
 
 use bytemuck::{Pod, Zeroable};
@@ -249,7 +249,7 @@ pub struct Level {
     pub gate: u32,
 }
 
-/// Indices into the GPU state words (shaders/common.wgsl, S_*).
+/// Indices into the GPU state words (shaders/common/state.wgsl, S_*).
 pub mod state {
     pub const N_TOTAL: usize = 0;
     pub const N_LIVE: usize = 1;

@@ -1,5 +1,5 @@
 //! The mirror images of the walls (shared by both paths' neighbour searches and the list
-//! sizing; shaders/common.wgsl has the GPU's twin).
+//! sizing; shaders/common/walls.wgsl has the GPU's twin).
 //!
 //! Ghosts are not stored. For particle i near a wall, the ghost of a neighbour j is the
 //! mirror image M(x_j); since M is an isometry, the ghosts within reach of i are the real

@@ -22,7 +22,7 @@ fn naga_module(src: &str, name: &str) -> naga::Module {
 
 #[test]
 fn every_shader_parses_and_validates() {
-    for (name, _) in eisph::gpu::STAGES {
+    for (name, _, _) in eisph::gpu::STAGES {
         naga_module(&eisph::gpu::stage_source(name).unwrap(), name);
     }
     naga_module(eisph::gpu::PREFIX_SUM, "prefix_sum");
@@ -76,7 +76,7 @@ fn wgsl_u32_const(module: &naga::Module, name: &str) -> u32 {
     }
 }
 
-/// The state words and limits that common.wgsl writes out as constants agree with their
+/// The state words and limits that shaders/common/ writes out as constants agree with their
 /// Rust twins (src/params.rs), which the host reads and sizes by.
 #[test]
 fn wgsl_state_words_match_their_rust_twins() {
@@ -286,7 +286,11 @@ fn two_float_sums_keep_their_low_word() {
     };
     let src = format!(
         "{}\n{}",
-        eisph::gpu::DS,
+        eisph::gpu::PIECES
+            .iter()
+            .find(|(n, _)| *n == "ds")
+            .unwrap()
+            .1,
         r#"
 @group(0) @binding(0) var<storage, read> input: array<f32>;
 @group(0) @binding(1) var<storage, read_write> output: array<vec2<f32>>;
@@ -390,4 +394,40 @@ fn main() {
         (ds - exact).abs() < 1e-8,
         "two-f32 sum {ds} against {exact}: the low word was lost"
     );
+}
+
+/// Each entry point binds only what it uses, read-only where its module never writes:
+/// the tables the CPU uploads (the media 9, their polygons 10 and ramp edges 11) and the
+/// particles' source buffer 1 are read-only wherever bound, the state words 8 (atomics)
+/// never; the busiest entry point binds at most 16 storage buffers (measured 9, the
+/// predictor's; the shared 22-binding layout needed 21), so the step runs on adapters that
+/// offer 16 per stage, and a stage that grows past that is a change a reviewer sees here.
+#[test]
+fn each_entry_point_binds_only_what_it_uses() {
+    let all = eisph::gpu::entry_bindings().unwrap();
+    assert_eq!(all.len(), 29, "the step's entry points");
+    for (stage, entry, used, read) in &all {
+        for b in [1, 9, 10, 11] {
+            assert!(
+                !used.contains(&b) || read.contains(&b),
+                "{stage}.{entry}: binding {b} is bound read_write"
+            );
+        }
+        assert!(
+            !read.contains(&8),
+            "{stage}.{entry}: the state words read-only"
+        );
+        assert!(used.iter().all(|&b| b < 22), "{stage}.{entry}: {used:?}");
+    }
+    let src = eisph::gpu::stage_source("predictor").unwrap();
+    assert!(
+        src.contains("var<storage, read> media"),
+        "the predictor's media"
+    );
+    assert!(
+        src.contains("var<storage, read_write> work"),
+        "the predictor's work"
+    );
+    let need = eisph::gpu::storage_buffers_needed();
+    assert!((1..=16).contains(&need), "{need} storage buffers");
 }

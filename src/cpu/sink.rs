@@ -46,7 +46,7 @@ pub const SALINITY_WINDOW: f64 = 5.0;
 /// them, and `spread` bounds how far any has moved since: the search widens the cell block
 /// by it, so the set does not depend on when the grid was sorted, and the id order makes
 /// the sums and choices over it independent of that too (the two paths sort at different
-/// steps). shaders/common.wgsl `gather` is the GPU's twin.
+/// steps). shaders/common/list.wgsl `gather` is the GPU's twin.
 pub fn candidates(
     scene: &Scene,
     grid: &Grid,

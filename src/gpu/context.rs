@@ -7,6 +7,8 @@ pub struct GpuContext {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     pub info: wgpu::AdapterInfo,
+    /// The step's pipelines built on this device, shared by its simulations.
+    pub(super) pipelines: super::pipelines::Cache,
 }
 
 impl GpuContext {
@@ -21,18 +23,19 @@ impl GpuContext {
         .map_err(|e| Error::Gpu(format!("no GPU adapter found ({e})")))?;
         let info = adapter.get_info();
         let have = adapter.limits();
-        // 21 storage buffers per stage (the default request is 8), and the adapter's
-        // largest buffers
+        // the storage buffers the busiest entry point binds (the default request is 8),
+        // and the adapter's largest buffers
+        let storage = super::pipelines::storage_buffers_needed();
         let need = wgpu::Limits {
-            max_storage_buffers_per_shader_stage: 21,
+            max_storage_buffers_per_shader_stage: storage,
             max_storage_buffer_binding_size: have.max_storage_buffer_binding_size,
             max_buffer_size: have.max_buffer_size,
             max_compute_workgroups_per_dimension: have.max_compute_workgroups_per_dimension,
             ..wgpu::Limits::downlevel_defaults()
         };
-        if have.max_storage_buffers_per_shader_stage < 21 {
+        if have.max_storage_buffers_per_shader_stage < storage {
             return Err(Error::Gpu(format!(
-                "adapter {} offers {} storage buffers per stage; the step needs 21",
+                "adapter {} offers {} storage buffers per stage; the step needs {storage}",
                 info.name, have.max_storage_buffers_per_shader_stage
             )));
         }
@@ -47,6 +50,7 @@ impl GpuContext {
             device,
             queue,
             info,
+            pipelines: Default::default(),
         })
     }
 

@@ -1,6 +1,7 @@
 //! Recording: a step's passes into a command encoder, in the CPU step's order, and the
 //! start and end of a batch of steps (the GPU clock, the target and the sinks' rates).
 
+use super::pipelines::Bound;
 use super::{GpuSim, Stage};
 use crate::backend::Pass;
 use crate::params::{self, state};
@@ -12,73 +13,73 @@ pub fn groups_2d(n: usize) -> (u32, u32) {
     (x as u32, g.div_ceil(x) as u32)
 }
 
-/// A compute pass with the step's bind group.
-fn begin<'e>(
-    enc: &'e mut wgpu::CommandEncoder,
-    bg: &wgpu::BindGroup,
-    label: &'static str,
-) -> wgpu::ComputePass<'e> {
-    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+/// A compute pass.
+fn begin<'e>(enc: &'e mut wgpu::CommandEncoder, label: &'static str) -> wgpu::ComputePass<'e> {
+    enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
         label: Some(label),
         timestamp_writes: None,
-    });
-    pass.set_bind_group(0, bg, &[]);
-    pass
+    })
 }
 
 impl GpuSim {
-    fn dispatch_fixed(pass: &mut wgpu::ComputePass, pipe: &wgpu::ComputePipeline, n: usize) {
-        pass.set_pipeline(pipe);
+    /// Sets an entry point's pipeline and its bind group for this step's direction of
+    /// the particles' swap.
+    fn set(&self, pass: &mut wgpu::ComputePass, b: &Bound) {
+        pass.set_pipeline(&b.pipeline);
+        pass.set_bind_group(0, &b.groups[(self.recorded % 2) as usize], &[]);
+    }
+
+    fn dispatch_fixed(&self, pass: &mut wgpu::ComputePass, b: &Bound, n: usize) {
+        self.set(pass, b);
         let (x, y) = groups_2d(n);
         pass.dispatch_workgroups(x, y, 1);
     }
 
-    fn single(pass: &mut wgpu::ComputePass, pipe: &wgpu::ComputePipeline) {
-        pass.set_pipeline(pipe);
+    fn single(&self, pass: &mut wgpu::ComputePass, b: &Bound) {
+        self.set(pass, b);
         pass.dispatch_workgroups(1, 1, 1);
     }
 
-    fn indirect(&self, pass: &mut wgpu::ComputePass, pipe: &wgpu::ComputePipeline) {
-        pass.set_pipeline(pipe);
+    fn indirect(&self, pass: &mut wgpu::ComputePass, b: &Bound) {
+        self.set(pass, b);
         pass.dispatch_workgroups_indirect(&self.indirect, 0);
     }
 
     /// Records one step (or its first stages) into the encoder.
     pub(super) fn record_step(&mut self, enc: &mut wgpu::CommandEncoder, upto: Stage) {
-        let bg = &self.bind[(self.recorded % 2) as usize];
-        self.record_sort(enc, bg);
-        self.record_physics(enc, bg, upto);
+        self.record_sort(enc);
+        self.record_physics(enc, upto);
         self.recorded += 1;
         self.synced = false;
     }
 
     /// Records a step's stages up to the sort's: the dispatch arguments, the reduction
     /// and the cell counts, the scan, the scatter and the neighbour lists.
-    fn record_sort(&self, enc: &mut wgpu::CommandEncoder, bg: &wgpu::BindGroup) {
+    fn record_sort(&self, enc: &mut wgpu::CommandEncoder) {
         let p = &self.pipes;
         {
-            let mut pass = begin(enc, bg, "args");
-            Self::single(&mut pass, &p.args_total);
+            let mut pass = begin(enc, "args");
+            self.single(&mut pass, &p.args_total);
         }
         enc.copy_buffer_to_buffer(&self.args, 0, &self.indirect, 0, 12);
         {
-            let mut pass = begin(enc, bg, "reduce and count");
-            Self::single(&mut pass, &p.reduce_clear);
+            let mut pass = begin(enc, "reduce and count");
+            self.single(&mut pass, &p.reduce_clear);
             self.indirect(&mut pass, &p.reduce);
-            Self::single(&mut pass, &p.step_begin);
-            Self::dispatch_fixed(&mut pass, &p.grid_clear, self.ncells + 2);
+            self.single(&mut pass, &p.step_begin);
+            self.dispatch_fixed(&mut pass, &p.grid_clear, self.ncells + 2);
             self.indirect(&mut pass, &p.grid_count);
         }
         self.scan.record(enc, None, &self.cell_start);
         {
-            let mut pass = begin(enc, bg, "scatter");
+            let mut pass = begin(enc, "scatter");
             self.indirect(&mut pass, &p.grid_scatter);
             self.indirect(&mut pass, &p.carry);
-            Self::single(&mut pass, &p.args_live);
+            self.single(&mut pass, &p.args_live);
         }
         enc.copy_buffer_to_buffer(&self.args, 0, &self.indirect, 0, 12);
         {
-            let mut pass = begin(enc, bg, "neighbours");
+            let mut pass = begin(enc, "neighbours");
             self.indirect(&mut pass, &p.neighbours);
         }
     }
@@ -86,9 +87,9 @@ impl GpuSim {
     /// Records the physics pass of a step: the passes of the scene's schedule after the
     /// sort (`backend::schedule`; the deletions' volumes and the sort are the sort pass's),
     /// up to the stage `upto`.
-    fn record_physics(&self, enc: &mut wgpu::CommandEncoder, bg: &wgpu::BindGroup, upto: Stage) {
+    fn record_physics(&self, enc: &mut wgpu::CommandEncoder, upto: Stage) {
         let p = &self.pipes;
-        let mut pass = begin(enc, bg, "physics");
+        let mut pass = begin(enc, "physics");
         let mut relisted = false;
         for &step_pass in &self.schedule {
             if step_pass.stage() > upto {
@@ -101,9 +102,9 @@ impl GpuSim {
             }
             match step_pass {
                 Pass::OpenDeletions | Pass::Sort => {}
-                Pass::Heads => Self::single(&mut pass, &p.heads),
+                Pass::Heads => self.single(&mut pass, &p.heads),
                 Pass::Predictor => self.indirect(&mut pass, &p.predictor),
-                Pass::SinkSource => Self::single(&mut pass, &p.sink_source),
+                Pass::SinkSource => self.single(&mut pass, &p.sink_source),
                 Pass::Divergence => self.indirect(&mut pass, &p.divergence),
                 Pass::Pressure => {
                     for _ in 0..self.sweeps {
@@ -123,14 +124,14 @@ impl GpuSim {
                     self.indirect(&mut pass, &p.disp_rates);
                     self.indirect(&mut pass, &p.disp_apply);
                 }
-                Pass::SinkRemove => Self::single(&mut pass, &p.sink_remove),
+                Pass::SinkRemove => self.single(&mut pass, &p.sink_remove),
                 Pass::SeaExchange => {
                     self.indirect(&mut pass, &p.sea_collect);
-                    Self::single(&mut pass, &p.sea_exchange);
+                    self.single(&mut pass, &p.sea_exchange);
                 }
                 Pass::Boundary => {
                     self.indirect(&mut pass, &p.boundary);
-                    Self::single(&mut pass, &p.step_end);
+                    self.single(&mut pass, &p.step_end);
                 }
             }
         }

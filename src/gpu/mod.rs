@@ -19,7 +19,8 @@ pub use context::GpuContext;
 pub use convert::gpu_params;
 pub use encode::groups_2d;
 pub use pipelines::{
-    list_slots, stage_source, COMMON, CPU_ADAPTER_LOOPS, DS, NB_MIN, PREFIX_SUM, STAGES,
+    entry_bindings, list_slots, stage_source, storage_buffers_needed, CPU_ADAPTER_LOOPS, NB_MIN,
+    PIECES, PREFIX_SUM, STAGES,
 };
 
 use crate::case::TimeStep;
@@ -27,7 +28,7 @@ use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::params::{state, Particle};
 use crate::scene::Scene;
-use pipelines::{layout, Pipelines};
+use pipelines::{Bound, Entries};
 use scan::Scan;
 use upload::{Pool, Tables};
 
@@ -36,9 +37,9 @@ pub use crate::backend::Stage;
 /// The GPU backend.
 pub struct GpuSim {
     ctx: GpuContext,
-    pipes: Pipelines,
+    /// Every entry point's pipeline with its bind groups.
+    pipes: Entries<Bound>,
     scan: Scan,
-    bind: [wgpu::BindGroup; 2],
     particles: [wgpu::Buffer; 2],
     work: wgpu::Buffer,
     state: wgpu::Buffer,
@@ -106,9 +107,7 @@ impl GpuSim {
         let gp = gpu_params(&scene, &grid, capacity, vol_unit);
         let (pool, scan) = upload::pool_buffers(&ctx, &scene, &grid, capacity, nb);
         let tables = upload::table_buffers(device, &scene, capacity, vol_unit, &gp)?;
-        let bgl = layout(device);
-        let pipes = Pipelines::new(device, &bgl, nb);
-        let bind = pipelines::bind_groups(device, &bgl, &pool, &tables);
+        let pipes = pipelines::bind(device, &pipelines::cached(&ctx, nb), &pool, &tables);
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("staging"),
             size: (capacity * std::mem::size_of::<Particle>()).max(state::WORDS * 4) as u64,
@@ -144,7 +143,6 @@ impl GpuSim {
         Ok(GpuSim {
             pipes,
             scan,
-            bind,
             particles,
             work,
             state: state_buf,

@@ -1,84 +1,392 @@
-//! The step's pipelines: the shader sources (common.wgsl and ds.wgsl before each stage),
-//! the bind group layout and the bind groups, one compute pipeline per entry point, and the
-//! neighbour-list slots the shaders are built for (list_slots).
+//! The step's pipelines. Each stage's shader is the shared pieces it needs
+//! (shaders/common/) and its own file; every binding that no function of the module writes
+//! is declared read-only there (the access is read from naga's analysis of the module, so it
+//! cannot drift from the code). Each entry point gets a pipeline whose layout holds only
+//! the bindings it uses, and two bind groups (one per direction of the particles' swap).
+//! The pipelines are built once per device and neighbour-list size (`cached`); the bind
+//! groups once per simulation, over its buffers.
 
 use super::upload::{Pool, Tables};
 use crate::grid::Grid;
 use crate::scene::Scene;
+use std::collections::BTreeSet;
+use std::sync::{Arc, Mutex};
 
-/// The stage shaders, each prefixed by `common.wgsl` (the prefix sum stands alone).
-pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
+/// The shared pieces of the stage shaders, by name.
+pub const PIECES: &[(&str, &str)] = &[
+    ("types", include_str!("../../shaders/common/types.wgsl")),
+    ("state", include_str!("../../shaders/common/state.wgsl")),
+    (
+        "bindings",
+        include_str!("../../shaders/common/bindings.wgsl"),
+    ),
+    ("atomics", include_str!("../../shaders/common/atomics.wgsl")),
+    ("list", include_str!("../../shaders/common/list.wgsl")),
+    ("kernel", include_str!("../../shaders/common/kernel.wgsl")),
+    (
+        "material",
+        include_str!("../../shaders/common/material.wgsl"),
+    ),
+    ("walls", include_str!("../../shaders/common/walls.wgsl")),
+    ("ds", include_str!("../../shaders/common/ds.wgsl")),
+];
 /// Loop iterations in all after which lavapipe (llvmpipe's Vulkan) ends an invocation's
 /// loops, silently (tests/gpu_shaders.rs two_float_sums_keep_their_low_word measured it: 65 535).
 /// The sea exchange is one invocation; it walks the band (heap-sorted, m log m) and the
 /// particles near the wall, not every particle, and counts its iterations (S_SEA_LOOPS)
 /// so that a CPU adapter near the limit stops the run instead of going on wrong.
 pub const CPU_ADAPTER_LOOPS: u32 = 65_535;
-/// The two-f32 sum of the budgets (part of every stage, after common.wgsl).
-pub const DS: &str = include_str!("../../shaders/ds.wgsl");
-pub const STAGES: &[(&str, &str)] = &[
-    ("grid_clear", include_str!("../../shaders/grid_clear.wgsl")),
-    ("grid_count", include_str!("../../shaders/grid_count.wgsl")),
+
+/// The pieces every stage takes: the structs, the state words, the bindings, the atomics.
+const BASE: [&str; 4] = ["types", "state", "bindings", "atomics"];
+
+/// The stage shaders: the pieces each takes beyond `BASE`, and its own file (the prefix
+/// sum stands alone).
+pub const STAGES: &[(&str, &[&str], &str)] = &[
+    (
+        "grid_clear",
+        &[],
+        include_str!("../../shaders/grid_clear.wgsl"),
+    ),
+    (
+        "grid_count",
+        &["list"],
+        include_str!("../../shaders/grid_count.wgsl"),
+    ),
     (
         "grid_scatter",
+        &[],
         include_str!("../../shaders/grid_scatter.wgsl"),
     ),
-    ("neighbours", include_str!("../../shaders/neighbours.wgsl")),
-    ("step", include_str!("../../shaders/step.wgsl")),
-    ("predictor", include_str!("../../shaders/predictor.wgsl")),
-    ("divergence", include_str!("../../shaders/divergence.wgsl")),
-    ("pressure", include_str!("../../shaders/pressure.wgsl")),
-    ("correct", include_str!("../../shaders/correct.wgsl")),
-    ("dispersion", include_str!("../../shaders/dispersion.wgsl")),
-    ("boundary", include_str!("../../shaders/boundary.wgsl")),
-    ("sinks", include_str!("../../shaders/sinks.wgsl")),
-    ("sea", include_str!("../../shaders/sea.wgsl")),
+    (
+        "neighbours",
+        &["list", "walls"],
+        include_str!("../../shaders/neighbours.wgsl"),
+    ),
+    ("step", &["list"], include_str!("../../shaders/step.wgsl")),
+    (
+        "predictor",
+        &["list", "kernel", "material", "walls"],
+        include_str!("../../shaders/predictor.wgsl"),
+    ),
+    (
+        "divergence",
+        &["list", "kernel", "walls"],
+        include_str!("../../shaders/divergence.wgsl"),
+    ),
+    (
+        "pressure",
+        &["list"],
+        include_str!("../../shaders/pressure.wgsl"),
+    ),
+    (
+        "correct",
+        &["list", "kernel", "material", "walls"],
+        include_str!("../../shaders/correct.wgsl"),
+    ),
+    (
+        "dispersion",
+        &["list", "kernel", "material", "walls"],
+        include_str!("../../shaders/dispersion.wgsl"),
+    ),
+    (
+        "boundary",
+        &["list", "kernel", "material"],
+        include_str!("../../shaders/boundary.wgsl"),
+    ),
+    (
+        "sinks",
+        &["list", "kernel", "ds"],
+        include_str!("../../shaders/sinks.wgsl"),
+    ),
+    (
+        "sea",
+        &["kernel", "material", "ds"],
+        include_str!("../../shaders/sea.wgsl"),
+    ),
 ];
 pub const PREFIX_SUM: &str = include_str!("../../shaders/prefix_sum.wgsl");
 
-/// The full source of a stage: common.wgsl, ds.wgsl, then the stage.
+/// The source of a stage as written: its pieces, then its own file (every binding
+/// declared read_write).
+fn written_source(name: &str) -> Option<String> {
+    let (_, pieces, body) = STAGES.iter().find(|(n, _, _)| *n == name)?;
+    let mut src = String::new();
+    for piece in BASE.iter().chain(pieces.iter()) {
+        let (_, text) = PIECES.iter().find(|(n, _)| n == piece)?;
+        src.push_str(text);
+        src.push('\n');
+    }
+    src.push_str(body);
+    Some(src)
+}
+
+/// A module's bindings as naga's analysis finds them: those that some function of the
+/// module writes (or uses atomically), and those each entry point uses, by entry name.
+struct Reflection {
+    written: BTreeSet<u32>,
+    used: Vec<(String, BTreeSet<u32>)>,
+}
+
+/// Parses and validates a module and reads its bindings' uses.
+fn reflect(src: &str, name: &str) -> Result<Reflection, String> {
+    let module = naga::front::wgsl::parse_str(src)
+        .map_err(|e| format!("{name}: {}", e.emit_to_string(src)))?;
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .map_err(|e| format!("{name}: {e:?}"))?;
+    let binding = |h: naga::Handle<naga::GlobalVariable>| {
+        module.global_variables[h]
+            .binding
+            .as_ref()
+            .map(|b| b.binding)
+    };
+    let uses = |f: &naga::valid::FunctionInfo, mask: naga::valid::GlobalUse| {
+        module
+            .global_variables
+            .iter()
+            .filter(|(h, _)| f[*h].intersects(mask))
+            .filter_map(|(h, _)| binding(h))
+            .collect::<BTreeSet<u32>>()
+    };
+    let writes = naga::valid::GlobalUse::WRITE | naga::valid::GlobalUse::ATOMIC;
+    let mut written = BTreeSet::new();
+    for (h, _) in module.functions.iter() {
+        written.extend(uses(&info[h], writes));
+    }
+    let mut used = Vec::new();
+    for (k, ep) in module.entry_points.iter().enumerate() {
+        written.extend(uses(info.get_entry_point(k), writes));
+        used.push((
+            ep.name.clone(),
+            uses(info.get_entry_point(k), naga::valid::GlobalUse::all()),
+        ));
+    }
+    Ok(Reflection { written, used })
+}
+
+/// `src` with the storage bindings that are not in `written` declared `read`.
+fn read_only_where_only_read(src: &str, written: &BTreeSet<u32>) -> String {
+    src.lines()
+        .map(|line| match binding_of(line) {
+            Some(b) if !written.contains(&b) => {
+                line.replacen("var<storage, read_write>", "var<storage, read>", 1)
+            }
+            _ => line.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The binding number a line of the form `@group(0) @binding(N) var...` declares.
+fn binding_of(line: &str) -> Option<u32> {
+    let rest = line.trim_start().strip_prefix("@group(0) @binding(")?;
+    rest[..rest.find(')')?].parse().ok()
+}
+
+/// The full source of a stage as it is built: its pieces and its own file, each binding
+/// that no function of the module writes declared read-only.
 pub fn stage_source(name: &str) -> Option<String> {
-    STAGES
+    let src = written_source(name)?;
+    let r = reflect(&src, name).ok()?;
+    Some(read_only_where_only_read(&src, &r.written))
+}
+
+/// Every entry point's bindings: (stage, entry, used bindings, those read-only: the uniform
+/// and the storage buffers declared `read`).
+/// Fails with the parser's or the validator's message for a shader that does not build.
+#[allow(clippy::type_complexity)]
+pub fn entry_bindings() -> Result<Vec<(String, String, BTreeSet<u32>, BTreeSet<u32>)>, String> {
+    let mut out = Vec::new();
+    for (name, _, _) in STAGES {
+        let src = written_source(name).expect("a stage");
+        let r = reflect(&src, name)?;
+        for (entry, used) in r.used {
+            let read = used
+                .iter()
+                .copied()
+                .filter(|b| !r.written.contains(b))
+                .collect();
+            out.push((name.to_string(), entry, used, read));
+        }
+    }
+    Ok(out)
+}
+
+/// The most storage buffers one entry point binds (the device limit the step needs).
+pub fn storage_buffers_needed() -> u32 {
+    entry_bindings()
+        .expect("the stage shaders build (tests/gpu_shaders.rs)")
         .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, s)| format!("{COMMON}\n{DS}\n{s}"))
+        .map(|(_, _, used, _)| used.iter().filter(|&&b| b != UNIFORM).count() as u32)
+        .max()
+        .unwrap_or(0)
 }
 
-pub(super) struct Pipelines {
-    pub(super) args_total: wgpu::ComputePipeline,
-    pub(super) args_live: wgpu::ComputePipeline,
-    pub(super) reduce_clear: wgpu::ComputePipeline,
-    pub(super) reduce: wgpu::ComputePipeline,
-    pub(super) step_begin: wgpu::ComputePipeline,
-    pub(super) step_end: wgpu::ComputePipeline,
-    pub(super) grid_clear: wgpu::ComputePipeline,
-    pub(super) grid_count: wgpu::ComputePipeline,
-    pub(super) grid_scatter: wgpu::ComputePipeline,
-    pub(super) neighbours: wgpu::ComputePipeline,
-    pub(super) carry: wgpu::ComputePipeline,
-    pub(super) relist_predicted: wgpu::ComputePipeline,
-    pub(super) relist_new: wgpu::ComputePipeline,
-    pub(super) predictor: wgpu::ComputePipeline,
-    pub(super) divergence: wgpu::ComputePipeline,
-    pub(super) sweep: wgpu::ComputePipeline,
-    pub(super) commit: wgpu::ComputePipeline,
-    pub(super) gradient: wgpu::ComputePipeline,
-    pub(super) advance: wgpu::ComputePipeline,
-    pub(super) disp_coefficients: wgpu::ComputePipeline,
-    pub(super) disp_rates: wgpu::ComputePipeline,
-    pub(super) disp_apply: wgpu::ComputePipeline,
-    pub(super) boundary: wgpu::ComputePipeline,
-    pub(super) sink_source: wgpu::ComputePipeline,
-    pub(super) sink_remove: wgpu::ComputePipeline,
-    pub(super) sea_flux: wgpu::ComputePipeline,
-    pub(super) sea_collect: wgpu::ComputePipeline,
-    pub(super) sea_exchange: wgpu::ComputePipeline,
-    pub(super) heads: wgpu::ComputePipeline,
-}
-
+/// The binding of the parameters' uniform; every other binding is a storage buffer.
+const UNIFORM: u32 = 0;
+/// Bindings in all (shaders/common/bindings.wgsl).
 pub(super) const BINDINGS: u32 = 22;
 
-/// The fewest neighbour-list slots per particle (shaders/common.wgsl, NB).
+/// One entry point's pipeline, its bind group layout and the bindings that layout holds.
+pub(super) struct Entry {
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    bindings: Vec<u32>,
+}
+
+/// One entry point's pipeline with its two bind groups (particles a into b, b into a).
+pub(super) struct Bound {
+    pub(super) pipeline: wgpu::ComputePipeline,
+    pub(super) groups: [wgpu::BindGroup; 2],
+}
+
+/// Declares `Entries<T>`, one T per entry point of the step's shaders, named by field,
+/// with the stage module and the entry point each is built from.
+macro_rules! entry_points {
+    ($($field:ident: ($stage:literal, $entry:literal)),* $(,)?) => {
+        pub(super) struct Entries<T> {
+            $(pub(super) $field: T,)*
+        }
+
+        impl<T> Entries<T> {
+            fn build(mut f: impl FnMut(&'static str, &'static str) -> T) -> Entries<T> {
+                Entries { $($field: f($stage, $entry),)* }
+            }
+
+            fn map<U>(&self, mut f: impl FnMut(&T) -> U) -> Entries<U> {
+                Entries { $($field: f(&self.$field),)* }
+            }
+        }
+    };
+}
+
+entry_points! {
+    args_total: ("step", "args_total"),
+    args_live: ("step", "args_live"),
+    reduce_clear: ("step", "reduce_clear"),
+    reduce: ("step", "reduce"),
+    step_begin: ("step", "step_begin"),
+    step_end: ("step", "step_end"),
+    grid_clear: ("grid_clear", "main"),
+    grid_count: ("grid_count", "main"),
+    grid_scatter: ("grid_scatter", "main"),
+    carry: ("grid_scatter", "carry"),
+    neighbours: ("neighbours", "main"),
+    relist_predicted: ("neighbours", "at_predicted"),
+    relist_new: ("neighbours", "at_new"),
+    predictor: ("predictor", "main"),
+    divergence: ("divergence", "main"),
+    sweep: ("pressure", "sweep"),
+    commit: ("pressure", "commit"),
+    gradient: ("correct", "gradient"),
+    advance: ("correct", "advance"),
+    disp_coefficients: ("dispersion", "coefficients"),
+    disp_rates: ("dispersion", "rates"),
+    disp_apply: ("dispersion", "apply"),
+    boundary: ("boundary", "main"),
+    heads: ("boundary", "heads"),
+    sink_source: ("sinks", "source"),
+    sink_remove: ("sinks", "remove"),
+    sea_flux: ("sea", "flux"),
+    sea_collect: ("sea", "collect"),
+    sea_exchange: ("sea", "exchange"),
+}
+
+/// The pipelines built on a device, by neighbour-list slots (the shaders' NB).
+pub(super) type Cache = Arc<Mutex<Vec<(usize, Arc<Entries<Entry>>)>>>;
+
+/// The pipelines for `nb` list slots on the context's device: built on first use, then
+/// shared by every simulation on it.
+pub(super) fn cached(ctx: &super::GpuContext, nb: usize) -> Arc<Entries<Entry>> {
+    let mut cache = ctx.pipelines.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, e)) = cache.iter().find(|(n, _)| *n == nb) {
+        return e.clone();
+    }
+    let built = Arc::new(build(&ctx.device, nb));
+    cache.push((nb, built.clone()));
+    built
+}
+
+/// Builds every entry point's pipeline for `nb` list slots.
+fn build(device: &wgpu::Device, nb: usize) -> Entries<Entry> {
+    let mut modules: Vec<(&str, wgpu::ShaderModule, Reflection, bool)> = Vec::new();
+    let constants = [("NB", nb as f64)];
+    Entries::build(|stage, entry| {
+        if !modules.iter().any(|m| m.0 == stage) {
+            let src = written_source(stage).expect("a stage");
+            let r = reflect(&src, stage).expect("the stage shaders build (tests/gpu_shaders.rs)");
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(stage),
+                source: wgpu::ShaderSource::Wgsl(
+                    read_only_where_only_read(&src, &r.written).into(),
+                ),
+            });
+            // the list's slots, in the modules that take the list's piece
+            let has_nb = src.contains("override NB");
+            modules.push((stage, module, r, has_nb));
+        }
+        let (_, module, r, has_nb) = modules.iter().find(|m| m.0 == stage).expect("built");
+        let used = &r
+            .used
+            .iter()
+            .find(|(e, _)| e == entry)
+            .expect("an entry point")
+            .1;
+        let entries: Vec<wgpu::BindGroupLayoutEntry> = used
+            .iter()
+            .map(|&b| layout_entry(b, !r.written.contains(&b)))
+            .collect();
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some(entry),
+            entries: &entries,
+        });
+        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(entry),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(entry),
+            layout: Some(&pl),
+            module,
+            entry_point: Some(entry),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: if *has_nb { &constants } else { &[] },
+                ..Default::default()
+            },
+            cache: None,
+        });
+        Entry {
+            pipeline,
+            layout,
+            bindings: used.iter().copied().collect(),
+        }
+    })
+}
+
+/// A layout entry: the uniform, or a storage buffer, read-only or not.
+fn layout_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: if binding == UNIFORM {
+                wgpu::BufferBindingType::Uniform
+            } else {
+                wgpu::BufferBindingType::Storage { read_only }
+            },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// The fewest neighbour-list slots per particle (shaders/common/list.wgsl, NB).
 pub const NB_MIN: usize = 64;
 
 /// Neighbour-list slots per particle for a scene: 1.5 times the most candidates a particle
@@ -98,109 +406,18 @@ pub fn list_slots(scene: &Scene) -> usize {
     (most * 3 / 2).div_ceil(16).max(NB_MIN / 16) * 16
 }
 
-pub(super) fn layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let entries: Vec<wgpu::BindGroupLayoutEntry> = (0..BINDINGS)
-        .map(|b| wgpu::BindGroupLayoutEntry {
-            binding: b,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: if b == 0 {
-                    wgpu::BufferBindingType::Uniform
-                } else {
-                    wgpu::BufferBindingType::Storage { read_only: false }
-                },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        })
-        .collect();
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("eisph step"),
-        entries: &entries,
-    })
-}
-
-impl Pipelines {
-    pub(super) fn new(device: &wgpu::Device, bgl: &wgpu::BindGroupLayout, nb: usize) -> Pipelines {
-        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("eisph step"),
-            bind_group_layouts: &[Some(bgl)],
-            immediate_size: 0,
-        });
-        let module = |name: &str| {
-            device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(name),
-                source: wgpu::ShaderSource::Wgsl(stage_source(name).expect("a stage").into()),
-            })
-        };
-        let constants = [("NB", nb as f64)];
-        let mk = |m: &wgpu::ShaderModule, entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pl),
-                module: m,
-                entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &constants,
-                    ..Default::default()
-                },
-                cache: None,
-            })
-        };
-        let step = module("step");
-        let pressure = module("pressure");
-        let correct = module("correct");
-        let dispersion = module("dispersion");
-        let sinks = module("sinks");
-        let boundary = module("boundary");
-        let sea = module("sea");
-        let neighbours = module("neighbours");
-        let scatter = module("grid_scatter");
-        Pipelines {
-            args_total: mk(&step, "args_total"),
-            args_live: mk(&step, "args_live"),
-            reduce_clear: mk(&step, "reduce_clear"),
-            reduce: mk(&step, "reduce"),
-            step_begin: mk(&step, "step_begin"),
-            step_end: mk(&step, "step_end"),
-            grid_clear: mk(&module("grid_clear"), "main"),
-            grid_count: mk(&module("grid_count"), "main"),
-            grid_scatter: mk(&scatter, "main"),
-            carry: mk(&scatter, "carry"),
-            neighbours: mk(&neighbours, "main"),
-            relist_predicted: mk(&neighbours, "at_predicted"),
-            relist_new: mk(&neighbours, "at_new"),
-            predictor: mk(&module("predictor"), "main"),
-            divergence: mk(&module("divergence"), "main"),
-            sweep: mk(&pressure, "sweep"),
-            commit: mk(&pressure, "commit"),
-            gradient: mk(&correct, "gradient"),
-            advance: mk(&correct, "advance"),
-            disp_coefficients: mk(&dispersion, "coefficients"),
-            disp_rates: mk(&dispersion, "rates"),
-            disp_apply: mk(&dispersion, "apply"),
-            boundary: mk(&boundary, "main"),
-            heads: mk(&boundary, "heads"),
-            sink_source: mk(&sinks, "source"),
-            sink_remove: mk(&sinks, "remove"),
-            sea_flux: mk(&sea, "flux"),
-            sea_collect: mk(&sea, "collect"),
-            sea_exchange: mk(&sea, "exchange"),
-        }
-    }
-}
-
-/// The step's two bind groups, one for each direction of the particles' swap (a into b,
-/// then b into a), the buffers in the order of the bindings (shaders/common.wgsl).
-pub(super) fn bind_groups(
+/// Every entry point's pipeline with its bind groups over a simulation's buffers: the
+/// buffers in the order of the bindings (shaders/common/bindings.wgsl), the particles'
+/// two buffers swapped in the second group.
+pub(super) fn bind(
     device: &wgpu::Device,
-    bgl: &wgpu::BindGroupLayout,
+    pipes: &Entries<Entry>,
     pool: &Pool,
     tables: &Tables,
-) -> [wgpu::BindGroup; 2] {
-    let make_bg = |s: &wgpu::Buffer, d: &wgpu::Buffer| {
-        let bufs: [&wgpu::Buffer; BINDINGS as usize] = [
+) -> Entries<Bound> {
+    let [pa, pb] = &pool.particles;
+    let buffers = |s: &wgpu::Buffer, d: &wgpu::Buffer| -> [wgpu::Buffer; BINDINGS as usize] {
+        [
             &tables.uniform,
             s,
             d,
@@ -223,21 +440,29 @@ pub(super) fn bind_groups(
             &pool.disp,
             &tables.sinks,
             &tables.sea,
-        ];
-        let entries: Vec<wgpu::BindGroupEntry> = bufs
-            .iter()
-            .enumerate()
-            .map(|(k, b)| wgpu::BindGroupEntry {
-                binding: k as u32,
-                resource: b.as_entire_binding(),
-            })
-            .collect();
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("eisph step"),
-            layout: bgl,
-            entries: &entries,
-        })
+        ]
+        .map(|b| b.clone())
     };
-    let [pa, pb] = &pool.particles;
-    [make_bg(pa, pb), make_bg(pb, pa)]
+    let sides = [buffers(pa, pb), buffers(pb, pa)];
+    pipes.map(|e| {
+        let group = |bufs: &[wgpu::Buffer; BINDINGS as usize]| {
+            let entries: Vec<wgpu::BindGroupEntry> = e
+                .bindings
+                .iter()
+                .map(|&b| wgpu::BindGroupEntry {
+                    binding: b,
+                    resource: bufs[b as usize].as_entire_binding(),
+                })
+                .collect();
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: None,
+                layout: &e.layout,
+                entries: &entries,
+            })
+        };
+        Bound {
+            pipeline: e.pipeline.clone(),
+            groups: [group(&sides[0]), group(&sides[1])],
+        }
+    })
 }
