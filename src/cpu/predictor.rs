@@ -17,6 +17,7 @@ pub fn wall_strength(scene: &Scene) -> f64 {
     (u * u).max(scene.params.lj_floor)
 }
 
+/// The predictor for every particle: u*, the drag factor s and x*, with the medium at x*.
 pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
     let pt = &scene.particles;
     let prm = &scene.params;
@@ -26,71 +27,22 @@ pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
     let mu: Vec<f64> = (0..n).map(|j| prm.viscosity(pt.c[j])).collect();
     let me4: Vec<f64> = (0..n).map(|j| 4.0 * pt.m[j] / pt.eps[j]).collect();
     let out = super::par_map(n, |i| {
-        let mut r = Predicted::default();
-        match pt.kind[i] {
-            FLUID => {
-                let mu_i = mu[i];
-                let (mut vx, mut vy) = (0.0, 0.0);
-                let at = At {
-                    x: &pt.x,
-                    y: &pt.y,
-                    h: &pt.h,
-                    fall: None,
-                };
-                for_candidates(prm, cand, i, at, |nb| {
-                    let (j, r, hij) = (nb.j, nb.r, nb.hij);
-                    let eta2 = crate::kernel::ETA2 * hij * hij;
-                    let rs = pt.rho[i] + pt.rho[j];
-                    // x_ij . grad W = r dW/dr
-                    let coef = me4[j] * (mu_i + mu[j]) * r * prm.kernel.dw_dr(r, hij)
-                        / (rs * rs * (r * r + eta2));
-                    let (ujx, ujy) = nb.img.vel_visc(pt.ux[j], pt.uy[j]);
-                    vx += coef * (pt.ux[i] - ujx);
-                    vy += coef * (pt.uy[i] - ujy);
-                });
-                let eps = pt.eps[i];
-                let lambda = eps * mu_i * pt.inv_kappa[i] / pt.rho[i];
-                // u* and the drag factor s with the wall's acceleration (ax, ay)
-                let step = |ax: f64, ay: f64| {
-                    let fx = vx + eps * (prm.gravity[0] + ax);
-                    let fy = vy + eps * (prm.gravity[1] + ay);
-                    match prm.drag {
-                        Drag::Explicit => (
-                            pt.ux[i] + dt * (fx - lambda * pt.ux[i]),
-                            pt.uy[i] + dt * (fy - lambda * pt.uy[i]),
-                            1.0,
-                        ),
-                        Drag::SemiImplicit => {
-                            let s = 1.0 / (1.0 + dt * lambda);
-                            (s * (pt.ux[i] + dt * fx), s * (pt.uy[i] + dt * fy), s)
-                        }
-                    }
-                };
-                // the intrinsic velocity the step would give without the wall; the wall
-                // adds s dt a to it
-                let (u0x, u0y, s) = step(0.0, 0.0);
-                let (ax, ay) = capped_wall_kick(
-                    prm,
-                    lennard_jones(prm, pt.x[i], pt.y[i], v_l),
-                    (u0x / eps, u0y / eps),
-                    s * dt,
-                );
-                let (ux, uy, s) = step(ax, ay);
-                r.u = [ux, uy];
-                r.s = s;
-                r.x = [pt.x[i] + dt * ux / eps, pt.y[i] + dt * uy / eps];
-            }
+        let mut r = match pt.kind[i] {
+            FLUID => fluid(scene, cand, &mu, &me4, v_l, i, dt),
             INFLOW => {
                 let z = &scene.zones[pt.zone[i] as usize];
-                r.u = z.v;
-                r.s = 1.0;
-                r.x = [
-                    pt.x[i] + dt * z.v[0] / pt.eps[i],
-                    pt.y[i] + dt * z.v[1] / pt.eps[i],
-                ];
+                Predicted {
+                    u: z.v,
+                    s: 1.0,
+                    x: [
+                        pt.x[i] + dt * z.v[0] / pt.eps[i],
+                        pt.y[i] + dt * z.v[1] / pt.eps[i],
+                    ],
+                    local: None,
+                }
             }
-            _ => {}
-        }
+            _ => Predicted::default(),
+        };
         r.local = Some(scene.materials.at(r.x));
         r
     });
@@ -106,6 +58,84 @@ pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
         w.h_s[i] = scene.materials.h(loc.eps);
         w.gfull_s[i] = loc.g_full_h2;
     }
+}
+
+/// Fluid particle i's u*, s and x* (its medium still to find): the viscous sum, gravity
+/// and drag, and the wall's kick capped on the step without it. `mu` and `me4` are every
+/// particle's viscosity and 4 m / eps, v_l the wall's strength.
+fn fluid(
+    scene: &Scene,
+    cand: &Candidates,
+    mu: &[f64],
+    me4: &[f64],
+    v_l: f64,
+    i: usize,
+    dt: f64,
+) -> Predicted {
+    let pt = &scene.particles;
+    let prm = &scene.params;
+    let mu_i = mu[i];
+    let (vx, vy) = viscous(scene, cand, mu, me4, i);
+    let eps = pt.eps[i];
+    let lambda = eps * mu_i * pt.inv_kappa[i] / pt.rho[i];
+    // u* and the drag factor s with the wall's acceleration (ax, ay)
+    let step = |ax: f64, ay: f64| {
+        let fx = vx + eps * (prm.gravity[0] + ax);
+        let fy = vy + eps * (prm.gravity[1] + ay);
+        match prm.drag {
+            Drag::Explicit => (
+                pt.ux[i] + dt * (fx - lambda * pt.ux[i]),
+                pt.uy[i] + dt * (fy - lambda * pt.uy[i]),
+                1.0,
+            ),
+            Drag::SemiImplicit => {
+                let s = 1.0 / (1.0 + dt * lambda);
+                (s * (pt.ux[i] + dt * fx), s * (pt.uy[i] + dt * fy), s)
+            }
+        }
+    };
+    // the intrinsic velocity the step would give without the wall; the wall
+    // adds s dt a to it
+    let (u0x, u0y, s) = step(0.0, 0.0);
+    let (ax, ay) = capped_wall_kick(
+        prm,
+        lennard_jones(prm, pt.x[i], pt.y[i], v_l),
+        (u0x / eps, u0y / eps),
+        s * dt,
+    );
+    let (ux, uy, s) = step(ax, ay);
+    Predicted {
+        u: [ux, uy],
+        s,
+        x: [pt.x[i] + dt * ux / eps, pt.y[i] + dt * uy / eps],
+        local: None,
+    }
+}
+
+/// The viscous term of fluid particle i (Morris form) over its neighbours at x^n.
+fn viscous(scene: &Scene, cand: &Candidates, mu: &[f64], me4: &[f64], i: usize) -> (f64, f64) {
+    let pt = &scene.particles;
+    let prm = &scene.params;
+    let mu_i = mu[i];
+    let (mut vx, mut vy) = (0.0, 0.0);
+    let at = At {
+        x: &pt.x,
+        y: &pt.y,
+        h: &pt.h,
+        fall: None,
+    };
+    for_candidates(prm, cand, i, at, |nb| {
+        let (j, r, hij) = (nb.j, nb.r, nb.hij);
+        let eta2 = crate::kernel::ETA2 * hij * hij;
+        let rs = pt.rho[i] + pt.rho[j];
+        // x_ij . grad W = r dW/dr
+        let coef =
+            me4[j] * (mu_i + mu[j]) * r * prm.kernel.dw_dr(r, hij) / (rs * rs * (r * r + eta2));
+        let (ujx, ujy) = nb.img.vel_visc(pt.ux[j], pt.uy[j]);
+        vx += coef * (pt.ux[i] - ujx);
+        vy += coef * (pt.uy[i] - ujy);
+    });
+    (vx, vy)
 }
 
 /// One particle's predicted state.

@@ -131,6 +131,25 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
     let Some(sea) = scene.sea_boundary else {
         return;
     };
+    let band = band_by_height(scene, w);
+    if band.is_empty() {
+        return;
+    }
+    let top = scene.particles.y[*band.last().expect("not empty")];
+    let shares = net_shares(scene, w, &band);
+    let c_above = salinity_above(scene, &sea, &band, top);
+    let faces = Faces::new(scene, w, &band, dt, shares, c_above);
+    mix(scene, &sea, w, &band, &faces, dt);
+    let top_flux = faces.flux[band.len()];
+    scene.state.sea.held += top_flux;
+    scene.state.sea.held_salt += faces.c(band.len()) * top_flux;
+    delete_owed(scene, &band, top);
+    insert_held(scene, &sea);
+}
+
+/// The band: the fluid particles with an exchange this step, by height (ties by id). The
+/// others' accumulated outflow is reset.
+fn band_by_height(scene: &mut Scene, w: &Work) -> Vec<usize> {
     let n = scene.particles.len();
     let mut band = Vec::new();
     for i in 0..n {
@@ -141,16 +160,16 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
             scene.particles.sea_acc[i] = 0.0;
         }
     }
-    if band.is_empty() {
-        return;
-    }
-    {
-        let pt = &scene.particles;
-        band.sort_by(|&a, &b| pt.y[a].total_cmp(&pt.y[b]).then(pt.id[a].cmp(&pt.id[b])));
-    }
-    let top = scene.particles.y[*band.last().expect("not empty")];
+    let pt = &scene.particles;
+    band.sort_by(|&a, &b| pt.y[a].total_cmp(&pt.y[b]).then(pt.id[a].cmp(&pt.id[b])));
+    band
+}
+
+/// The net parts of the band's inflow and outflow, (net_in, net_out): the fractions of
+/// each left after the swap, which takes their common part. Kept in the sea's state.
+fn net_shares(scene: &mut Scene, w: &Work, band: &[usize]) -> (f64, f64) {
     let (mut q_in, mut q_out) = (0.0, 0.0);
-    for &j in &band {
+    for &j in band {
         let q = w.sea_q[j];
         if q < 0.0 {
             q_in -= q;
@@ -163,48 +182,88 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
     let net_out = if q_out > 0.0 { 1.0 - swap / q_out } else { 0.0 };
     scene.state.sea.ppe_in = net_in;
     scene.state.sea.ppe_out = net_out;
-    // the water above the band's top face: the held water when there is some, else the
-    // top rows' water that the deletions will take
-    let c_above = {
-        let s = &scene.state.sea;
-        let pt = &scene.particles;
-        let top_rows = band.iter().filter(|&&i| in_top_rows(scene, i, top));
-        let (v, c) = top_rows.fold((0.0, 0.0), |(v, c), &i| {
-            (v + pt.vp[i], c + pt.vp[i] * pt.c[i])
-        });
-        if s.held > 1e-3 * v {
-            (s.held_salt / s.held).clamp(0.0, sea.salinity.max(1.0))
-        } else {
-            c / v
-        }
-    };
-    // the net exchange per particle (+ in), and the upward flux through each face
-    let net: Vec<f64> = band
-        .iter()
-        .map(|&j| {
-            let dv = -w.sea_q[j] * dt;
-            dv * if dv > 0.0 { net_in } else { net_out }
-        })
-        .collect();
-    let mut flux = vec![0.0; band.len() + 1];
-    for k in 0..band.len() {
-        flux[k + 1] = flux[k] + net[k];
+    (net_in, net_out)
+}
+
+/// The salinity of the water above the band's top face: the held water's when there is
+/// some, else that of the top rows' water, which the deletions will take.
+fn salinity_above(scene: &Scene, sea: &Sea, band: &[usize], top: f64) -> f64 {
+    let s = &scene.state.sea;
+    let pt = &scene.particles;
+    let top_rows = band.iter().filter(|&&i| in_top_rows(scene, i, top));
+    let (v, c) = top_rows.fold((0.0, 0.0), |(v, c), &i| {
+        (v + pt.vp[i], c + pt.vp[i] * pt.c[i])
+    });
+    if s.held > 1e-3 * v {
+        (s.held_salt / s.held).clamp(0.0, sea.salinity.max(1.0))
+    } else {
+        c / v
     }
-    let c_old: Vec<f64> = band.iter().map(|&j| scene.particles.c[j]).collect();
-    let face_c = |k: usize| -> f64 {
-        // face k lies below band[k]; face band.len() is the top
-        if flux[k] > 0.0 {
-            c_old[k - 1]
-        } else if k < band.len() {
-            c_old[k]
-        } else {
-            c_above
+}
+
+/// The net exchange as a column: each band particle's net volume (+ in), the upward flux
+/// through each face (face k lies below band[k]; face band.len() is the top) and the
+/// salinities it carries, upwind.
+struct Faces {
+    net: Vec<f64>,
+    flux: Vec<f64>,
+    /// The band's salinities before the exchange.
+    c_old: Vec<f64>,
+    /// The salinity above the top face (`salinity_above`).
+    c_above: f64,
+}
+
+impl Faces {
+    /// The faces of the band's column for net shares (net_in, net_out) of the exchange.
+    fn new(
+        scene: &Scene,
+        w: &Work,
+        band: &[usize],
+        dt: f64,
+        (net_in, net_out): (f64, f64),
+        c_above: f64,
+    ) -> Faces {
+        let net: Vec<f64> = band
+            .iter()
+            .map(|&j| {
+                let dv = -w.sea_q[j] * dt;
+                dv * if dv > 0.0 { net_in } else { net_out }
+            })
+            .collect();
+        let mut flux = vec![0.0; band.len() + 1];
+        for k in 0..band.len() {
+            flux[k + 1] = flux[k] + net[k];
         }
-    };
+        let c_old: Vec<f64> = band.iter().map(|&j| scene.particles.c[j]).collect();
+        Faces {
+            net,
+            flux,
+            c_old,
+            c_above,
+        }
+    }
+
+    /// The salinity the flux carries through face k: the water below it when the flux is
+    /// upward, else the water above it.
+    fn c(&self, k: usize) -> f64 {
+        if self.flux[k] > 0.0 {
+            self.c_old[k - 1]
+        } else if k < self.c_old.len() {
+            self.c_old[k]
+        } else {
+            self.c_above
+        }
+    }
+}
+
+/// Books each band particle's exchange (the swap and the net part) in the sea's budgets,
+/// and mixes the salt it and its faces bring into its salinity, density and mass.
+fn mix(scene: &mut Scene, sea: &Sea, w: &Work, band: &[usize], faces: &Faces, dt: f64) {
+    let (net, c_old) = (&faces.net, &faces.c_old);
     for (k, &j) in band.iter().enumerate() {
         let dv = -w.sea_q[j] * dt;
         let s = &mut scene.state.sea;
-        let mut salt = face_c(k) * flux[k] - face_c(k + 1) * flux[k + 1];
+        let mut salt = faces.c(k) * faces.flux[k] - faces.c(k + 1) * faces.flux[k + 1];
         if dv > 0.0 {
             // the swap: sea water in, the particle's water out; and the net inflow
             let swapped = dv - net[k];
@@ -223,11 +282,12 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
         pt.rho[j] = scene.params.density(pt.c[j]);
         pt.m[j] = pt.rho[j] * pt.vp[j];
     }
-    let top_flux = flux[band.len()];
-    scene.state.sea.held += top_flux;
-    scene.state.sea.held_salt += face_c(band.len()) * top_flux;
-    // a particle owed to the sea: among the top three rows of the band, the one with the
-    // largest accumulated outflow
+}
+
+/// Deletes the particles owed to the sea (up to MAX_PER_STEP): while the held water is a
+/// particle's volume short, among the top three rows of the band, the one with the largest
+/// accumulated outflow.
+fn delete_owed(scene: &mut Scene, band: &[usize], top: f64) {
     for _ in 0..MAX_PER_STEP {
         let pt = &scene.particles;
         let pick = band
@@ -250,35 +310,21 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
         scene.state.sea.deleted_count += 1;
         pt.kind[j] = DEAD;
     }
-    // a particle's volume held: it enters on the surface over the band, at the lowest free
-    // lattice site on top of one of the band's columns
+}
+
+/// Places the held water as particles (up to MAX_PER_STEP), one for each particle's
+/// volume held: it enters on the surface over the band, at the lowest free lattice site on
+/// top of one of the band's columns.
+fn insert_held(scene: &mut Scene, sea: &Sea) {
     for _ in 0..MAX_PER_STEP {
         let p = &scene.params;
-        let pt = &scene.particles;
-        let (sx, sy, vp, columns) = insertion_lattice(scene, &sea);
+        let (sx, sy, vp, columns) = insertion_lattice(scene, sea);
         if scene.state.sea.held < vp {
             break;
         }
-        let mut site: Option<(f64, f64)> = None;
-        for k in 0..columns {
-            let d = (k as f64 + 0.5) * sx;
-            let x = match sea.side {
-                Side::Left => p.domain_min[0] + d,
-                Side::Right => p.domain_max[0] - d,
-            };
-            let y = (0..pt.len())
-                .filter(|&k| pt.kind[k] != DEAD && (pt.x[k] - x).abs() < 0.5 * sx)
-                .map(|k| pt.y[k])
-                .fold(p.domain_min[1] - 0.5 * sy, f64::max)
-                + sy;
-            let free = (0..pt.len()).all(|k| {
-                pt.kind[k] == DEAD || (pt.x[k] - x).hypot(pt.y[k] - y) >= 0.75 * sx.min(sy)
-            });
-            if free && y < p.domain_max[1] - 0.5 * sy && site.is_none_or(|(_, ys)| y < ys) {
-                site = Some((x, y));
-            }
-        }
-        let Some((x, y)) = site else { break };
+        let Some((x, y)) = lowest_free_site(scene, sea, sx, sy, columns) else {
+            break;
+        };
         let c = scene.state.sea.held_salt / scene.state.sea.held;
         let rho = p.density(c);
         let pressure = 0.0;
@@ -296,4 +342,37 @@ pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
         scene.state.sea.inserted += vp;
         scene.state.sea.inserted_count += 1;
     }
+}
+
+/// The lowest free site of the insertion lattice (spacings sx, sy) on top of the band's
+/// `columns` columns: one lattice row above the column's highest particle, clear of every
+/// particle by 0.75 of a spacing and half a row below the domain's top; None where none is.
+fn lowest_free_site(
+    scene: &Scene,
+    sea: &Sea,
+    sx: f64,
+    sy: f64,
+    columns: usize,
+) -> Option<(f64, f64)> {
+    let p = &scene.params;
+    let pt = &scene.particles;
+    let mut site: Option<(f64, f64)> = None;
+    for k in 0..columns {
+        let d = (k as f64 + 0.5) * sx;
+        let x = match sea.side {
+            Side::Left => p.domain_min[0] + d,
+            Side::Right => p.domain_max[0] - d,
+        };
+        let y = (0..pt.len())
+            .filter(|&k| pt.kind[k] != DEAD && (pt.x[k] - x).abs() < 0.5 * sx)
+            .map(|k| pt.y[k])
+            .fold(p.domain_min[1] - 0.5 * sy, f64::max)
+            + sy;
+        let free = (0..pt.len())
+            .all(|k| pt.kind[k] == DEAD || (pt.x[k] - x).hypot(pt.y[k] - y) >= 0.75 * sx.min(sy));
+        if free && y < p.domain_max[1] - 0.5 * sy && site.is_none_or(|(_, ys)| y < ys) {
+            site = Some((x, y));
+        }
+    }
+    site
 }

@@ -29,7 +29,8 @@
 use super::Work;
 use crate::case::SinkMethod;
 use crate::cpu::grid::Grid;
-use crate::scene::{Scene, DEAD, FLUID};
+use crate::kernel::Kernel;
+use crate::scene::{Particles, Scene, SinkState, DEAD, FLUID};
 
 /// A particle holding less than this fraction of its volume is deleted (CMR).
 pub const CMR_RESIDUAL: f64 = 0.01;
@@ -101,7 +102,7 @@ pub fn source(scene: &mut Scene, grid: &Grid, w: &mut Work, spread: f64) {
 }
 
 /// Books the removal of volume v of salinity c (a restoration when v < 0).
-fn book(s: &mut crate::scene::SinkState, v: f64, c: f64, vref: f64) {
+fn book(s: &mut SinkState, v: f64, c: f64, vref: f64) {
     s.extracted += v;
     s.salt += v * c;
     if v > 0.0 {
@@ -123,105 +124,144 @@ pub fn remove(scene: &mut Scene, grid: &Grid, dt: f64, spread: f64) {
         let cand = candidates(scene, grid, &pt.x, &pt.y, pk, spread);
         let mut s = scene.state.sinks[k].clone();
         let method = scene.sink_specs[k].method;
-        let kw = |r: f64, h: f64| scene.params.kernel.w(r, h);
+        let kernel = scene.params.kernel;
         let pt = &mut scene.particles;
         let dv = s.rate * dt;
         s.int_q += dv;
-        let r2 = |pt: &crate::scene::Particles, j: usize| {
-            let (dx, dy) = (pt.x[j] - pk[0], pt.y[j] - pk[1]);
-            dx * dx + dy * dy
-        };
-        // nearest: the smallest id among those within TIE of the smallest distance (a
-        // sink on a symmetry line has exact ties, which round-off would break at random)
-        let best = cand
-            .iter()
-            .map(|&j| r2(pt, j))
-            .fold(f64::INFINITY, f64::min);
         let tie = TIE * scene.params.dx * scene.params.dx;
-        let nearest = cand
-            .iter()
-            .copied()
-            .filter(|&j| r2(pt, j) <= best + tie)
-            .min_by_key(|&j| pt.id[j]);
-        let Some(n) = nearest else {
+        let Some(n) = nearest(pt, &cand, pk, tie) else {
             scene.state.sinks[k] = s;
             continue;
         };
-        let vref = pt.vp0[n];
         let support: Vec<usize> = cand
             .iter()
             .copied()
-            .filter(|&j| r2(pt, j) < 4.0 * pt.h[j] * pt.h[j])
+            .filter(|&j| r2(pt, pk, j) < 4.0 * pt.h[j] * pt.h[j])
             .collect();
-        let delete = |pt: &mut crate::scene::Particles, s: &mut crate::scene::SinkState, j| {
-            book(s, pt.vp[j], pt.c[j], vref);
-            pt.kind[j] = DEAD;
-            s.deleted += 1;
+        let at = Removal {
+            pk,
+            cand: &cand,
+            support: &support,
+            nearest: n,
+            dv,
+            vref: pt.vp0[n],
         };
         match method {
-            SinkMethod::Spr => {
-                s.cycle += dv;
-                if s.cycle >= pt.vp[n] {
-                    s.cycle -= pt.vp[n];
-                    delete(pt, &mut s, n);
-                }
-            }
-            SinkMethod::MrprK | SinkMethod::MrprE => {
-                let wsum: f64 = support.iter().map(|&j| kw(r2(pt, j).sqrt(), pt.h[j])).sum();
-                for &j in &support {
-                    let f = if method == SinkMethod::MrprK {
-                        kw(r2(pt, j).sqrt(), pt.h[j]) / wsum
-                    } else {
-                        1.0 / support.len() as f64
-                    };
-                    let take = (dv * f).min(pt.vp[j] * (1.0 - CMR_RESIDUAL));
-                    reduce(pt, &mut s, j, take, vref);
-                }
-                s.cycle += dv;
-                if s.cycle >= pt.vp0[n] {
-                    s.cycle -= pt.vp0[n];
-                    delete(pt, &mut s, n);
-                    for &j in &cand {
-                        if j != n && pt.vp[j] < pt.vp0[j] {
-                            let back = pt.vp[j] - pt.vp0[j];
-                            reduce(pt, &mut s, j, back, vref);
-                        }
-                    }
-                }
-            }
-            SinkMethod::Cmr => {
-                let owed = s.int_q - s.extracted;
-                if owed > 0.0 && !support.is_empty() {
-                    let each = owed / support.len() as f64;
-                    for &j in &support {
-                        let take = each.min(pt.vp[j]);
-                        reduce(pt, &mut s, j, take, vref);
-                    }
-                }
-                // delete the spent particles, but no more in one step than keeps the
-                // extraction within CMR_OVERSHOOT of a particle ahead of the integral (the
-                // even split empties particles together; the rest go in later steps)
-                for &j in &support {
-                    if pt.vp[j] < CMR_RESIDUAL * pt.vp0[j]
-                        && s.extracted + pt.vp[j] - s.int_q <= CMR_OVERSHOOT * pt.vp0[j]
-                    {
-                        delete(pt, &mut s, j);
-                    }
-                }
-            }
+            SinkMethod::Spr => spr(pt, &mut s, &at),
+            SinkMethod::MrprK | SinkMethod::MrprE => mrpr(pt, &mut s, &at, kernel, method),
+            SinkMethod::Cmr => cmr(pt, &mut s, &at),
         }
         scene.state.sinks[k] = s;
     }
 }
 
-/// Takes volume v from particle j (gives it back when v < 0); its mass follows.
-fn reduce(
-    pt: &mut crate::scene::Particles,
-    s: &mut crate::scene::SinkState,
-    j: usize,
-    v: f64,
+/// One sink's removal in a step: its point, its candidates (`candidates`), those within
+/// 2 h_j of it, the nearest, the volume Q dt, and the nearest's original volume (the
+/// salinity window's reference).
+struct Removal<'a> {
+    pk: [f64; 2],
+    cand: &'a [usize],
+    support: &'a [usize],
+    nearest: usize,
+    dv: f64,
     vref: f64,
-) {
+}
+
+/// Squared distance of particle j from the sink at pk.
+fn r2(pt: &Particles, pk: [f64; 2], j: usize) -> f64 {
+    let (dx, dy) = (pt.x[j] - pk[0], pt.y[j] - pk[1]);
+    dx * dx + dy * dy
+}
+
+/// The candidate nearest the sink at pk: the smallest id among those within `tie` of the
+/// smallest squared distance (a sink on a symmetry line has exact ties, which round-off
+/// would break at random); None without candidates.
+fn nearest(pt: &Particles, cand: &[usize], pk: [f64; 2], tie: f64) -> Option<usize> {
+    let best = cand
+        .iter()
+        .map(|&j| r2(pt, pk, j))
+        .fold(f64::INFINITY, f64::min);
+    cand.iter()
+        .copied()
+        .filter(|&j| r2(pt, pk, j) <= best + tie)
+        .min_by_key(|&j| pt.id[j])
+}
+
+/// Deletes particle j, booking its whole volume.
+fn delete(pt: &mut Particles, s: &mut SinkState, j: usize, vref: f64) {
+    book(s, pt.vp[j], pt.c[j], vref);
+    pt.kind[j] = DEAD;
+    s.deleted += 1;
+}
+
+/// SPR: Q dt accumulates, and the nearest particle is deleted once it reaches its volume.
+fn spr(pt: &mut Particles, s: &mut SinkState, at: &Removal) {
+    let n = at.nearest;
+    s.cycle += at.dv;
+    if s.cycle >= pt.vp[n] {
+        s.cycle -= pt.vp[n];
+        delete(pt, s, n, at.vref);
+    }
+}
+
+/// MRPR_K / MRPR_E: the particles within 2h lose Q dt (by kernel weight, or evenly); once
+/// the accumulated Q dt reaches the nearest's original volume, it is deleted and the other
+/// candidates get their volume back.
+fn mrpr(pt: &mut Particles, s: &mut SinkState, at: &Removal, kernel: Kernel, method: SinkMethod) {
+    let (support, n, dv, vref) = (at.support, at.nearest, at.dv, at.vref);
+    let kw = |r: f64, h: f64| kernel.w(r, h);
+    let wsum: f64 = support
+        .iter()
+        .map(|&j| kw(r2(pt, at.pk, j).sqrt(), pt.h[j]))
+        .sum();
+    for &j in support {
+        let f = if method == SinkMethod::MrprK {
+            kw(r2(pt, at.pk, j).sqrt(), pt.h[j]) / wsum
+        } else {
+            1.0 / support.len() as f64
+        };
+        let take = (dv * f).min(pt.vp[j] * (1.0 - CMR_RESIDUAL));
+        reduce(pt, s, j, take, vref);
+    }
+    s.cycle += dv;
+    if s.cycle >= pt.vp0[n] {
+        s.cycle -= pt.vp0[n];
+        delete(pt, s, n, vref);
+        for &j in at.cand {
+            if j != n && pt.vp[j] < pt.vp0[j] {
+                let back = pt.vp[j] - pt.vp0[j];
+                reduce(pt, s, j, back, vref);
+            }
+        }
+    }
+}
+
+/// CMR: the particles within 2h lose, evenly, the volume still owed, and the spent ones
+/// are deleted.
+fn cmr(pt: &mut Particles, s: &mut SinkState, at: &Removal) {
+    let (support, vref) = (at.support, at.vref);
+    let owed = s.int_q - s.extracted;
+    if owed > 0.0 && !support.is_empty() {
+        let each = owed / support.len() as f64;
+        for &j in support {
+            let take = each.min(pt.vp[j]);
+            reduce(pt, s, j, take, vref);
+        }
+    }
+    // delete the spent particles, but no more in one step than keeps the
+    // extraction within CMR_OVERSHOOT of a particle ahead of the integral (the
+    // even split empties particles together; the rest go in later steps)
+    for &j in support {
+        if pt.vp[j] < CMR_RESIDUAL * pt.vp0[j]
+            && s.extracted + pt.vp[j] - s.int_q <= CMR_OVERSHOOT * pt.vp0[j]
+        {
+            delete(pt, s, j, vref);
+        }
+    }
+}
+
+/// Takes volume v from particle j (gives it back when v < 0); its mass follows.
+fn reduce(pt: &mut Particles, s: &mut SinkState, j: usize, v: f64, vref: f64) {
     pt.vp[j] -= v;
     pt.m[j] = pt.rho[j] * pt.vp[j];
     book(s, v, pt.c[j], vref);
