@@ -69,24 +69,38 @@ fn spacing_of(j: u32) -> f32 {
     return P.dx / sqrt(dst[j].eps);
 }
 
+// loop iterations of the exchange's invocation, for the host (S_SEA_LOOPS: lavapipe stops
+// an invocation's loops after 65 535 in all), and the near list's length
+var<private> it: u32;
+var<private> nn: u32;
+
 @compute @workgroup_size(1)
 fn exchange() {
     if (done()) {
         return;
     }
-    // loop iterations of this invocation, for the host (S_SEA_LOOPS: lavapipe stops an
-    // invocation's loops after 65 535 in all)
-    var it = 0u;
-    // the band (collect), sorted by height (then id): a heap sort, m log m
+    it = 0u;
     let m = atomicLoad(&state[S_SEA_BAND_N]);
-    var nn = atomicLoad(&state[S_SEA_NEAR_N]);
+    nn = atomicLoad(&state[S_SEA_NEAR_N]);
     atomicStore(&state[S_SEA_BAND_N], 0u);
     atomicStore(&state[S_SEA_NEAR_N], 0u);
     if (m == 0u) {
         atomicMax(&state[S_SEA_LOOPS], it);
         return;
     }
-    // heapify, then take the largest to the end, m - 1 times
+    sort_band(m);
+    let top = dst[sea.band[m - 1u]].pos.y;
+    let net = net_shares(m);
+    shift_columns(m, net, salinity_above(m, top));
+    delete_owed(m, top);
+    near_past_live();
+    insert_held();
+    atomicMax(&state[S_SEA_LOOPS], it);
+}
+
+// The band (collect), sorted by height (then id): a heap sort, m log m. Heapify, then take
+// the largest to the end, m - 1 times.
+fn sort_band(m: u32) {
     var start = m / 2u;
     var end = m;
     loop {
@@ -123,7 +137,11 @@ fn exchange() {
             }
         }
     }
-    let top = dst[sea.band[m - 1u]].pos.y;
+}
+
+// The shares of the band's inflow and outflow that are net exchange, not a swap (the
+// pressure equation's next step takes only these), booked in sea.head.ppe.
+fn net_shares(m: u32) -> vec2<f32> {
     var q_in = 0.0;
     var q_out = 0.0;
     for (var k = 0u; k < m; k = k + 1u) {
@@ -145,7 +163,11 @@ fn exchange() {
         net_out = 1.0 - swap / q_out;
     }
     sea.head.ppe = vec2<f32>(net_in, net_out);
-    // the water above the band's top face
+    return vec2<f32>(net_in, net_out);
+}
+
+// The salinity of the water above the band's top face: the held water's, or the top rows'.
+fn salinity_above(m: u32, top: f32) -> f32 {
     var v_top = 0.0;
     var c_top = 0.0;
     for (var k = 0u; k < m; k = k + 1u) {
@@ -164,7 +186,12 @@ fn exchange() {
     } else if (v_top > 0.0) {
         c_above = c_top / v_top;
     }
-    // the swap and the column shift, in height order
+    return c_above;
+}
+
+// The swap and the column shift, in height order, with upwind salinity across each face;
+// the budgets and the held water take the step's whole exchange.
+fn shift_columns(m: u32, net_share: vec2<f32>, c_above: f32) {
     let dt = dt_now();
     let sal = P.sea_salinity;
     var flux_below = 0.0;
@@ -174,9 +201,9 @@ fn exchange() {
         it = it + 1u;
         let j = sea.band[k];
         let dv = -work[j].sea_q * dt;
-        var part = net_out;
+        var part = net_share.y;
         if (dv > 0.0) {
-            part = net_in;
+            part = net_share.x;
         }
         let net = dv * part;
         let flux_above = flux_below + net;
@@ -220,7 +247,11 @@ fn exchange() {
         }
     }
     sea.head.held_salt = ds_add(sea.head.held_salt, c_face_top * flux_below);
-    // a particle owed to the sea: among the top three rows, the largest accumulated outflow
+}
+
+// The particles owed to the sea, at most SEA_MAX_PER_STEP: each time, among the top three
+// rows, the one with the largest accumulated outflow (then the smaller id).
+fn delete_owed(m: u32, top: f32) {
     for (var t = 0u; t < SEA_MAX_PER_STEP; t = t + 1u) {
         it = it + 1u;
         var pick = NONE;
@@ -250,62 +281,76 @@ fn exchange() {
         sea.head.deleted_count = sea.head.deleted_count + 1u;
         dst[pick].kind = DEAD;
     }
-    // a particle's volume held: it enters at the lowest free lattice site on top of the
-    // band's columns. The near list (collect) has the live particles; any past the live
-    // count (none so far: inflow refills come after the exchange) join it here, and so
-    // does each particle inserted below
-    {
-        let ntot0 = atomicLoad(&state[S_N_TOTAL]) + atomicLoad(&state[S_N_NEW]);
-        for (var i = atomicLoad(&state[S_N_LIVE]); i < ntot0; i = i + 1u) {
-            it = it + 1u;
-            if (dst[i].kind != DEAD && near_wall(dst[i].pos)) {
-                sea.band[P.capacity + nn] = i;
-                nn = nn + 1u;
-            }
+}
+
+// The near list (collect) has the live particles; any past the live count (none so far:
+// inflow refills come after the exchange) join it here.
+fn near_past_live() {
+    let ntot0 = atomicLoad(&state[S_N_TOTAL]) + atomicLoad(&state[S_N_NEW]);
+    for (var i = atomicLoad(&state[S_N_LIVE]); i < ntot0; i = i + 1u) {
+        it = it + 1u;
+        if (dst[i].kind != DEAD && near_wall(dst[i].pos)) {
+            sea.band[P.capacity + nn] = i;
+            nn = nn + 1u;
         }
     }
+}
+
+// A lattice site on top of one of the band's columns, if one is free.
+struct Site {
+    found: bool,
+    at: vec2<f32>,
+}
+
+// The lowest free lattice site on top of the band's columns, below the domain's top.
+fn lowest_free_site() -> Site {
+    let sx = P.sea_sx;
+    let sy = P.sea_sy;
+    var site = Site(false, vec2<f32>(0.0, 0.0));
+    for (var col = 0u; col < P.sea_columns; col = col + 1u) {
+        it = it + 1u;
+        let d = (f32(col) + 0.5) * sx;
+        var x = P.domain_max.x - d;
+        if (P.sea_side == 1u) {
+            x = P.domain_min.x + d;
+        }
+        var ytop = P.domain_min.y - 0.5 * sy;
+        for (var k = 0u; k < nn; k = k + 1u) {
+            it = it + 1u;
+            let i = sea.band[P.capacity + k];
+            if (dst[i].kind != DEAD && abs(dst[i].pos.x - x) < 0.5 * sx) {
+                ytop = max(ytop, dst[i].pos.y);
+            }
+        }
+        let y = ytop + sy;
+        var free = true;
+        for (var k = 0u; k < nn; k = k + 1u) {
+            it = it + 1u;
+            let i = sea.band[P.capacity + k];
+            if (dst[i].kind != DEAD && length(dst[i].pos - vec2<f32>(x, y)) < 0.75 * min(sx, sy)) {
+                free = false;
+                break;
+            }
+        }
+        if (free && y < P.domain_max.y - 0.5 * sy && (!site.found || y < site.at.y)) {
+            site = Site(true, vec2<f32>(x, y));
+        }
+    }
+    return site;
+}
+
+// Each particle's volume held, at most SEA_MAX_PER_STEP, enters at the lowest free site
+// with the held water's salinity, and joins the near list.
+fn insert_held() {
     for (var t = 0u; t < SEA_MAX_PER_STEP; t = t + 1u) {
         it = it + 1u;
         let held = held_now();
         if (held < P.sea_vp) {
             break;
         }
-        let sx = P.sea_sx;
-        let sy = P.sea_sy;
         let ntot = atomicLoad(&state[S_N_TOTAL]) + atomicLoad(&state[S_N_NEW]);
-        var found = false;
-        var site = vec2<f32>(0.0, 0.0);
-        for (var col = 0u; col < P.sea_columns; col = col + 1u) {
-            it = it + 1u;
-            let d = (f32(col) + 0.5) * sx;
-            var x = P.domain_max.x - d;
-            if (P.sea_side == 1u) {
-                x = P.domain_min.x + d;
-            }
-            var ytop = P.domain_min.y - 0.5 * sy;
-            for (var k = 0u; k < nn; k = k + 1u) {
-                it = it + 1u;
-                let i = sea.band[P.capacity + k];
-                if (dst[i].kind != DEAD && abs(dst[i].pos.x - x) < 0.5 * sx) {
-                    ytop = max(ytop, dst[i].pos.y);
-                }
-            }
-            let y = ytop + sy;
-            var free = true;
-            for (var k = 0u; k < nn; k = k + 1u) {
-                it = it + 1u;
-                let i = sea.band[P.capacity + k];
-                if (dst[i].kind != DEAD && length(dst[i].pos - vec2<f32>(x, y)) < 0.75 * min(sx, sy)) {
-                    free = false;
-                    break;
-                }
-            }
-            if (free && y < P.domain_max.y - 0.5 * sy && (!found || y < site.y)) {
-                found = true;
-                site = vec2<f32>(x, y);
-            }
-        }
-        if (!found) {
+        let site = lowest_free_site();
+        if (!site.found) {
             break;
         }
         let slot = ntot;
@@ -316,27 +361,8 @@ fn exchange() {
         atomicAdd(&state[S_N_NEW], 1u);
         let hs = sea.head.held_salt.x + sea.head.held_salt.y;
         let c = hs / held;
-        let rho = density(c);
         let vp = P.sea_vp;
-        let loc = material_at(site);
-        var nq: Particle;
-        nq.pos = site;
-        nq.vel = vec2<f32>(0.0, 0.0);
-        nq.p = 0.0;
-        nq.c = c;
-        nq.rho = rho;
-        nq.m = rho * vp;
-        nq.vp = vp;
-        nq.eps = loc.eps;
-        nq.invk = loc.invk;
-        nq.h = h_of(loc.eps);
-        nq.kind = FLUID;
-        nq.zone = 0u;
-        nq.id = atomicAdd(&state[S_NEXT_ID], 1u);
-        nq.vp0 = vp;
-        nq.sea_acc = 0.0;
-        nq.h_list = 0.0;
-        dst[slot] = nq;
+        dst[slot] = sea_particle(site.at, c, vp);
         sea.band[P.capacity + nn] = slot;
         nn = nn + 1u;
         sea.head.held = ds_add(sea.head.held, -vp);
@@ -344,5 +370,29 @@ fn exchange() {
         sea.head.inserted = ds_add(sea.head.inserted, vp);
         sea.head.inserted_count = sea.head.inserted_count + 1u;
     }
-    atomicMax(&state[S_SEA_LOOPS], it);
+}
+
+// A fluid particle of volume vp and salinity c at rest at x, with the medium there and
+// the next id.
+fn sea_particle(x: vec2<f32>, c: f32, vp: f32) -> Particle {
+    let rho = density(c);
+    let loc = material_at(x);
+    var nq: Particle;
+    nq.pos = x;
+    nq.vel = vec2<f32>(0.0, 0.0);
+    nq.p = 0.0;
+    nq.c = c;
+    nq.rho = rho;
+    nq.m = rho * vp;
+    nq.vp = vp;
+    nq.eps = loc.eps;
+    nq.invk = loc.invk;
+    nq.h = h_of(loc.eps);
+    nq.kind = FLUID;
+    nq.zone = 0u;
+    nq.id = atomicAdd(&state[S_NEXT_ID], 1u);
+    nq.vp0 = vp;
+    nq.sea_acc = 0.0;
+    nq.h_list = 0.0;
+    return nq;
 }
