@@ -38,34 +38,28 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
     var cgrad = vec2<f32>(0.0, 0.0);
     let cnt = nbr_count[i];
     for (var sl = 0u; sl < cnt; sl = sl + 1u) {
-        let entry = nb_entry(i, sl);
-        let j = entry.x;
-        let code = entry.y;
-        let wj = pred(j);
-        let seen = seen_at_predicted(code, wj, dt);
-        let g_off = seen.g_off;
-        let pr = pair(wi.xs - seen.x, wi.h_s, wj.h_s);
+        let s = slot_at_predicted(i, sl, wi.xs, wi.h_s, dt);
+        let pr = s.pr;
         if (!pr.ok) {
             continue;
         }
-        let d = pr.d;
-        let hij = pr.hij;
-        let r2 = pr.r2;
-        let r = pr.r;
+        let j = s.j;
+        let wj = s.wj;
+        let g_off = s.seen.g_off;
         let rho_j = dst[j].rho;
         let p_j = dst[j].p + rho_j * g_off;
-        let dwdr = dw_dr(r, hij);
+        let dwdr = dw_dr(pr.r, pr.hij);
         let vj = dst[j].m / (wj.eps_s * rho_j);
         if (shifting) {
-            cgrad = cgrad + vj * (dwdr / r) * d;
+            cgrad = cgrad + vj * (dwdr / pr.r) * pr.d;
         }
         var c = 0.0;
         if (capped) {
-            c = vj * (p_j - pi.p + 2.0 * p_rep) / pi.rho * dwdr / r;
+            c = vj * (p_j - pi.p + 2.0 * p_rep) / pi.rho * dwdr / pr.r;
         } else {
-            c = dst[j].m / wj.eps_s * (pri + p_j / (rho_j * rho_j)) * dwdr / r;
+            c = dst[j].m / wj.eps_s * (pri + p_j / (rho_j * rho_j)) * dwdr / pr.r;
         }
-        grad = grad + c * d;
+        grad = grad + c * pr.d;
     }
     // the new velocity goes to work.div and work.a_diag, which no stage reads after the
     // pressure sweeps (field stores only: the neighbours read the predicted fields)

@@ -38,24 +38,15 @@ fn rates(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
     var sum = 0.0;
     let cnt = nbr_count[i];
     for (var sl = 0u; sl < cnt; sl = sl + 1u) {
-        let entry = nb_entry(i, sl);
-        let j = entry.x;
-        let code = entry.y;
-        var xj = dst[j].pos;
-        if (code != 0u) {
-            xj = img_point(image_of(code), xj);
-        }
-        let pr = pair(pi.pos - xj, pi.h, dst[j].h);
+        let s = slot_at_positions(i, sl, pi.pos, pi.h);
+        let pr = s.pr;
         if (!pr.ok) {
             continue;
         }
-        let d = pr.d;
-        let hij = pr.hij;
-        let r2 = pr.r2;
-        let r = pr.r;
+        let j = s.j;
         let dj = disp[j];
         let dd = 0.5 * (di.xy + dj.xy);
-        let ev = d / r;
+        let ev = pr.d / pr.r;
         var f = 0.0;
         if (P.disp_harmonic != 0u) {
             let den = ev.x * ev.x * dd.y + ev.y * ev.y * dd.x;
@@ -75,7 +66,7 @@ fn rates(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
         } else {
             w = dst[j].m / (dst[j].rho * 0.5 * (pi.eps + dst[j].eps));
         }
-        sum = sum + w * f * r * dw_dr(r, hij) / (r2 + ETA2 * hij * hij) * (pi.c - dst[j].c);
+        sum = sum + w * f * pr.r * dw_dr(pr.r, pr.hij) / (pr.r2 + ETA2 * pr.hij * pr.hij) * (pi.c - dst[j].c);
     }
     p_next[i] = sum;
 }

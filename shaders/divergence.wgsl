@@ -23,37 +23,30 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     let sei = wi.s * wi.eps_s;
     let cnt = nbr_count[i];
     for (var sl = 0u; sl < cnt; sl = sl + 1u) {
-        let entry = nb_entry(i, sl);
-        let j = entry.x;
-        let code = entry.y;
-        let wj = pred(j);
-        let seen = seen_at_predicted(code, wj, dt);
-        let g_off = seen.g_off;
-        var uj = wj.us;
-        if (code != 0u) {
-            // free-slip ghost velocity, keeping the gravity increment (src/cpu/divergence.rs)
-            let inc = dt * wj.s * wj.eps_s * P.gravity;
-            uj = img_vel_free(image_of(code), wj.us - inc) + inc;
-        }
-        let pr = pair(wi.xs - seen.x, wi.h_s, wj.h_s);
+        let s = slot_at_predicted(i, sl, wi.xs, wi.h_s, dt);
+        let pr = s.pr;
         coef[i * NB + sl] = 0.0;
         if (!pr.ok) {
             continue;
         }
-        let d = pr.d;
-        let hij = pr.hij;
-        let r2 = pr.r2;
-        let r = pr.r;
+        let j = s.j;
+        let wj = s.wj;
+        var uj = wj.us;
+        if (s.code != 0u) {
+            // free-slip ghost velocity, keeping the gravity increment (src/cpu/divergence.rs)
+            let inc = dt * wj.s * wj.eps_s * P.gravity;
+            uj = img_vel_free(image_of(s.code), wj.us - inc) + inc;
+        }
         let vj = dst[j].m / (wj.eps_s * dst[j].rho);
-        let dwdr = dw_dr(r, hij);
-        div = div + vj * dot(uj - wi.us, d) * dwdr / r;
-        let geo = -vj * r * dwdr / (r2 + ETA2 * hij * hij);
+        let dwdr = dw_dr(pr.r, pr.hij);
+        div = div + vj * dot(uj - wi.us, pr.d) * dwdr / pr.r;
+        let geo = -vj * pr.r * dwdr / (pr.r2 + ETA2 * pr.hij * pr.hij);
         g = g + geo;
         let aij = (sei + wj.s * wj.eps_s) / pi.rho * geo;
         a = a + aij;
         coef[i * NB + sl] = aij;
-        rhs = rhs + aij * dst[j].rho * g_off;
-        ksum = ksum + vj * kw(r, hij);
+        rhs = rhs + aij * dst[j].rho * s.seen.g_off;
+        ksum = ksum + vj * kw(pr.r, pr.hij);
     }
     // sink term (src/cpu/sink.rs); inside a sink's support the plain diagonal
     var gamma = 0.0;

@@ -28,28 +28,17 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         var visc = vec2<f32>(0.0, 0.0);
         let cnt = nbr_count[i];
         for (var sl = 0u; sl < cnt; sl = sl + 1u) {
-            let entry = nb_entry(i, sl);
-            let j = entry.x;
-            let code = entry.y;
-            var xj = dst[j].pos;
-            var uj = dst[j].vel;
-            if (code != 0u) {
-                let im = image_of(code);
-                xj = img_point(im, xj);
-                uj = im.visc_sign * uj;
-            }
-            let pr = pair(pi.pos - xj, pi.h, dst[j].h);
+            let s = slot_at_positions(i, sl, pi.pos, pi.h);
+            let pr = s.pr;
             if (!pr.ok) {
                 continue;
             }
-            let d = pr.d;
-            let hij = pr.hij;
-            let r2 = pr.r2;
-            let r = pr.r;
+            let j = s.j;
+            let uj = s.visc_sign * dst[j].vel;
             let mu_j = viscosity(dst[j].c);
-            let eta2 = ETA2 * hij * hij;
+            let eta2 = ETA2 * pr.hij * pr.hij;
             let rs = pi.rho + dst[j].rho;
-            let coef = 4.0 * dst[j].m * (mu_i + mu_j) * r * dw_dr(r, hij) / (dst[j].eps * rs * rs * (r2 + eta2));
+            let coef = 4.0 * dst[j].m * (mu_i + mu_j) * pr.r * dw_dr(pr.r, pr.hij) / (dst[j].eps * rs * rs * (pr.r2 + eta2));
             visc = visc + coef * (pi.vel - uj);
         }
         let eps = pi.eps;

@@ -139,6 +139,46 @@ fn pair(d: vec2<f32>, hi: f32, hj: f32) -> Pair {
     return Pair(d, r, r2, hij, r2 < 4.0 * hij * hij && r >= 1e-9 * hij);
 }
 
+// Neighbour slot sl of particle i at the predicted positions x* (divergence, correct): the
+// neighbour j and its image code, its predicted fields, where i sees it, and the pair
+// from i at xi with smoothing length hi.
+struct SlotAtPredicted {
+    j: u32,
+    code: u32,
+    wj: Pred,
+    seen: Seen,
+    pr: Pair,
+}
+
+fn slot_at_predicted(i: u32, sl: u32, xi: vec2<f32>, hi: f32, dt: f32) -> SlotAtPredicted {
+    let entry = nb_entry(i, sl);
+    let wj = pred(entry.x);
+    let seen = seen_at_predicted(entry.y, wj, dt);
+    return SlotAtPredicted(entry.x, entry.y, wj, seen, pair(xi - seen.x, hi, wj.h_s));
+}
+
+// Neighbour slot sl of particle i at the particles' positions x^n (predictor, dispersion):
+// the neighbour j, its image's velocity signs (1 for j itself), and the pair from i at xi
+// with smoothing length hi.
+struct SlotAtPositions {
+    j: u32,
+    visc_sign: vec2<f32>,
+    pr: Pair,
+}
+
+fn slot_at_positions(i: u32, sl: u32, xi: vec2<f32>, hi: f32) -> SlotAtPositions {
+    let entry = nb_entry(i, sl);
+    let j = entry.x;
+    var xj = dst[j].pos;
+    var sign = vec2<f32>(1.0, 1.0);
+    if (entry.y != 0u) {
+        let im = image_of(entry.y);
+        xj = img_point(im, xj);
+        sign = im.visc_sign;
+    }
+    return SlotAtPositions(j, sign, pair(xi - xj, hi, dst[j].h));
+}
+
 fn is_identity(im: Image) -> bool {
     return im.flip.x == 0.0 && im.flip.y == 0.0;
 }
