@@ -247,112 +247,126 @@ pub fn check_screens(case: &Case, map: &MaterialMap) -> crate::error::Result<()>
     Ok(())
 }
 
+/// A case's medium in the material map: its polygon and bounding box, porosity, drag,
+/// dispersivity, ramp edges, and its lattice with the lattice's calibration sums. The
+/// lattice is fitted to its own bounding box, so that its outer rows sit half a spacing
+/// inside it (at a wall or at a porosity jump alike): fitted to the domain, a medium ending
+/// at x = 0.1 m in a 0.2 m box left a gap of a whole spacing at its edge, and the open water
+/// moved 5 mm into it; vertically, to its bottom and the fill level where one cuts it
+/// (fit_top).
+fn medium(case: &Case, m: &crate::case::Medium) -> Medium {
+    let bbox = bounding_box(&m.polygon);
+    let s = case.numerics.dx_m / m.porosity.sqrt();
+    let top = fit_top(case, bbox[1], bbox[3]);
+    let lattice = [fitted(s, bbox[2] - bbox[0]), fitted(s, top - bbox[1])];
+    let h = case.numerics.h_factor * s;
+    let (disp_ab, g_full_h2) = lattice_sums(case, lattice, h);
+    Medium {
+        disp_ab,
+        lattice,
+        origin: [bbox[0], bbox[1]],
+        screen: None,
+        drag_factor: 1.0,
+        g_full_h2,
+        bins: EdgeBins::new(&m.polygon),
+        polygon: m.polygon.clone(),
+        bbox,
+        eps: m.porosity,
+        inv_kappa: 1.0 / permeability(case, m),
+        ramp_width: m.ramp_width_m,
+        ramp_edges: ramp_edges(case, &m.polygon),
+        dispersivity: m
+            .dispersivity_m
+            .map(|d| [d.longitudinal, d.transverse])
+            .unwrap_or([0.0, 0.0]),
+    }
+}
+
+/// A medium's intrinsic permeability kappa (m^2): given, or from its conductivity K as
+/// K mu / (rho g), with the density and viscosity of its `conductivity_fluid`.
+fn permeability(case: &Case, m: &crate::case::Medium) -> f64 {
+    let g = (case.gravity[0].powi(2) + case.gravity[1].powi(2)).sqrt();
+    match (m.permeability_m2, m.conductivity_m_s) {
+        (Some(k), _) => k,
+        (None, Some(k)) => {
+            let f = match m.conductivity_fluid {
+                FluidRef::Fresh => case.fluids.fresh,
+                FluidRef::Salt => case.fluids.salt,
+            };
+            k * f.viscosity / (f.density * g)
+        }
+        (None, None) => unreachable!("validated: a medium has K or kappa"),
+    }
+}
+
+/// A polygon's edges (each from a vertex to the next) that do not lie on the domain's
+/// boundary: those the ramp is measured from.
+fn ramp_edges(case: &Case, polygon: &[[f64; 2]]) -> Vec<[[f64; 2]; 2]> {
+    let d = case.domain;
+    let scale = (d.max[0] - d.min[0]).max(d.max[1] - d.min[1]);
+    let on_boundary = |a: [f64; 2], b: [f64; 2]| {
+        let tol = 1e-9 * scale;
+        let same = |u: f64, v: f64, w: f64| (u - w).abs() < tol && (v - w).abs() < tol;
+        same(a[0], b[0], d.min[0])
+            || same(a[0], b[0], d.max[0])
+            || same(a[1], b[1], d.min[1])
+            || same(a[1], b[1], d.max[1])
+    };
+    let n = polygon.len();
+    (0..n)
+        .map(|i| [polygon[i], polygon[(i + 1) % n]])
+        .filter(|e| !on_boundary(e[0], e[1]))
+        .collect()
+}
+
+/// A polygon's bounding box [x min, y min, x max, y max].
+fn bounding_box(polygon: &[[f64; 2]]) -> [f64; 4] {
+    let xs = polygon.iter().map(|p| p[0]);
+    let ys = polygon.iter().map(|p| p[1]);
+    [
+        xs.clone().fold(f64::INFINITY, f64::min),
+        ys.clone().fold(f64::INFINITY, f64::min),
+        xs.fold(f64::NEG_INFINITY, f64::max),
+        ys.fold(f64::NEG_INFINITY, f64::max),
+    ]
+}
+
+/// A lattice's calibration sums for the case's kernel at smoothing length h: the tensor
+/// dispersion form's (a, b) and the full geometric sum times h^2.
+fn lattice_sums(case: &Case, lattice: [f64; 2], h: f64) -> ([f64; 2], f64) {
+    let k = case.numerics.kernel;
+    (
+        crate::kernel::dispersion_calibration(k, lattice[0] / h, lattice[1] / h),
+        crate::kernel::full_geometric_sum_h2(k, lattice[0] / h, lattice[1] / h),
+    )
+}
+
 impl MaterialMap {
     /// The well screens, each with the index of its sink.
     pub fn screens(&self) -> impl Iterator<Item = (usize, &Medium)> {
         self.media.iter().filter_map(|m| m.screen.map(|k| (k, m)))
     }
 
+    /// The material map of a case: its media (each sink's well screen first), open water's
+    /// lattice fitted to the domain, and each lattice's calibration sums.
     pub fn from_case(case: &Case) -> MaterialMap {
-        let g = (case.gravity[0].powi(2) + case.gravity[1].powi(2)).sqrt();
-        let d = case.domain;
-        let scale = (d.max[0] - d.min[0]).max(d.max[1] - d.min[1]);
-        let on_boundary = |a: [f64; 2], b: [f64; 2]| {
-            let tol = 1e-9 * scale;
-            let same = |u: f64, v: f64, w: f64| (u - w).abs() < tol && (v - w).abs() < tol;
-            same(a[0], b[0], d.min[0])
-                || same(a[0], b[0], d.max[0])
-                || same(a[1], b[1], d.min[1])
-                || same(a[1], b[1], d.max[1])
-        };
-        let media = case
-            .media
-            .iter()
-            .map(|m| {
-                let kappa = match (m.permeability_m2, m.conductivity_m_s) {
-                    (Some(k), _) => k,
-                    (None, Some(k)) => {
-                        let f = match m.conductivity_fluid {
-                            FluidRef::Fresh => case.fluids.fresh,
-                            FluidRef::Salt => case.fluids.salt,
-                        };
-                        k * f.viscosity / (f.density * g)
-                    }
-                    (None, None) => unreachable!("validated: a medium has K or kappa"),
-                };
-                let n = m.polygon.len();
-                let ramp_edges = (0..n)
-                    .map(|i| [m.polygon[i], m.polygon[(i + 1) % n]])
-                    .filter(|e| !on_boundary(e[0], e[1]))
-                    .collect();
-                let xs = m.polygon.iter().map(|p| p[0]);
-                let ys = m.polygon.iter().map(|p| p[1]);
-                let bbox = [
-                    xs.clone().fold(f64::INFINITY, f64::min),
-                    ys.clone().fold(f64::INFINITY, f64::min),
-                    xs.fold(f64::NEG_INFINITY, f64::max),
-                    ys.fold(f64::NEG_INFINITY, f64::max),
-                ];
-                // the medium's lattice is fitted to its own bounding box, so that its outer
-                // rows sit half a spacing inside it (at a wall or at a porosity jump alike):
-                // fitted to the domain, a medium ending at x = 0.1 m in a 0.2 m box left a
-                // gap of a whole spacing at its edge, and the open water moved 5 mm into it;
-                // vertically, to its bottom and the fill level where one cuts it (fit_top)
-                let s = case.numerics.dx_m / m.porosity.sqrt();
-                let top = fit_top(case, bbox[1], bbox[3]);
-                let lattice = [fitted(s, bbox[2] - bbox[0]), fitted(s, top - bbox[1])];
-                let h = case.numerics.h_factor * s;
-                Medium {
-                    disp_ab: crate::kernel::dispersion_calibration(
-                        case.numerics.kernel,
-                        lattice[0] / h,
-                        lattice[1] / h,
-                    ),
-                    lattice,
-                    origin: [bbox[0], bbox[1]],
-                    screen: None,
-                    drag_factor: 1.0,
-                    g_full_h2: crate::kernel::full_geometric_sum_h2(
-                        case.numerics.kernel,
-                        lattice[0] / h,
-                        lattice[1] / h,
-                    ),
-                    bins: EdgeBins::new(&m.polygon),
-                    polygon: m.polygon.clone(),
-                    bbox,
-                    eps: m.porosity,
-                    inv_kappa: 1.0 / kappa,
-                    ramp_width: m.ramp_width_m,
-                    ramp_edges,
-                    dispersivity: m
-                        .dispersivity_m
-                        .map(|d| [d.longitudinal, d.transverse])
-                        .unwrap_or([0.0, 0.0]),
-                }
-            })
-            .collect();
+        let media = case.media.iter().map(|m| medium(case, m)).collect();
         let media = with_screens(case, media);
+        let d = case.domain;
         let s = case.numerics.dx_m;
         let open_lattice = [
             fitted(s, d.max[0] - d.min[0]),
             fitted(s, fit_top(case, d.min[1], d.max[1]) - d.min[1]),
         ];
         let h = case.numerics.h_factor * s;
+        let (open_disp_ab, open_g_full_h2) = lattice_sums(case, open_lattice, h);
         MaterialMap {
             media,
             h_factor: case.numerics.h_factor,
             dx: case.numerics.dx_m,
-            open_disp_ab: crate::kernel::dispersion_calibration(
-                case.numerics.kernel,
-                open_lattice[0] / h,
-                open_lattice[1] / h,
-            ),
+            open_disp_ab,
             open_lattice,
-            open_g_full_h2: crate::kernel::full_geometric_sum_h2(
-                case.numerics.kernel,
-                open_lattice[0] / h,
-                open_lattice[1] / h,
-            ),
+            open_g_full_h2,
         }
     }
 

@@ -1,7 +1,7 @@
 //! Seeding helpers: the lattice ranges, the sea's medium check and the water's surface.
 
 use super::{InflowZone, Particles, FLUID, INFLOW};
-use crate::case::Case;
+use crate::case::{Case, WaterRegion};
 use crate::error::{Error, Result};
 use crate::geometry::point_in_polygon;
 use crate::material::MaterialMap;
@@ -94,42 +94,75 @@ pub(super) fn particles(
     materials: &MaterialMap,
     zones: &[InflowZone],
 ) -> Result<(Particles, u32)> {
-    let d = case.domain;
-    let density = |c: f64| case.fluids.density(c);
-    let in_zone = |p: [f64; 2]| {
-        zones.iter().any(|z| {
-            let (rx, ry) = (p[0] - z.a[0], p[1] - z.a[1]);
-            let along = z.along(p);
-            let len = z.face().0;
-            let normal = rx * z.n[0] + ry * z.n[1];
-            along >= 0.0 && along <= len && normal <= 0.0 && normal >= -z.thickness
-        })
-    };
-
-    let mut parts = Particles::default();
-    let mut next_id = 0u32;
-    // where water regions overlap, the first listed claims the lattice site
-    let mut taken: std::collections::HashSet<(usize, i64, i64)> = std::collections::HashSet::new();
-    // One lattice for open water, aligned to the domain corner, and one per medium,
-    // aligned to its bounding box: each lattice's outer rows sit half a spacing inside.
-    let mut lattices: Vec<(Option<usize>, [f64; 2], [f64; 2])> =
-        vec![(None, materials.open_lattice, d.min)];
-    for (k, m) in materials.media.iter().enumerate() {
-        lattices.push((Some(k), m.lattice, m.origin));
-    }
+    let mut seeding = Seeding::default();
+    let lattices = lattices(case, materials);
     for w in &case.water {
+        seeding.water_region(case, materials, zones, &lattices, w);
+    }
+    for (k, z) in zones.iter().enumerate() {
+        seeding.inflow_zone(k, z);
+    }
+    let (mut parts, next_id) = (seeding.parts, seeding.next_id);
+    if !parts.kind.contains(&FLUID) {
+        return Err(Error::Empty);
+    }
+    set_local_material(&mut parts, materials);
+    Ok((parts, next_id))
+}
+
+/// A seeding lattice: the medium it belongs to (None for open water), its spacings (x, y)
+/// and its origin.
+struct Lattice {
+    medium: Option<usize>,
+    spacing: [f64; 2],
+    origin: [f64; 2],
+}
+
+/// One lattice for open water, aligned to the domain corner, and one per medium, aligned to
+/// its bounding box: each lattice's outer rows sit half a spacing inside.
+fn lattices(case: &Case, materials: &MaterialMap) -> Vec<Lattice> {
+    let open = Lattice {
+        medium: None,
+        spacing: materials.open_lattice,
+        origin: case.domain.min,
+    };
+    let media = materials.media.iter().enumerate().map(|(k, m)| Lattice {
+        medium: Some(k),
+        spacing: m.lattice,
+        origin: m.origin,
+    });
+    std::iter::once(open).chain(media).collect()
+}
+
+/// The particles seeded so far, the next free id and the lattice sites (lattice, i, j) the
+/// water regions have claimed: where they overlap, the first listed claims the site.
+#[derive(Default)]
+struct Seeding {
+    parts: Particles,
+    next_id: u32,
+    taken: std::collections::HashSet<(usize, i64, i64)>,
+}
+
+impl Seeding {
+    /// The particles of water region w: on each lattice, the sites inside the region below
+    /// its surface and strictly inside the domain whose medium is the lattice's, outside
+    /// the inflow zones and not claimed by an earlier region; each with the lattice cell
+    /// times eps as its fluid volume (about dx^2 on every lattice).
+    fn water_region(
+        &mut self,
+        case: &Case,
+        materials: &MaterialMap,
+        zones: &[InflowZone],
+        lattices: &[Lattice],
+        w: &WaterRegion,
+    ) {
+        let d = case.domain;
         let (Some((lo, hi)), Some(top)) = (w.bounds(), w.surface()) else {
             unreachable!("validated: a water region has a box or a polygon")
         };
-        let inside = |p: [f64; 2]| match (&w.box_, &w.polygon) {
-            (Some(b), _) => {
-                p[0] >= b.min[0] && p[0] < b.max[0] && p[1] >= b.min[1] && p[1] < b.max[1]
-            }
-            (_, Some(poly)) => point_in_polygon(p, poly),
-            _ => false,
-        };
-        let rho = density(w.salinity);
-        for (lat, &(medium, [sx, sy], o)) in lattices.iter().enumerate() {
+        let rho = case.fluids.density(w.salinity);
+        for (lat, l) in lattices.iter().enumerate() {
+            let ([sx, sy], o) = (l.spacing, l.origin);
             for i in lattice_range(lo[0], hi[0], o[0], sx) {
                 let x = o[0] + (i as f64 + 0.5) * sx;
                 if x <= d.min[0] || x >= d.max[0] {
@@ -141,34 +174,26 @@ pub(super) fn particles(
                         continue;
                     }
                     let p = [x, y];
-                    if !inside(p)
-                        || materials.medium_index(p) != medium
-                        || in_zone(p)
-                        || !taken.insert((lat, i, j))
+                    if !in_region(w, p)
+                        || materials.medium_index(p) != l.medium
+                        || in_inflow_zone(zones, p)
+                        || !self.taken.insert((lat, i, j))
                     {
                         continue;
                     }
                     let eps = materials.at(p).eps;
-                    // fluid volume: the lattice cell times eps (about dx^2 on every lattice)
-                    parts.push(
-                        x,
-                        y,
-                        [0.0, 0.0],
-                        0.0,
-                        w.salinity,
-                        rho,
-                        sx * sy * eps,
-                        FLUID,
-                        0,
-                        next_id,
-                    );
-                    next_id += 1;
+                    let vp = sx * sy * eps;
+                    let id = self.take_id();
+                    self.parts
+                        .push(x, y, [0.0, 0.0], 0.0, w.salinity, rho, vp, FLUID, 0, id);
                 }
             }
         }
     }
-    // Inflow particles on a lattice aligned with their segment.
-    for (k, z) in zones.iter().enumerate() {
+
+    /// The inflow particles of zone k, on a lattice aligned with its segment: `cols` along
+    /// it, `rows` back from it across the zone's thickness.
+    fn inflow_zone(&mut self, k: usize, z: &InflowZone) {
         let (len, t) = z.face();
         let (st, sn) = (len / z.cols as f64, z.thickness / z.rows as f64);
         for r in 0..z.rows {
@@ -177,24 +202,52 @@ pub(super) fn particles(
                 let back = (r as f64 + 0.5) * sn;
                 let x = z.a[0] + t[0] * along - z.n[0] * back;
                 let y = z.a[1] + t[1] * along - z.n[1] * back;
-                parts.push(
-                    x, y, z.v, 0.0, z.salinity, z.rho, z.vp, INFLOW, k as u32, next_id,
+                let id = self.take_id();
+                self.parts.push(
+                    x, y, z.v, 0.0, z.salinity, z.rho, z.vp, INFLOW, k as u32, id,
                 );
-                next_id += 1;
             }
         }
     }
-    if !parts.kind.contains(&FLUID) {
-        return Err(Error::Empty);
+
+    /// The next free id, taken.
+    fn take_id(&mut self) -> u32 {
+        let id = self.next_id;
+        self.next_id += 1;
+        id
     }
+}
+
+/// Whether p lies in the water region: in its box (lower edges in, upper edges out) or in
+/// its polygon.
+fn in_region(w: &WaterRegion, p: [f64; 2]) -> bool {
+    match (&w.box_, &w.polygon) {
+        (Some(b), _) => p[0] >= b.min[0] && p[0] < b.max[0] && p[1] >= b.min[1] && p[1] < b.max[1],
+        (_, Some(poly)) => point_in_polygon(p, poly),
+        _ => false,
+    }
+}
+
+/// Whether p lies in an inflow zone: along its segment, and behind it (upstream) by at most
+/// its thickness.
+fn in_inflow_zone(zones: &[InflowZone], p: [f64; 2]) -> bool {
+    zones.iter().any(|z| {
+        let (rx, ry) = (p[0] - z.a[0], p[1] - z.a[1]);
+        let along = z.along(p);
+        let len = z.face().0;
+        let normal = rx * z.n[0] + ry * z.n[1];
+        along >= 0.0 && along <= len && normal <= 0.0 && normal >= -z.thickness
+    })
+}
+
+/// Sets each particle's porosity, drag and h from the material map at its position.
+fn set_local_material(parts: &mut Particles, materials: &MaterialMap) {
     for i in 0..parts.len() {
         let loc = materials.at([parts.x[i], parts.y[i]]);
         parts.eps[i] = loc.eps;
         parts.inv_kappa[i] = loc.inv_kappa;
         parts.h[i] = materials.h(loc.eps);
     }
-
-    Ok((parts, next_id))
 }
 
 /// What the initial pressure leaves for the rest of the seeding: the fluid particles, the

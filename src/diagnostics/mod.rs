@@ -1,0 +1,195 @@
+//! Diagnostics: one row of diagnostics.csv per output time (its columns, group by group,
+//! in `columns`), and the measures its columns read.
+
+mod columns;
+
+pub use crate::probe::{interpolate, pressure_at, through_wall};
+use crate::scene::{Scene, FLUID};
+pub use columns::{header, row, sink_prefix};
+
+/// Clumping at a sink: the smallest and the mean nearest-neighbour distance of the fluid
+/// particles within 2h of the sink point, each over the particle's lattice spacing
+/// dx / sqrt(eps) (1 on an undisturbed lattice; NaN when none is there).
+pub fn sink_spacing(scene: &Scene, c: [f64; 2]) -> (f64, f64) {
+    let pt = &scene.particles;
+    let fluid: Vec<usize> = (0..pt.len()).filter(|&i| pt.kind[i] == FLUID).collect();
+    let (mut lo, mut sum, mut n) = (f64::INFINITY, 0.0, 0usize);
+    for &i in &fluid {
+        if (pt.x[i] - c[0]).hypot(pt.y[i] - c[1]) >= 2.0 * pt.h[i] {
+            continue;
+        }
+        let near = fluid
+            .iter()
+            .filter(|&&j| j != i)
+            .map(|&j| (pt.x[i] - pt.x[j]).hypot(pt.y[i] - pt.y[j]))
+            .fold(f64::INFINITY, f64::min);
+        let rel = near / (scene.params.dx / pt.eps[i].sqrt());
+        lo = lo.min(rel);
+        sum += rel;
+        n += 1;
+    }
+    if n == 0 {
+        (f64::NAN, f64::NAN)
+    } else {
+        (lo, sum / n as f64)
+    }
+}
+
+/// Number of fluid particles beyond a closed wall of the domain by more than dx / 4.
+pub fn particles_outside(scene: &Scene) -> usize {
+    // the same test that stops a run (`through_wall`), so that a run that goes on reads 0
+    let pt = &scene.particles;
+    (0..pt.len())
+        .filter(|&i| pt.kind[i] == FLUID && through_wall(scene, i).is_some())
+        .count()
+}
+
+/// Free-surface height near x: the top of the contiguous water column within one
+/// smoothing length of x, walking up from its lowest particle while the gaps stay under two
+/// spacings, plus half a spacing (the lattice's surface lies half a row above the top row).
+pub fn water_table(scene: &Scene, x: f64) -> f64 {
+    let pt = &scene.particles;
+    let mut col: Vec<(f64, f64)> = (0..pt.len())
+        .filter(|&i| pt.kind[i] == FLUID && (pt.x[i] - x).abs() <= pt.h[i])
+        .map(|i| (pt.y[i], (pt.vp[i] / pt.eps[i]).sqrt()))
+        .collect();
+    if col.is_empty() {
+        return f64::NAN;
+    }
+    col.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut top = col[0];
+    for &(y, s) in &col[1..] {
+        if y - top.0 > 2.0 * s.max(top.1) {
+            break;
+        }
+        top = (y, s);
+    }
+    top.0 + 0.5 * top.1
+}
+
+/// Depth below sea level of the top of the salt water (C >= 0.5) within one smoothing
+/// length of x (NaN where there is none).
+pub fn interface_depth(scene: &Scene, x: f64, sea_level: f64) -> f64 {
+    let pt = &scene.particles;
+    sea_level
+        - fluid_near(scene, |i| (pt.x[i] - x).abs() <= pt.h[i] && pt.c[i] >= 0.5)
+            .map(|i| pt.y[i])
+            .fold(f64::NAN, f64::max)
+}
+
+/// Height of the C = 0.5 contour on the vertical line x: walking up from the floor in steps
+/// of dx / 10, the first level where the interpolated salinity falls below 0.5 (NaN if the
+/// line starts fresh).
+pub fn salt_top(scene: &Scene, x: f64) -> f64 {
+    let p = &scene.params;
+    let step = 0.1 * p.dx;
+    let c = |y: f64| interpolate(scene, [x, y], |i| scene.particles.c[i]);
+    let mut y = p.domain_min[1] + 0.5 * p.dx;
+    let mut prev = c(y);
+    let fresh = |v: f64| v.is_nan() || v < 0.5;
+    if fresh(prev) {
+        return f64::NAN;
+    }
+    while y < p.domain_max[1] {
+        let next = c(y + step);
+        if fresh(next) {
+            // linear between the two samples (a gap reads as fresh)
+            return if next.is_nan() {
+                y
+            } else {
+                y + step * (prev - 0.5) / (prev - next)
+            };
+        }
+        prev = next;
+        y += step;
+    }
+    y
+}
+
+/// The isochlor `level` along the horizontal line y: walking from the `from` wall in
+/// steps of dx / 10, the first x where the interpolated salinity reaches the level (linear
+/// between the two samples), NaN if it never does. Samples no particle reaches are
+/// skipped, so a gap neither starts nor ends the walk.
+pub fn isochlor(scene: &Scene, y: f64, level: f64, from: crate::case::Side) -> f64 {
+    let p = &scene.params;
+    let (x0, x1) = (p.domain_min[0], p.domain_max[0]);
+    let step = 0.1 * p.dx;
+    let n = ((x1 - x0) / step).ceil() as usize;
+    let at = |k: usize| match from {
+        crate::case::Side::Left => (x0 + k as f64 * step).min(x1),
+        crate::case::Side::Right => (x1 - k as f64 * step).max(x0),
+    };
+    let mut prev: Option<(f64, f64)> = None;
+    for k in 0..=n {
+        let x = at(k);
+        let c = interpolate(scene, [x, y], |i| scene.particles.c[i]);
+        if c.is_nan() {
+            continue;
+        }
+        if c >= level {
+            return match prev {
+                Some((xp, cp)) if c > cp => xp + (x - xp) * (level - cp) / (c - cp),
+                _ => x,
+            };
+        }
+        prev = Some((x, c));
+    }
+    f64::NAN
+}
+
+/// Height (m) of the highest fluid particle with C >= 0.5 whose x lies within 0.6 of the
+/// lattice's spacing across `x` at mid-depth (the column of particles nearest the
+/// line), NaN if there is
+/// none. A Lagrangian reading of the upconing apex: it moves with the particles, where
+/// `salt_top` interpolates between the top salt row and the fresh row above it and shifts
+/// when neighbouring columns do. It starts half a row under the interface.
+pub fn salt_particle_top(scene: &Scene, x: f64) -> f64 {
+    let pt = &scene.particles;
+    let lattice_x = scene.materials.lattice_at([
+        x,
+        0.5 * (scene.params.domain_min[1] + scene.params.domain_max[1]),
+    ])[0];
+    let half = 0.6 * lattice_x;
+    fluid_near(scene, |i| pt.c[i] >= 0.5 && (pt.x[i] - x).abs() <= half)
+        .map(|i| pt.y[i])
+        .fold(f64::NAN, f64::max)
+}
+
+/// Indices of the fluid particles that satisfy `keep`.
+fn fluid_near<'a>(
+    scene: &'a Scene,
+    keep: impl Fn(usize) -> bool + 'a,
+) -> impl Iterator<Item = usize> + 'a {
+    let pt = &scene.particles;
+    (0..pt.len()).filter(move |&i| pt.kind[i] == FLUID && keep(i))
+}
+
+/// Water table at the far wall x = 0 of a box 0 < x < w, depth d, sea at x = w, starting
+/// flat eta0 above sea level: the linearised 2D Darcy solution (Laplace's equation for the
+/// head, fixed head at the sea wall, no flow at the far wall and the floor, the linearised
+/// free surface eps d eta / dt = K d phi / dy), summed over its modes
+/// cos(k x) cosh(k y), k = (n + 1/2) pi / w, each decaying at K k tanh(k d) / eps.
+pub fn darcy_drainage_far_wall(eta0: f64, t: f64, w: f64, d: f64, k_cond: f64, eps: f64) -> f64 {
+    (0..4000)
+        .map(|n| {
+            let k = (n as f64 + 0.5) * std::f64::consts::PI / w;
+            let a = 2.0 * eta0 * if n % 2 == 0 { 1.0 } else { -1.0 }
+                / ((n as f64 + 0.5) * std::f64::consts::PI);
+            a * (-k_cond * k * (k * d).tanh() / eps * t).exp()
+        })
+        .sum()
+}
+
+/// The water table (m) at the far wall at time t of a drainage box like
+/// cases/sea_drainage.json (its first medium filling the box from the domain's floor, the
+/// sea on a side wall), starting flat eta0 above sea level: `darcy_drainage_far_wall` with
+/// the case's width, sea depth, conductivity and porosity. None for a case without a sea
+/// or whose first medium is not given by its conductivity.
+pub fn sea_drainage_table(case: &crate::case::Case, eta0: f64, t: f64) -> Option<f64> {
+    let sea = case.sea.as_ref()?;
+    let m = case.media.first()?;
+    let k = m.conductivity_m_s?;
+    let w = case.domain.max[0] - case.domain.min[0];
+    let d = sea.level_m - case.domain.min[1];
+    Some(sea.level_m + darcy_drainage_far_wall(eta0, t, w, d, k, m.porosity))
+}
