@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod gpu;
+pub mod mutate;
 
 use eisph::case::Case;
 use eisph::cpu::CpuSim;
@@ -9,7 +10,8 @@ use eisph::gpu::{context::for_test, GpuSim};
 use eisph::run::Backend;
 use eisph::Scene;
 use serde_json::Value;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::Output;
 
 pub fn case_path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -114,6 +116,47 @@ pub fn backends(test: &str, case: &Case, end: f64) -> Vec<Box<dyn Backend>> {
 /// The eisph binary of this build.
 pub fn bin() -> std::process::Command {
     std::process::Command::new(env!("CARGO_BIN_EXE_eisph"))
+}
+
+/// `hydrostatic_porous.json` as a JSON tree: the scene the command-line tests edit.
+pub fn base() -> Value {
+    serde_json::from_str(&std::fs::read_to_string(case_path("hydrostatic_porous.json")).unwrap())
+        .unwrap()
+}
+
+/// `v` with the value at the JSON pointer `ptr` set to `val` (an object's field added or
+/// replaced, an array's element replaced).
+pub fn edit(mut v: Value, ptr: &str, val: Value) -> Value {
+    let (parent, key) = ptr.rsplit_once('/').unwrap();
+    let obj = if parent.is_empty() {
+        &mut v
+    } else {
+        v.pointer_mut(parent).unwrap()
+    };
+    match obj {
+        Value::Object(m) => {
+            m.insert(key.into(), val);
+        }
+        Value::Array(a) => a[key.parse::<usize>().unwrap()] = val,
+        _ => panic!(),
+    }
+    v
+}
+
+/// Writes `text` to `dir/case.json` and runs it quietly (with `extra`) into `dir/out`: the
+/// command's output, and `dir/out`.
+pub fn run_case(dir: &Path, text: &str, extra: &[&str]) -> (Output, PathBuf) {
+    let file = dir.join("case.json");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    let mut cmd = bin();
+    cmd.arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .args(extra);
+    (cmd.output().unwrap(), out)
 }
 
 /// An empty scratch directory for one test (`prefix` names the test file).
