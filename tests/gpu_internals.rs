@@ -248,7 +248,7 @@ fn gpu_sorts_only_when_needed() {
     eprintln!(
         "{sorts} sorts and {relists} rebuilds in 400 steps; {checked} pairs at x* in the lists"
     );
-    // the CPU path sorted 13 times in 400 steps of this scene (tests/physics.rs); the GPU's
+    // the CPU path sorted 13 times in 400 steps of this scene (tests/stepping.rs); the GPU's
     // bound on the displacement since the sort (the sum of each step's largest) is cruder
     assert!(sorts < 100, "{sorts} sorts in 400 steps");
     assert!(checked > 0);
