@@ -38,6 +38,8 @@ pub enum Error {
         step: u64,
         reason: String,
     },
+    #[error("the run was stopped at t = {time:.6} s; its outputs and its last checkpoint are kept, and resuming goes on from that checkpoint")]
+    Stopped { time: f64 },
     #[error("cannot resume the run in {dir}: {reason}")]
     Resume { dir: String, reason: String },
     #[error("GPU: {0}")]

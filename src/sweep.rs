@@ -197,7 +197,7 @@ pub fn run(
     force: bool,
     summary: bool,
     make_backend: &mut dyn FnMut(Scene, f64) -> Result<Box<dyn Backend>>,
-    progress: &mut dyn FnMut(crate::run::Progress),
+    progress: &mut dyn FnMut(crate::run::Progress) -> crate::run::Flow,
     announce: &mut dyn FnMut(&str),
 ) -> Result<Vec<Row>> {
     let (base, _) = crate::run::prepare(path, ov)?;
@@ -268,7 +268,7 @@ fn run_or_reuse(
     label: &str,
     force: bool,
     make_backend: &mut dyn FnMut(Scene, f64) -> Result<Box<dyn Backend>>,
-    progress: &mut dyn FnMut(crate::run::Progress),
+    progress: &mut dyn FnMut(crate::run::Progress) -> crate::run::Flow,
     announce: &mut dyn FnMut(&str),
 ) -> Result<()> {
     let earlier = (!force).then(|| crate::run::completed(sub, case)).flatten();

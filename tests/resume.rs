@@ -271,3 +271,46 @@ fn ten_resumes_are_the_run_bit_for_bit() {
     assert_eq!(m["steps"], mf["steps"]);
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A run that its progress callback stops (the Python face's Ctrl-C) ends with
+/// `Error::Stopped`, its manifest says "stopped", and it keeps its outputs and its last
+/// checkpoint; resumed, it is the uninterrupted run, diagnostics.csv bit for bit.
+#[test]
+fn a_run_its_callback_stops_keeps_its_outputs_and_resumes() {
+    use eisph::run::{Backend, Flow};
+    let d = scratch("stopped");
+    let case = common::case_with("recharge_box.json", &[("/run/end_time_s", 1.5.into())]);
+    let cpu = |scene| -> Box<dyn Backend> { Box::new(eisph::cpu::CpuSim::new(scene)) };
+    let (full, part) = (d.join("full"), d.join("part"));
+    let scene = eisph::run::seed(&case).unwrap();
+    eisph::run::run(&case, cpu(scene).as_mut(), &full, false, &mut |_| {
+        Flow::Continue(())
+    })
+    .unwrap();
+    // stopped in the batch that passes 0.7 s (it ends at the output time 1 s, before that
+    // output is written), past the output and checkpoint at 0.5 s
+    let scene = eisph::run::seed(&case).unwrap();
+    let e = eisph::run::run(&case, cpu(scene).as_mut(), &part, false, &mut |p| {
+        if p.time > 0.7 {
+            Flow::Break(())
+        } else {
+            Flow::Continue(())
+        }
+    })
+    .unwrap_err();
+    assert!(
+        matches!(e, eisph::Error::Stopped { time } if time > 0.7 && time <= 1.0 + 1e-9),
+        "{e}"
+    );
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&read(&part.join("eisph-run.json"))).unwrap();
+    assert_eq!(manifest["status"], "stopped");
+    assert!(part.join("checkpoint.json").exists() && part.join("particles_0001.vtp").exists());
+    let (r, (scene, sort)) = eisph::run::prepare_resume(&part, None).unwrap();
+    let mut b: Box<dyn Backend> = Box::new(eisph::cpu::CpuSim::resume(scene, sort));
+    eisph::run::resume(&r, b.as_mut(), &mut |_| Flow::Continue(())).unwrap();
+    assert_eq!(
+        String::from_utf8(read(&full.join("diagnostics.csv"))).unwrap(),
+        String::from_utf8(read(&part.join("diagnostics.csv"))).unwrap()
+    );
+}

@@ -1,7 +1,7 @@
-//! The backend a run asks for with --backend: the CPU path, the GPU path, or auto's choice
-//! between them.
+//! The backend a run asks for with --backend (`eisph::run::backend`), its note on stderr.
 
 use crate::BackendChoice;
+use eisph::run::backend::{make, Choice};
 use eisph::run::Backend;
 
 /// The backend a run asked for (see `BackendChoice`).
@@ -20,41 +20,10 @@ pub fn make_resumed(
     sort: Option<eisph::checkpoint::SortState>,
     end_time: f64,
 ) -> eisph::Result<Box<dyn Backend>> {
-    let cpu =
-        |scene, sort| -> Box<dyn Backend> { Box::new(eisph::cpu::CpuSim::resume(scene, sort)) };
-    Ok(match choice.unwrap_or(BackendChoice::Auto) {
-        BackendChoice::Cpu => cpu(scene, sort),
-        BackendChoice::Gpu => {
-            let ctx = eisph::gpu::GpuContext::new()?;
-            if ctx.is_software() {
-                eprintln!(
-                    "note: {} is a software rasteriser on the CPU; the CPU path is \
-                     usually faster here (--backend auto takes it)",
-                    ctx.info.name
-                );
-            }
-            Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?)
-        }
-        BackendChoice::Auto => match eisph::gpu::GpuContext::new() {
-            Ok(ctx) if ctx.is_software() => {
-                eprintln!(
-                    "backend: the CPU path, since the only adapter, {}, is a software \
-                     rasteriser on the CPU (--backend gpu forces it)",
-                    ctx.info.name
-                );
-                cpu(scene, sort)
-            }
-            Ok(ctx) => {
-                eprintln!("backend: the GPU path on {}", ctx.describe());
-                Box::new(eisph::gpu::GpuSim::new(ctx, scene, end_time)?)
-            }
-            Err(e) => {
-                eprintln!(
-                    "backend: the CPU path, since {e} (install a Vulkan driver for the GPU \
-                     path; --backend cpu skips the search)"
-                );
-                cpu(scene, sort)
-            }
-        },
-    })
+    let choice = match choice.unwrap_or(BackendChoice::Auto) {
+        BackendChoice::Auto => Choice::Auto,
+        BackendChoice::Gpu => Choice::Gpu,
+        BackendChoice::Cpu => Choice::Cpu,
+    };
+    make(choice, scene, sort, end_time, &mut |s| eprintln!("{s}"))
 }

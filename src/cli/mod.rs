@@ -74,7 +74,8 @@ pub fn run(a: RunArgs) -> eisph::Result<()> {
     let bar = progress_bar(a.quiet);
     let mut wall0 = Some(std::time::Instant::now());
     let summary = eisph::run::run(&c, backend.as_mut(), &a.out, a.force, &mut |p| {
-        show_progress(&bar, &mut wall0, &p)
+        show_progress(&bar, &mut wall0, &p);
+        eisph::run::Flow::Continue(())
     });
     bar.finish_and_clear();
     let s = summary?;
@@ -111,7 +112,10 @@ pub fn resume(a: ResumeArgs) -> eisph::Result<()> {
     );
     let bar = progress_bar(a.quiet);
     let mut wall0 = Some(std::time::Instant::now());
-    let summary = eisph::run::resume(&r, b.as_mut(), &mut |p| show_progress(&bar, &mut wall0, &p));
+    let summary = eisph::run::resume(&r, b.as_mut(), &mut |p| {
+        show_progress(&bar, &mut wall0, &p);
+        eisph::run::Flow::Continue(())
+    });
     bar.finish_and_clear();
     let s = summary?;
     eprintln!(

@@ -41,6 +41,7 @@ pub fn sweep(a: SweepArgs) -> eisph::Result<()> {
             let mut w = wall0.get();
             show_progress(&bar, &mut w, &p);
             wall0.set(w);
+            eisph::run::Flow::Continue(())
         },
         &mut |m| {
             wall0.set(Some(std::time::Instant::now()));

@@ -4,7 +4,7 @@
 use super::directory::replace_earlier;
 use super::manifest::Manifest;
 use super::outputs::Outputs;
-use super::{Backend, Progress, Resume, Summary};
+use super::{Backend, Flow, Progress, Resume, Summary};
 use crate::case::Case;
 use crate::error::{Error, Result};
 use std::path::Path;
@@ -17,7 +17,7 @@ pub(super) fn drive(
     backend: &mut dyn Backend,
     dir: &Path,
     target: &Path,
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut dyn FnMut(Progress) -> Flow,
     resume: Option<Resume>,
 ) -> Result<Summary> {
     let name = backend.name();
@@ -48,7 +48,11 @@ pub(super) fn drive(
         }
         Err(e) => {
             let msg = failure_message(&e, dir, target);
-            manifest.write("failed", &msg, steps_at_failure(&e, steps0), wall0 + wall)?;
+            let status = match e {
+                Error::Stopped { .. } => "stopped",
+                _ => "failed",
+            };
+            manifest.write(status, &msg, steps_at_failure(&e, steps0), wall0 + wall)?;
             Err(naming_earlier_run(e, dir, target))
         }
     }
@@ -102,7 +106,7 @@ fn run_into(
     backend: &mut dyn Backend,
     dir: &Path,
     name: &str,
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut dyn FnMut(Progress) -> Flow,
     t0: Instant,
     resume: Option<Resume>,
 ) -> Result<(u64, usize)> {
@@ -169,7 +173,7 @@ fn advance_to(
     steps: &mut u64,
     particles: usize,
     t0: Instant,
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut dyn FnMut(Progress) -> Flow,
 ) -> Result<()> {
     let (start, end, every) = (
         case.run.start_time_s,
@@ -193,7 +197,7 @@ fn advance_to(
         }
         *steps += n;
         let wall = t0.elapsed().as_secs_f64();
-        progress(Progress {
+        let flow = progress(Progress {
             time: backend.time(),
             start,
             end,
@@ -201,6 +205,11 @@ fn advance_to(
             steps_per_s: *steps as f64 / wall.max(1e-9),
             particles,
         });
+        if flow.is_break() {
+            return Err(Error::Stopped {
+                time: backend.time(),
+            });
+        }
     }
     Ok(())
 }

@@ -14,6 +14,7 @@
 //! loop between its output times, `outputs` what is written at an output time, and
 //! `resume` reads a run and its checkpoint back (`prepare_resume`).
 
+pub mod backend;
 mod directory;
 mod drive;
 mod manifest;
@@ -80,6 +81,10 @@ fn validate_overridden(case: &Case, ov: Overrides) -> Result<()> {
     })
 }
 
+/// What the progress callback answers after each batch of steps: go on, or stop the run
+/// there (its outputs and its last checkpoint are kept, and `resume` goes on from it).
+pub type Flow = std::ops::ControlFlow<()>;
+
 /// What the progress callback is told after each batch of steps.
 #[derive(Debug, Clone, Copy)]
 pub struct Progress {
@@ -112,7 +117,7 @@ pub fn run(
     backend: &mut dyn Backend,
     dir: &Path,
     force: bool,
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut dyn FnMut(Progress) -> Flow,
 ) -> Result<Summary> {
     let case_json = serde_json::to_value(case)
         .expect("a case serialises")
@@ -130,7 +135,7 @@ pub fn run(
 pub fn resume(
     r: &Resumable,
     backend: &mut dyn Backend,
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut dyn FnMut(Progress) -> Flow,
 ) -> Result<Summary> {
     let target = &r.dir;
     let dir = r.replaces.clone().unwrap_or_else(|| target.clone());
