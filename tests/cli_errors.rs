@@ -209,6 +209,13 @@ fn broken_scenes_get_clear_errors() {
             vec!["numerics.dx_m"],
         ),
         (
+            // the media's check of a polygon against its lattice cell came first and
+            // named the polygon
+            "negative dx of a metre",
+            pretty(edit(base(), "/numerics/dx_m", json!(-1.0))),
+            vec!["numerics.dx_m", "positive"],
+        ),
+        (
             "zero dt",
             pretty(edit(base(), "/numerics/dt", json!({ "fixed_s": 0.0 }))),
             vec!["numerics.dt.fixed_s", "positive"],

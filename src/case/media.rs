@@ -122,7 +122,9 @@ impl Case {
                 );
             }
             // a medium smaller than a quarter of its lattice cell holds no particle's worth
-            // of sand: a polygon shrunk to a speck is an error, not an empty medium
+            // of sand: a polygon shrunk to a speck is an error, not an empty medium (the
+            // cell needs a spacing, checked here first so that a bad one is named)
+            positive("numerics.dx_m", self.numerics.dx_m)?;
             let cell = self.numerics.dx_m * self.numerics.dx_m / m.porosity;
             let area = crate::geometry::polygon_area(&m.polygon).abs();
             if area < 0.25 * cell {
