@@ -1,6 +1,7 @@
 //! Kernel interpolation of a scene's fields at a point, and the heads a head-dependent zone
 //! reads. Part of the scene, since building one calibrates its zones' heads with them;
-//! `crate::probe` re-exports them beside the probes that only the stages read.
+//! the shared layer's probe module re-exports them beside the probes that only the stages
+//! read.
 
 use super::{Scene, FLUID};
 
