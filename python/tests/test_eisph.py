@@ -146,9 +146,15 @@ def test_ctrl_c_stops_the_run_and_keeps_its_checkpoint(tmp_path):
         if p["time_s"] > 0.6:
             os.kill(os.getpid(), signal.SIGINT)
 
-    with pytest.raises(KeyboardInterrupt):
-        eisph.run(CASES / "recharge_box.json", out=tmp_path / "r", backend="cpu",
-                  end_time=1.5, progress=interrupt)
+    # Python's own handler, as an interactive session has it (a process started in the
+    # background inherits SIGINT ignored, and Python then installs none)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            eisph.run(CASES / "recharge_box.json", out=tmp_path / "r", backend="cpu",
+                      end_time=1.5, progress=interrupt)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     manifest = json.loads((tmp_path / "r" / "eisph-run.json").read_text())
     assert manifest["status"] == "stopped"
     assert (tmp_path / "r" / "checkpoint.json").exists()
