@@ -209,6 +209,12 @@ fn broken_scenes_get_clear_errors() {
             vec!["numerics.dx_m"],
         ),
         (
+            // accepted before, and every open-water particle took the ramp's porosity
+            "a ramp wider than the domain",
+            pretty(edit(base(), "/media/0/ramp_width_m", json!(60.0))),
+            vec!["media[0].ramp_width_m", "wider than the domain"],
+        ),
+        (
             // the media's check of a polygon against its lattice cell came first and
             // named the polygon
             "negative dx of a metre",

@@ -152,6 +152,21 @@ impl Case {
                 non_negative(&format!("{f}.dispersivity_m.transverse"), dd.transverse)?;
             }
             non_negative(&format!("{f}.ramp_width_m"), m.ramp_width_m)?;
+            // a ramp wider than the domain reaches every open-water particle: a unit
+            // slip (mm read as m), not a ramp
+            let d = &self.domain;
+            let span = (d.max[0] - d.min[0]).max(d.max[1] - d.min[1]);
+            if m.ramp_width_m > span {
+                return bad(
+                    &format!("{f}.ramp_width_m"),
+                    format!(
+                        "{} m is wider than the domain ({span} m across): the ramp would make \
+                         all the open water porous; it is a width in metres, usually a few \
+                         spacings",
+                        m.ramp_width_m
+                    ),
+                );
+            }
         }
         Ok(())
     }
