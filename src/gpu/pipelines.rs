@@ -126,6 +126,8 @@ fn written_source(name: &str) -> Option<String> {
 struct Reflection {
     written: BTreeSet<u32>,
     used: Vec<(String, BTreeSet<u32>)>,
+    /// Whether the module takes the neighbour-list slots NB (the list's piece).
+    has_nb: bool,
 }
 
 /// Parses and validates a module and reads its bindings' uses.
@@ -165,7 +167,15 @@ fn reflect(src: &str, name: &str) -> Result<Reflection, String> {
             uses(info.get_entry_point(k), naga::valid::GlobalUse::all()),
         ));
     }
-    Ok(Reflection { written, used })
+    let has_nb = module
+        .overrides
+        .iter()
+        .any(|(_, o)| o.name.as_deref() == Some("NB"));
+    Ok(Reflection {
+        written,
+        used,
+        has_nb,
+    })
 }
 
 /// `src` with the storage bindings that are not in `written` declared `read`.
@@ -187,12 +197,40 @@ fn binding_of(line: &str) -> Option<u32> {
     rest[..rest.find(')')?].parse().ok()
 }
 
+/// A stage's module as it is built: its source, each binding that no function of the
+/// module writes declared read-only, and its bindings' uses.
+struct Module {
+    name: &'static str,
+    source: String,
+    reflection: Reflection,
+}
+
+/// Every stage's module, parsed and analysed once per process (the sources are
+/// compiled in): the device's limit, the tests and every device's pipelines read it.
+fn modules() -> Result<&'static [Module], String> {
+    static MODULES: std::sync::OnceLock<Result<Vec<Module>, String>> = std::sync::OnceLock::new();
+    let built = MODULES.get_or_init(|| {
+        STAGES
+            .iter()
+            .map(|(name, _, _)| {
+                let src = written_source(name).expect("a stage");
+                let reflection = reflect(&src, name)?;
+                Ok(Module {
+                    name,
+                    source: read_only_where_only_read(&src, &reflection.written),
+                    reflection,
+                })
+            })
+            .collect()
+    });
+    built.as_deref().map_err(|e| e.clone())
+}
+
 /// The full source of a stage as it is built: its pieces and its own file, each binding
 /// that no function of the module writes declared read-only.
 pub fn stage_source(name: &str) -> Option<String> {
-    let src = written_source(name)?;
-    let r = reflect(&src, name).ok()?;
-    Some(read_only_where_only_read(&src, &r.written))
+    let m = modules().ok()?.iter().find(|m| m.name == name)?;
+    Some(m.source.clone())
 }
 
 /// Every entry point's bindings: (stage, entry, used bindings, those read-only: the uniform
@@ -201,16 +239,15 @@ pub fn stage_source(name: &str) -> Option<String> {
 #[allow(clippy::type_complexity)]
 pub fn entry_bindings() -> Result<Vec<(String, String, BTreeSet<u32>, BTreeSet<u32>)>, String> {
     let mut out = Vec::new();
-    for (name, _, _) in STAGES {
-        let src = written_source(name).expect("a stage");
-        let r = reflect(&src, name)?;
-        for (entry, used) in r.used {
+    for m in modules()? {
+        let r = &m.reflection;
+        for (entry, used) in &r.used {
             let read = used
                 .iter()
                 .copied()
                 .filter(|b| !r.written.contains(b))
                 .collect();
-            out.push((name.to_string(), entry, used, read));
+            out.push((m.name.to_string(), entry.clone(), used.clone(), read));
         }
     }
     Ok(out)
@@ -313,23 +350,20 @@ pub(super) fn cached(ctx: &super::GpuContext, nb: usize) -> Arc<Entries<Entry>> 
 
 /// Builds every entry point's pipeline for `nb` list slots.
 fn build(device: &wgpu::Device, nb: usize) -> Entries<Entry> {
-    let mut modules: Vec<(&str, wgpu::ShaderModule, Reflection, bool)> = Vec::new();
+    let built = modules().expect("the stage shaders build (tests/gpu_shaders.rs)");
+    let mut shaders: Vec<(&str, wgpu::ShaderModule)> = Vec::new();
     let constants = [("NB", nb as f64)];
     Entries::build(|stage, entry| {
-        if !modules.iter().any(|m| m.0 == stage) {
-            let src = written_source(stage).expect("a stage");
-            let r = reflect(&src, stage).expect("the stage shaders build (tests/gpu_shaders.rs)");
+        let m = built.iter().find(|m| m.name == stage).expect("a stage");
+        if !shaders.iter().any(|(n, _)| *n == stage) {
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(stage),
-                source: wgpu::ShaderSource::Wgsl(
-                    read_only_where_only_read(&src, &r.written).into(),
-                ),
+                source: wgpu::ShaderSource::Wgsl(m.source.as_str().into()),
             });
-            // the list's slots, in the modules that take the list's piece
-            let has_nb = src.contains("override NB");
-            modules.push((stage, module, r, has_nb));
+            shaders.push((stage, module));
         }
-        let (_, module, r, has_nb) = modules.iter().find(|m| m.0 == stage).expect("built");
+        let (_, module) = shaders.iter().find(|(n, _)| *n == stage).expect("built");
+        let r = &m.reflection;
         let used = &r
             .used
             .iter()
@@ -355,7 +389,8 @@ fn build(device: &wgpu::Device, nb: usize) -> Entries<Entry> {
             module,
             entry_point: Some(entry),
             compilation_options: wgpu::PipelineCompilationOptions {
-                constants: if *has_nb { &constants } else { &[] },
+                // the list's slots, in the modules that take the list's piece
+                constants: if r.has_nb { &constants } else { &[] },
                 ..Default::default()
             },
             cache: None,
