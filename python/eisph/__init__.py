@@ -56,6 +56,13 @@ class Scene:
         self.case: dict = json.loads(_eisph.load(text, origin))
         self.origin = origin
 
+    @classmethod
+    def _checked(cls, case: dict, origin: str) -> "Scene":
+        """A Scene of a case `_eisph.load` has just returned (checked, defaults filled)."""
+        sc = cls.__new__(cls)
+        sc.case, sc.origin = case, origin
+        return sc
+
     @property
     def name(self) -> str:
         return self.case["name"]
@@ -96,8 +103,7 @@ def scene(source: Union[str, os.PathLike, Mapping[str, Any], Scene]) -> Scene:
         text = path.read_text(encoding="utf-8")
     except OSError as e:
         raise OSError(f"cannot read case file {path}: {e}") from e
-    case = json.loads(_eisph.load(text, str(path)))
-    return Scene(case, str(path))
+    return Scene._checked(json.loads(_eisph.load(text, str(path))), str(path))
 
 
 class Run:

@@ -179,14 +179,12 @@ fn outcome<'py>(
             d.set_item("backend", s.backend)?;
             Ok(d)
         }
-        Err(e @ eisph::Error::Stopped { .. }) => {
+        Err(eisph::Error::Stopped { time }) => {
+            let e = eisph::Error::Stopped { time };
             note(&format!("{e}: eisph.resume(\"{}\") goes on", dir.display()));
             if let Some(err) = raised {
                 return Err(err);
             }
-            let eisph::Error::Stopped { time } = e else {
-                unreachable!()
-            };
             d.set_item("status", "stopped")?;
             d.set_item("dir", dir.display().to_string())?;
             d.set_item("time_s", time)?;
