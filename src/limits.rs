@@ -52,14 +52,35 @@ pub const SCREEN_DARCY: f64 = 0.075;
 /// for 4 s, 6.7 did not.
 pub const SCREEN_CONTRAST: f64 = 5.0;
 
-/// A confined aquifer's limit (`Params::confined`), dt <= porous CONFINED s / K (s the
-/// medium's lattice spacing, K its conductivity, `porous` the adaptive factor, 0.5 by
-/// default): no water table limits it. Measured in the confined porous box (0.2 m x 0.1 m,
-/// K = 4.5e-3 m/s, s = 8 mm; docs/notebook/2026-12-22-confined-box.md): at dt K / s = 0.079
-/// and 0.1 it settled to 1e-15 m/s; at 0.15 it jittered at 3e-4 m/s; at 0.2 and above it blew
-/// up within 7 s. So the default (0.05) is half of what held, and the fixed-step check
-/// (`HARD`, 0.9) refuses steps above 0.09.
-pub const CONFINED: f64 = 0.1;
+/// A confined aquifer's limit (`Params::confined`): dt <= porous CONFINED n dx^4 / (K H^3),
+/// n the Jacobi sweeps per step, K the conductivity, H the depth of the water. A confined
+/// aquifer has no water table; what limits it is the pressure's convergence over the water
+/// column. Under a strong drag a pressure error e moves the water by dt K grad(e) / g, and
+/// the lattice's stiffness at pressure rho g H turns that into a divergence of gain about
+/// dt K H / dx^2 (the water table's scale); the step's n sweeps, started from the last
+/// step's pressure, take out only a fraction n dx^2 / H^2 of the column's longest error
+/// mode. The update is stable while the gain stays under what the sweeps take out. Measured
+/// at rest on Henry's aquifer full of sea water (2 m long, eps 0.35), on the largest speed
+/// at 1 200 s (docs/notebook/2026-12-24-confined-step-limit.md); settled means under 1e-9
+/// m/s and falling, jitter means 1e-5-3e-4 m/s that does not fall:
+/// - dx 2.96 cm, H 1 m, K 0.01 m/s, 5 sweeps: settled at 0.05 s (n dx^4 / (K H^3) = 3.8e-4
+///   s, so at 130 times it); 7.6e-8 m/s at 0.1 s (260); jitter at 0.2 s (520);
+/// - H 0.5 m: settled at 0.1 and 0.2 s (33 and 65 times); H 2 m: falling at 0.0055 and
+///   0.011 s (115 and 230 times), jitter at 0.022 and 0.044 s (460 and 920), settled at
+///   0.022 s with 20 sweeps (115); H 1 m with 20 sweeps: settled at 0.2 s (130);
+/// - dx 2.07 cm: settled at 0.0125 s (136 times), jitter at 0.025 and 0.05 s;
+/// - K 1e-3 m/s: settled at 0.5 s (130 times, 12 000 s), jitter at 2 s;
+/// - the small confined box (H 0.1 m, dx 5 mm, K 4.5e-3 m/s; docs/notebook/2026-12-22-
+///   confined-box.md): settled at 0.14 and 0.18 s (200 and 260 times), jitter at 0.27 s (380).
+///
+/// So CONFINED = 250: the default factor 0.5 gives 125 times the scale, where each of them
+/// settled, and the fixed-step check (`HARD`, 0.9) refuses steps above 225 times it. The
+/// limit it replaces, 0.1 s / K (s the lattice spacing), held the small box but let Henry's
+/// aquifer jitter at 1-2e-4 m/s, as fast as Henry's flow, at its 0.244 s.
+pub const CONFINED: f64 = 250.0;
+
+/// The name of the confined aquifer's limit.
+pub const CONFINED_LIMIT: &str = "confined porous (n dx^4/(K H^3), n the sweeps)";
 
 /// How a static limit scales with the water depth H (the GPU path recomputes the ones
 /// that do as the depth changes).
@@ -148,12 +169,13 @@ pub fn static_limits(
                 }
                 continue;
             }
-            // a confined aquifer has no water table; its limit is the overdamped explicit
-            // update of the capped repulsion's lattice stiffness, of the well screen's form
+            // a confined aquifer has no water table; the pressure's convergence over its
+            // column limits it (`CONFINED`), and its depth does not change
             if p.confined {
+                let n = f64::from(p.sweeps.max(1));
                 out.push(Limit {
-                    name: "confined porous (0.1 s/K)",
-                    dt: f.porous * CONFINED * m.lattice[0].min(m.lattice[1]) / k,
+                    name: CONFINED_LIMIT,
+                    dt: f.porous * CONFINED * n * p.dx.powi(4) / (k * depth.powi(3)),
                     depth: Depth::Free,
                 });
                 continue;

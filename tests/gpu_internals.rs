@@ -345,3 +345,19 @@ fn gpu_advance_without_a_target_takes_its_steps() {
     let mut sim = GpuSim::new(ctx, Scene::from_case(&case).unwrap(), 1.0).unwrap();
     assert_eq!(sim.advance(f64::INFINITY, 3).unwrap(), 3);
 }
+
+/// The GPU path takes no GL adapter unless WGPU_BACKEND asks for one: on Mesa's llvmpipe
+/// through GL, 6 of the 20 two-hundred-step comparisons of tests/gpu_runs.rs failed
+/// (positions off by up to 0.23 m). Where no primary adapter exists, the error says how
+/// to take GL anyway.
+#[test]
+fn the_gpu_path_takes_no_gl_adapter_unless_asked() {
+    if std::env::var_os("WGPU_BACKEND").is_some() {
+        eprintln!("skipped: WGPU_BACKEND chooses the backend");
+        return;
+    }
+    match eisph::gpu::GpuContext::new() {
+        Ok(c) => assert_ne!(c.info.backend, wgpu::Backend::Gl, "{}", c.describe()),
+        Err(e) => assert!(e.to_string().contains("WGPU_BACKEND=gl"), "{e}"),
+    }
+}

@@ -532,10 +532,12 @@ fn a_confined_porous_box_stays_at_rest() {
     let case = common::case_with("hydrostatic_porous.json", &common::confined_box_edits());
     let scene = Scene::from_case(&case).unwrap();
     assert!(scene.params.confined, "the box is not read as confined");
-    // no water table: the confined limit 0.1 s / K replaces the water table's
+    // no water table: the pressure's convergence over the column (src/limits.rs, CONFINED)
     let f = eisph::case::AdaptiveDt::default();
     let limits = eisph::cpu::timestep::static_limits(&scene.params, &scene.materials, &f, 0.1);
-    assert!(limits.iter().any(|l| l.name.starts_with("confined porous")));
+    assert!(limits
+        .iter()
+        .any(|l| l.name == eisph::limits::CONFINED_LIMIT));
     assert!(!limits.iter().any(|l| l.name.contains("water table")));
     let mut sim = CpuSim::new(scene);
     let mut at_30 = f64::NAN;
@@ -559,4 +561,52 @@ fn a_confined_porous_box_stays_at_rest() {
     );
     let slope = (lo - hi) / (s.params.rho_fresh * s.params.g_abs * 0.05);
     assert!((slope - 1.0).abs() < 0.025, "dp/dy / (rho g) = {slope}");
+}
+
+/// Henry's aquifer (2 m x 1 m, eps 0.35, K = 0.01 m/s, dx 2.96 cm: 800 particles) full of sea
+/// water under a closed top, no sea, on the adaptive step: at rest, the largest speed falls
+/// under 1e-5 m/s by 400 s, 5 % of Henry's pore velocity (1.9e-4 m/s), so that a jitter does
+/// not swamp the flow. The confined limit (src/limits.rs, CONFINED) gives 0.050 s, and the
+/// box read 5e-7 m/s at 400 s at 0.05 s; the limit it replaced (0.1 s / K, 0.244 s) let it
+/// jitter at 2.2e-4 m/s at 400 s (docs/notebook/2026-12-24-confined-step-limit.md).
+#[test]
+fn henrys_confined_aquifer_settles_on_the_adaptive_step() {
+    let case = common::case_with(
+        "hydrostatic_porous.json",
+        &[
+            ("/domain/max", json!([2.0, 1.0])),
+            (
+                "/media/0/polygon",
+                json!([[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]]),
+            ),
+            ("/media/0/porosity", json!(0.35)),
+            ("/media/0/conductivity_m_s", json!(0.01)),
+            (
+                "/fluids/salt",
+                json!({"density": 1024.5, "viscosity": 0.001}),
+            ),
+            ("/water/0/box/max", json!([2.0, 1.0])),
+            ("/water/0/salinity", json!(1.0)),
+            (
+                "/walls",
+                json!({"left": "no_slip", "right": "free_slip", "bottom": "free_slip", "top": "free_slip"}),
+            ),
+            ("/numerics/dx_m", json!(0.02958)),
+        ],
+    );
+    let scene = Scene::from_case(&case).unwrap();
+    assert!(scene.params.confined, "the aquifer is not read as confined");
+    let mut sim = CpuSim::new(scene);
+    let mut steps = 0;
+    while sim.time() < 400.0 - 1e-9 {
+        sim.step(400.0 - sim.time()).unwrap();
+        steps += 1;
+    }
+    let dt = 400.0 / steps as f64;
+    assert!(dt < 0.06, "the adaptive step averaged {dt:.3} s");
+    let speed = eisph::cpu::timestep::max_speed(&sim.scene);
+    assert!(
+        speed < 1e-5,
+        "largest speed {speed:.3e} m/s at 400 s (dt {dt:.3} s)"
+    );
 }

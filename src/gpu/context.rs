@@ -12,15 +12,24 @@ pub struct GpuContext {
 }
 
 impl GpuContext {
-    /// Opens the first adapter wgpu offers (Vulkan preferred, as the environment allows).
+    /// Opens the first adapter wgpu offers on its primary backends (Vulkan, Metal, DX12),
+    /// or on those WGPU_BACKEND names. The GL backend is left out unless named: on Mesa's
+    /// llvmpipe through GL, 6 of the 20 two-hundred-step comparisons with the CPU path
+    /// failed (positions off by up to 0.23 m), where Vulkan's lavapipe passes them all.
     pub fn new() -> Result<GpuContext> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = wgpu::Backends::PRIMARY;
+        let instance = wgpu::Instance::new(desc.with_env());
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::HighPerformance,
             ..Default::default()
         }))
-        .map_err(|e| Error::Gpu(format!("no GPU adapter found ({e})")))?;
+        .map_err(|e| {
+            Error::Gpu(format!(
+                "no GPU adapter found on Vulkan, Metal or DX12 ({e}); WGPU_BACKEND=gl would \
+                 take the GL backend, whose answers differ from the CPU path's"
+            ))
+        })?;
         let info = adapter.get_info();
         let have = adapter.limits();
         // the storage buffers the busiest entry point binds (the default request is 8),
