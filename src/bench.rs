@@ -33,6 +33,7 @@ fn pairs(sim: &mut CpuSim) -> u64 {
         y: &pt.y,
         h: &pt.h,
         fall: None,
+        g_scale: None,
     };
     for i in 0..pt.len() {
         if pt.kind[i] == crate::scene::FLUID {

@@ -23,6 +23,10 @@ pub struct Image {
     /// wall reverses both, a free-slip wall the normal one; a corner ghost is the mirror of
     /// a wall ghost across the other wall, so its signs are the product of the two walls'.
     pub visc_sign: [f64; 2],
+    /// Mirrored across a sea face of ghosts (`Params::sea_wall`): the ghost carries the
+    /// sea's pressure and its particle's velocity unmirrored, so that the face does not
+    /// stop the flow through it.
+    pub sea: bool,
 }
 
 impl Image {
@@ -32,6 +36,7 @@ impl Image {
         flip_y: false,
         yw: 0.0,
         visc_sign: [1.0, 1.0],
+        sea: false,
     };
 
     #[inline]
@@ -51,7 +56,7 @@ impl Image {
     #[inline]
     pub fn vel_free(&self, ux: f64, uy: f64) -> (f64, f64) {
         (
-            if self.flip_x { -ux } else { ux },
+            if self.flip_x && !self.sea { -ux } else { ux },
             if self.flip_y { -uy } else { uy },
         )
     }
@@ -79,6 +84,16 @@ fn sign_y(w: WallKind) -> [f64; 2] {
     }
 }
 
+/// A side wall (LEFT or RIGHT) at x = xw: its x, its ghosts' viscous signs, and whether it
+/// is a sea face of ghosts (whose ghosts keep their particle's velocity).
+fn side_wall(p: &Params, side: usize, xw: f64) -> (f64, [f64; 2], bool) {
+    if p.sea_wall.is_some_and(|s| s.side == side) {
+        (xw, [1.0; 2], true)
+    } else {
+        (xw, sign_x(p.walls[side]), false)
+    }
+}
+
 /// The images to visit for a particle at (x, y): the identity first, then one per wall
 /// within `reach`, then the corners. Returns the count used in `out`.
 #[inline]
@@ -86,16 +101,16 @@ pub fn images(p: &Params, x: f64, y: f64, reach: f64, out: &mut [Image; 9]) -> u
     out[0] = Image::IDENTITY;
     let mut n = 1;
     let w = &p.walls;
-    let mut xs: [(f64, [f64; 2]); 2] = [(0.0, [1.0; 2]); 2];
+    let mut xs: [(f64, [f64; 2], bool); 2] = [(0.0, [1.0; 2], false); 2];
     let mut nx = 0;
     let mut ys: [(f64, [f64; 2]); 2] = [(0.0, [1.0; 2]); 2];
     let mut ny = 0;
     if w[LEFT] != WallKind::Open && x - p.domain_min[0] < reach {
-        xs[nx] = (p.domain_min[0], sign_x(w[LEFT]));
+        xs[nx] = side_wall(p, LEFT, p.domain_min[0]);
         nx += 1;
     }
     if w[RIGHT] != WallKind::Open && p.domain_max[0] - x < reach {
-        xs[nx] = (p.domain_max[0], sign_x(w[RIGHT]));
+        xs[nx] = side_wall(p, RIGHT, p.domain_max[0]);
         nx += 1;
     }
     if w[BOTTOM] != WallKind::Open && y - p.domain_min[1] < reach {
@@ -106,13 +121,14 @@ pub fn images(p: &Params, x: f64, y: f64, reach: f64, out: &mut [Image; 9]) -> u
         ys[ny] = (p.domain_max[1], sign_y(w[TOP]));
         ny += 1;
     }
-    for &(xw, sg) in &xs[..nx] {
+    for &(xw, sg, sea) in &xs[..nx] {
         out[n] = Image {
             flip_x: true,
             xw,
             flip_y: false,
             yw: 0.0,
             visc_sign: sg,
+            sea,
         };
         n += 1;
     }
@@ -123,10 +139,11 @@ pub fn images(p: &Params, x: f64, y: f64, reach: f64, out: &mut [Image; 9]) -> u
             flip_y: true,
             yw,
             visc_sign: sg,
+            sea: false,
         };
         n += 1;
     }
-    for &(xw, sx) in &xs[..nx] {
+    for &(xw, sx, sea) in &xs[..nx] {
         for &(yw, sy) in &ys[..ny] {
             out[n] = Image {
                 flip_x: true,
@@ -134,6 +151,7 @@ pub fn images(p: &Params, x: f64, y: f64, reach: f64, out: &mut [Image; 9]) -> u
                 flip_y: true,
                 yw,
                 visc_sign: [sx[0] * sy[0], sx[1] * sy[1]],
+                sea,
             };
             n += 1;
         }

@@ -43,6 +43,7 @@ fn at_now(pt: &eisph::scene::Particles) -> eisph::cpu::At<'_> {
         y: &pt.y,
         h: &pt.h,
         fall: None,
+        g_scale: None,
     }
 }
 

@@ -21,7 +21,7 @@ pub use numerics::{
     AdaptiveDt, DispersionForm, Drag, FreeSurface, NegativePressure, Numerics, PressureGradient,
     SaltWeight, TimeStep,
 };
-pub use sea::{Sea, Side};
+pub use sea::{Sea, SeaFace, Side};
 pub use sinks::{Sink, SinkMethod, WellScreen};
 pub use water::{BoxShape, WaterRegion};
 

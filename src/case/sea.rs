@@ -23,6 +23,20 @@ fn d_exchange_length() -> f64 {
     4.0
 }
 
+/// How the sea meets the aquifer.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SeaFace {
+    /// A band of fluid particles along the wall exchanges water with the sea through a
+    /// head-dependent source term of the pressure equation.
+    #[default]
+    Band,
+    /// The ghosts across the face carry the sea's hydrostatic pressure (a Dirichlet face),
+    /// particles that cross it leave, and sea water enters where the face's first column
+    /// opens a hole: a confined aquifer's sea face. The CPU path only.
+    Ghosts,
+}
+
 /// A sea boundary: the side is an ordinary wall, and the fluid particles of a band along
 /// it exchange water with a sea at rest through a head-dependent source term of the
 /// pressure equation (docs/method.md, "The sea boundary").
@@ -45,6 +59,13 @@ pub struct Sea {
     /// Width of the exchange band along the wall, in smoothing lengths; default 2.
     #[serde(default = "d_two")]
     pub band_width_h: f64,
+    /// The face's design (`band`, the default, or `ghosts`).
+    #[serde(default, skip_serializing_if = "is_band")]
+    pub face: SeaFace,
+}
+
+fn is_band(f: &SeaFace) -> bool {
+    *f == SeaFace::Band
 }
 
 impl Case {
@@ -95,6 +116,18 @@ impl Case {
                     "must be given with numerics.kernel = wendland_c2: the default factors \
                      (1.002 and 1.008) were measured at rest with the cubic spline, and the \
                      Wendland kernel reads the rest pressure differently"
+                        .into(),
+                );
+            }
+            if sea.face == SeaFace::Ghosts
+                && self.numerics.pressure_gradient == super::PressureGradient::Symmetric
+            {
+                return bad(
+                    "sea.face",
+                    "a sea face of ghosts takes the pressure against the sea's hydrostatic \
+                     reference, which the difference form of the pressure gradient reads \
+                     exactly and eq 29 does not: leave numerics.pressure_gradient at auto or \
+                     give a capped_repulsion"
                         .into(),
                 );
             }

@@ -10,6 +10,12 @@
 //! density-driven flow (the error 2 p grad(sum V W) / rho of docs/method.md): with eq 29 a
 //! porous lock exchange stalled after 6 mm, with the cap at rho g dx its toes ran at 0.88
 //! and 1.05 of the Darcy estimate.
+//!
+//! Under a hydrostatic reference (a confined aquifer's sea face of ghosts) the difference
+//! form takes p' = p - p_ref, the reference's gradient being in the predictor's gravity,
+//! and within two smoothing lengths of the sea's face it has no repulsive part: the face's
+//! mirrored ghosts close in on a particle that flows out, and their repulsion held the
+//! outflow back (docs/notebook/2026-12-24-sea-face-reference.md).
 
 use super::Work;
 use crate::scene::{Scene, FLUID, INFLOW};
@@ -23,17 +29,25 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
         let me: Vec<f64> = (0..n).map(|j| pt.m[j] / w.eps_s[j]).collect();
         let inv_rho: Vec<f64> = (0..n).map(|j| 1.0 / pt.rho[j]).collect();
         let pr2: Vec<f64> = (0..n).map(|j| pt.p[j] * inv_rho[j] * inv_rho[j]).collect();
+        let reduced = super::pressure::reduced_pressures(scene, w);
+        let p_of = |j: usize| reduced.as_ref().map_or(pt.p[j], |r| r[j]);
         super::par_map(n, |i| {
             if pt.kind[i] != FLUID {
                 return (0.0, 0.0, 0.0, 0.0, false);
             }
             let pi = pr2[i];
             let (capped, p_rep, held) = repulsion(prm, pt.p[i], pt.rho[i], w, i, dt);
+            // under a hydrostatic reference every particle takes the difference form
+            let capped = capped || prm.reference.is_some();
             let (mut gx, mut gy) = (0.0, 0.0);
             // grad of the kernel sum, sum_j V_j grad_i W_ij (ghosts included), for the shift
             let shifting = shifts(prm.shifting, w.ksum[i]);
             let (mut cx, mut cy) = (0.0, 0.0);
-            let q = pt.p[i] - 2.0 * p_rep;
+            let q = if by_sea_face(prm, w, i) {
+                p_of(i)
+            } else {
+                p_of(i) - 2.0 * p_rep
+            };
             for nb in w.pairs_of(i) {
                 let (j, dx, dy, r) = (nb.j as usize, nb.dx, nb.dy, nb.r);
                 let f = nb.dwdr / r;
@@ -43,7 +57,7 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
                     cy += vf * dy;
                 }
                 let c = if capped {
-                    let pj = nb.pressure(pt.p[j], pt.rho[j]);
+                    let pj = nb.pressure(p_of(j), pt.rho[j]);
                     me[j] * inv_rho[j] * (pj - q) * inv_rho[i] * f
                 } else {
                     me[j] * (pi + pr2[j] + nb.g_offset * inv_rho[j]) * f
@@ -83,6 +97,14 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
         pt.inv_kappa[i] = loc.inv_kappa;
         pt.h[i] = scene.materials.h(loc.eps);
     }
+}
+
+/// Whether particle i lies within two smoothing lengths of a sea face of ghosts (at x*),
+/// where the correction's difference form has no repulsive part.
+#[inline]
+fn by_sea_face(prm: &crate::scene::Params, w: &Work, i: usize) -> bool {
+    prm.sea_wall
+        .is_some_and(|sw| (w.xs[i] - sw.x).abs() < 2.0 * w.h_s[i])
 }
 
 /// Kernel sum under which a particle counts as at the free surface and is not shifted.

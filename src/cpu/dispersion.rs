@@ -82,6 +82,7 @@ pub fn run(scene: &mut Scene, cand: &Candidates, dt: f64) {
             y: &pt.y,
             h: &pt.h,
             fall: None,
+            g_scale: None,
         };
         super::par_map(n, |i| {
             if pt.kind[i] != FLUID {

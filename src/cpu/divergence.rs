@@ -103,7 +103,11 @@ fn particle(
         let (j, img, dx, dy, r, hij) = (nb.j, nb.img, nb.dx, nb.dy, nb.r, nb.hij);
         let vj = vs[j];
         let (wij, dwdr) = prm.kernel.w_and_dw_dr(r, hij);
-        let (ujx, ujy) = ghost_velocity(img, w.usx[j], w.usy[j], dt * se[j], prm.gravity);
+        let gj = match w.g_scale.get(j) {
+            Some(&k) => [k * prm.gravity[0], k * prm.gravity[1]],
+            None => prm.gravity,
+        };
+        let (ujx, ujy) = ghost_velocity(img, w.usx[j], w.usy[j], dt * se[j], gj);
         div += vj * ((ujx - uix) * dx + (ujy - uiy) * dy) * dwdr / r;
         let geo = -vj * r * dwdr / (r * r + crate::kernel::ETA2 * hij * hij);
         g += geo;
@@ -113,6 +117,7 @@ fn particle(
         list.push(Pair {
             j: j as u32,
             g_offset: nb.g_offset,
+            sea: nb.sea,
             a: aij,
             dwdr,
             r,
@@ -126,9 +131,12 @@ fn particle(
         let g_full = w.gfull_s[i] / (w.h_s[i] * w.h_s[i]);
         a += 2.0 * sei / pt.rho[i] * (g_full - g).max(0.0);
     }
+    // (a sea face of ghosts has no band)
     let sea = match &scene.sea_boundary {
-        Some(sea) => crate::cpu::sea::coefficients(scene, sea, w, i, ksum, dt),
-        None => (0.0, 0.0),
+        Some(sea) if prm.sea_wall.is_none() => {
+            crate::cpu::sea::coefficients(scene, sea, w, i, ksum, dt)
+        }
+        _ => (0.0, 0.0),
     };
     // density relaxation, in porous media: expand where packed denser than the lattice
     if w.eps_s[i] < 1.0 {

@@ -27,6 +27,7 @@ pub mod neighbours;
 pub mod predictor;
 pub mod pressure;
 pub mod sea;
+pub mod sea_face;
 pub mod sink;
 pub use crate::limits as timestep;
 pub mod walls;

@@ -26,9 +26,20 @@ pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
     // per particle: viscosity and 4 m / eps, which every pair reads
     let mu: Vec<f64> = (0..n).map(|j| prm.viscosity(pt.c[j])).collect();
     let me4: Vec<f64> = (0..n).map(|j| 4.0 * pt.m[j] / pt.eps[j]).collect();
+    // under a hydrostatic reference each particle falls with g (1 - rho_ref / rho)
+    w.g_scale.clear();
+    if let Some(r) = prm.reference {
+        w.g_scale.extend(pt.rho.iter().map(|&rho| r.g_scale(rho)));
+    }
+    let g_scale = &w.g_scale;
     let out = super::par_map(n, |i| {
         let mut r = match pt.kind[i] {
-            FLUID => fluid(scene, cand, &mu, &me4, v_l, i, dt),
+            FLUID => {
+                let g = g_scale
+                    .get(i)
+                    .map_or(prm.gravity, |&k| [k * prm.gravity[0], k * prm.gravity[1]]);
+                fluid(scene, cand, (&mu, &me4), (v_l, g), i, dt)
+            }
             INFLOW => {
                 let z = &scene.zones[pt.zone[i] as usize];
                 Predicted {
@@ -62,13 +73,13 @@ pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
 
 /// Fluid particle i's u*, s and x* (its medium still to find): the viscous sum, gravity
 /// and drag, and the wall's kick capped on the step without it. `mu` and `me4` are every
-/// particle's viscosity and 4 m / eps, v_l the wall's strength.
+/// particle's viscosity and 4 m / eps, v_l the wall's strength, gravity the particle's
+/// (reduced under a hydrostatic reference).
 fn fluid(
     scene: &Scene,
     cand: &Candidates,
-    mu: &[f64],
-    me4: &[f64],
-    v_l: f64,
+    (mu, me4): (&[f64], &[f64]),
+    (v_l, gravity): (f64, [f64; 2]),
     i: usize,
     dt: f64,
 ) -> Predicted {
@@ -80,8 +91,8 @@ fn fluid(
     let lambda = eps * mu_i * pt.inv_kappa[i] / pt.rho[i];
     // u* and the drag factor s with the wall's acceleration (ax, ay)
     let step = |ax: f64, ay: f64| {
-        let fx = vx + eps * (prm.gravity[0] + ax);
-        let fy = vy + eps * (prm.gravity[1] + ay);
+        let fx = vx + eps * (gravity[0] + ax);
+        let fy = vy + eps * (gravity[1] + ay);
         match prm.drag {
             Drag::Explicit => (
                 pt.ux[i] + dt * (fx - lambda * pt.ux[i]),
@@ -123,6 +134,7 @@ fn viscous(scene: &Scene, cand: &Candidates, mu: &[f64], me4: &[f64], i: usize) 
         y: &pt.y,
         h: &pt.h,
         fall: None,
+        g_scale: None,
     };
     for_candidates(prm, cand, i, at, |nb| {
         let (j, r, hij) = (nb.j, nb.r, nb.hij);

@@ -2,7 +2,8 @@
 //! a_ij = -A_ij > 0, B_i = (div_i + Gamma_i) / dt, repeated `pressure_sweeps` times with the same B.
 //! With a threshold, particles whose kernel sum is below it are free-surface particles at
 //! p = 0 (the paper). Inflow particles keep the pressure their zone prescribes. With
-//! numerics.negative_pressure = clamp, each sweep's pressure is floored at 0.
+//! numerics.negative_pressure = clamp, each sweep's pressure is floored at 0. Under a
+//! hydrostatic reference (`scene::Reference`) the sweeps take p' = p - p_ref at x*.
 
 use super::Work;
 use crate::case::FreeSurface;
@@ -30,6 +31,8 @@ pub fn run(scene: &mut Scene, w: &mut Work, dt: f64) {
 pub fn sweep(scene: &Scene, w: &mut Work, dt: f64) {
     let pt = &scene.particles;
     let prm = &scene.params;
+    let reduced = reduced_pressures(scene, w);
+    let p_of = |j: usize| reduced.as_ref().map_or(pt.p[j], |r| r[j]);
     let wr: &Work = w;
     let p_next = super::par_map_light(pt.len(), |i| {
         let w = wr;
@@ -44,7 +47,7 @@ pub fn sweep(scene: &Scene, w: &mut Work, dt: f64) {
         let mut sum = 0.0;
         for nb in w.pairs_of(i) {
             let j = nb.j as usize;
-            sum += nb.a * nb.pressure(pt.p[j], pt.rho[j]);
+            sum += nb.a * nb.pressure(p_of(j), pt.rho[j]);
         }
         let b = (w.div[i] + w.gamma[i]) / dt;
         // a sea band's Gamma = alpha (p_i - p_sea), taken implicitly: only its net part
@@ -57,11 +60,28 @@ pub fn sweep(scene: &Scene, w: &mut Work, dt: f64) {
             scene.state.sea.ppe_out
         };
         let al = part * w.sea_alpha[i] / dt;
-        if w.a_diag[i] + al > 0.0 {
+        let p = if w.a_diag[i] + al > 0.0 {
             (sum - b + al * ps) / (w.a_diag[i] + al)
         } else {
             0.0
+        };
+        match prm.reference {
+            Some(r) => p + r.p(prm.gravity, w.xs[i], w.ys[i]),
+            None => p,
         }
     });
     w.p_next = p_next;
+}
+
+/// The pressures against a hydrostatic reference at each particle's predicted position,
+/// p - p_ref(x*), where the scene has one (`Params::reference`).
+pub fn reduced_pressures(scene: &Scene, w: &Work) -> Option<Vec<f64>> {
+    let r = scene.params.reference?;
+    let g = scene.params.gravity;
+    let pt = &scene.particles;
+    Some(
+        (0..pt.len())
+            .map(|j| pt.p[j] - r.p(g, w.xs[j], w.ys[j]))
+            .collect(),
+    )
 }

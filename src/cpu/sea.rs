@@ -128,6 +128,9 @@ pub fn flux(scene: &Scene, w: &mut Work) {
 /// band's columns, and a particle of the top rows leaves when one is owed. Volume and salt are conserved:
 /// what the aquifer holds plus `held` equals what it started with plus the exchange.
 pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
+    if scene.params.sea_wall.is_some() {
+        return super::sea_face::exchange(scene);
+    }
     let Some(sea) = scene.sea_boundary else {
         return;
     };

@@ -17,6 +17,9 @@ pub struct At<'a> {
     /// ghost 2 dt^2 g closer and read the wall rows as compressed: a kernel sum of 1.017
     /// and a 2e-2 m/s kick on the first step at dt = 3e-3 s).
     pub fall: Option<(&'a [f64], f64)>,
+    /// Each particle's factor on gravity under a hydrostatic reference
+    /// (`scene::Reference::g_scale`); None: 1.
+    pub g_scale: Option<&'a [f64]>,
 }
 
 /// One neighbour of particle i.
@@ -32,13 +35,9 @@ pub struct Nb<'a> {
     /// g . (x_j' - x_j): a ghost's pressure is p_j + rho_j times this (hydrostatic
     /// continuation through the wall); 0 for a real neighbour.
     pub g_offset: f64,
-}
-
-impl Nb<'_> {
-    #[inline]
-    pub fn pressure(&self, p: f64, rho: f64) -> f64 {
-        p + rho * self.g_offset
-    }
+    /// A ghost across a sea face of ghosts: its pressure against the reference (0: the
+    /// reference is the sea's); None for every other neighbour.
+    pub sea: Option<f64>,
 }
 
 /// The pair of particle i with neighbour j seen through `img` (the identity or a wall's
@@ -46,7 +45,13 @@ impl Nb<'_> {
 #[inline]
 pub fn pair<'a>(params: &Params, at: At, i: usize, j: usize, img: &'a Image) -> Option<Nb<'a>> {
     let (xs, ys, hs) = (at.x, at.y, at.h);
-    let g = params.gravity;
+    // under a hydrostatic reference a ghost continues j's pressure against it, with the
+    // gravity j's predictor took
+    let g = match at.g_scale {
+        Some(k) => [k[j] * params.gravity[0], k[j] * params.gravity[1]],
+        None => params.gravity,
+    };
+    let mut sea = None;
     let (xj, yj, g_offset) = if img.is_identity() {
         (xs[j], ys[j], 0.0)
     } else {
@@ -61,6 +66,12 @@ pub fn pair<'a>(params: &Params, at: At, i: usize, j: usize, img: &'a Image) -> 
         // under the top row's, and the top rows' pairs with it a tension that let the
         // columns of a confined box slide (docs/notebook/2026-12-22-confined-box.md)
         let off = g[0] * (mx - bx) + g[1] * (my - by);
+        // a sea ghost carries the sea's hydrostatic pressure, which is the reference's:
+        // 0 against it at any height (above a closed top too, continued as the reference
+        // is: p' has no tension to floor)
+        if img.sea && params.reference.is_some() {
+            sea = Some(0.0);
+        }
         (mx + fx, my + fy, off.max(0.0))
     };
     let (dx, dy) = (xs[i] - xj, ys[i] - yj);
@@ -82,6 +93,7 @@ pub fn pair<'a>(params: &Params, at: At, i: usize, j: usize, img: &'a Image) -> 
         r,
         hij,
         g_offset,
+        sea,
     })
 }
 

@@ -40,7 +40,9 @@ pub fn lennard_jones(p: &Params, x: f64, y: f64, v_l: f64) -> (f64, f64) {
         }
     }
     for (wall, xw) in [(LEFT, x0), (RIGHT, x1)] {
-        if p.walls[wall] == WallKind::Open || (x - xw).abs() > rc {
+        // a sea face of ghosts has no wall force: the water passes through it
+        let sea = p.sea_wall.is_some_and(|s| s.side == wall);
+        if sea || p.walls[wall] == WallKind::Open || (x - xw).abs() > rc {
             continue;
         }
         // corners belong to the bottom and top walls already, where those are closed

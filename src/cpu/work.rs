@@ -6,6 +6,8 @@ use super::At;
 /// Per-step work arrays (the predicted state and the pressure system).
 #[derive(Debug, Clone, Default)]
 pub struct Work {
+    /// Each particle's factor on gravity under a hydrostatic reference (empty without).
+    pub g_scale: Vec<f64>,
     pub xs: Vec<f64>,
     pub ys: Vec<f64>,
     pub usx: Vec<f64>,
@@ -56,6 +58,9 @@ pub struct Pair {
     pub j: u32,
     /// g . (x_j' - x_j) of a ghost (0 for a real neighbour): its pressure is p_j + rho_j this.
     pub g_offset: f64,
+    /// A ghost across a sea face of ghosts: its pressure against the reference
+    /// (`search::Nb::sea`).
+    pub sea: Option<f64>,
     /// The Jacobi coefficient a_ij of eq 28.
     pub a: f64,
     /// dW/dr, r, and x_i - x_j' (the ghost's position for a ghost).
@@ -66,9 +71,14 @@ pub struct Pair {
 }
 
 impl Pair {
+    /// The neighbour's pressure (against the reference, where the scene has one), p its
+    /// particle's: a wall ghost's continued from p, a sea ghost's the sea's.
     #[inline]
     pub fn pressure(&self, p: f64, rho: f64) -> f64 {
-        p + rho * self.g_offset
+        match self.sea {
+            Some(ps) => ps,
+            None => p + rho * self.g_offset,
+        }
     }
 }
 
@@ -80,6 +90,7 @@ impl Work {
             y: &self.ys,
             h: &self.h_s,
             fall: Some((&self.s, dt * dt)),
+            g_scale: (!self.g_scale.is_empty()).then_some(&self.g_scale[..]),
         }
     }
 

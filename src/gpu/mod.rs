@@ -99,6 +99,12 @@ impl GpuSim {
                 ),
             });
         }
+        if scene.params.sea_wall.is_some() {
+            return Err(Error::Invalid {
+                field: "sea.face".into(),
+                reason: "a sea face of ghosts runs on the CPU path only so far".into(),
+            });
+        }
         let device = &ctx.device;
         let p = &scene.params;
         let grid = Grid::for_params(p);

@@ -9,12 +9,14 @@ use crate::material::MaterialMap;
 mod budget;
 mod particles;
 pub mod probe;
+mod reference;
 mod seed;
 mod state;
 mod zones;
 
 pub use budget::{SeaBudget, SinkState};
 pub use particles::Particles;
+pub use reference::{Reference, SeaWall};
 use seed::check_sea_medium;
 pub use seed::{surface_heights, Surface};
 pub use state::RunState;
@@ -98,6 +100,10 @@ pub struct Params {
     /// porous particle's repulsion pressure is capped at rho rep_stab h^2 / (dt^2 s), where
     /// its gain reaches repulsion_gain_max (src/cpu/correct.rs). 0: off.
     pub rep_stab: f64,
+    /// A sea face of ghosts (`sea.face = ghosts`): its wall, and the hydrostatic
+    /// reference of the sea that the stages take the pressure against.
+    pub sea_wall: Option<SeaWall>,
+    pub reference: Option<Reference>,
 }
 
 impl Params {
@@ -172,6 +178,8 @@ impl Params {
             rep_stab: n.repulsion_gain_max.map_or(0.0, |a| {
                 a / (2.0 * crate::kernel::repulsion_stiffness(n.kernel, 1.0 / n.h_factor))
             }),
+            sea_wall: reference::sea_face(case).map(|f| f.0),
+            reference: reference::sea_face(case).map(|f| f.1),
         }
     }
 
@@ -291,6 +299,35 @@ impl Scene {
         let (mut parts, next_id) = seed::particles(case, &materials, &zones)?;
         let seeded = seed::initial_pressure(&mut parts, case, &materials, &zones);
         let params = Params::of(case, &materials, &parts, &zones, &seeded);
+        if let Some(r) = params.reference {
+            if !params.confined {
+                return Err(Error::Invalid {
+                    field: "sea.face".into(),
+                    reason: "a sea face of ghosts is a confined aquifer's: the top wall must \
+                             be closed and the water fill the domain to it (an open top's \
+                             sea takes the band)"
+                        .into(),
+                });
+            }
+            let top = case.domain.max[1];
+            if r.level < top {
+                return Err(Error::Invalid {
+                    field: "sea.level_m".into(),
+                    reason: format!(
+                        "{} m lies under the confined aquifer's top at {top} m: a sea face of \
+                         ghosts needs the sea at or above the top",
+                        r.level
+                    ),
+                });
+            }
+            reference::start_at_sea_level(
+                &mut parts,
+                &seeded.fluid_idx,
+                r.level,
+                top,
+                params.g_abs,
+            );
+        }
         let fluid_vp = seeded.fluid_idx.iter().map(|&i| parts.vp[i]);
         let initial_volume = fluid_vp.clone().sum();
         // a held deletion zone may keep the start's volume plus half the smallest particle

@@ -1,0 +1,186 @@
+//! A confined aquifer's sea face of Dirichlet ghosts (`sea.face = ghosts`) on the CPU path:
+//! Henry's aquifer full of sea water against the sea stays at rest to round-off, with the
+//! sea at its top and above it; a fresh box between a hydrostatic inflow zone and the sea
+//! carries the Darcy flux with the sea's head at the face; bad input is refused. Run with
+//! `cargo test --release`.
+
+use eisph::case::Case;
+use eisph::cpu::CpuSim;
+use eisph::run::Backend;
+use eisph::Scene;
+use serde_json::{json, Value};
+
+/// Henry's aquifer (2 m x 1 m, eps 0.35, K 0.01 m/s, dx 2.96 cm: 800 particles at 5 cm
+/// porous spacing) under a closed top, full of water of salinity `c`, with the sea on the
+/// right at `level` and salinity `c`.
+fn aquifer(level: f64, c: f64) -> Value {
+    json!({
+        "name": "confined aquifer against the sea",
+        "domain": {"min": [0.0, 0.0], "max": [2.0, 1.0]},
+        "gravity": [0.0, -9.81],
+        "fluids": {
+            "fresh": {"density": 1000.0, "viscosity": 0.001},
+            "salt": {"density": 1024.5, "viscosity": 0.001},
+            "molecular_diffusion_m2_s": 2.6758e-5
+        },
+        "media": [{
+            "name": "aquifer",
+            "polygon": [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]],
+            "porosity": 0.35,
+            "conductivity_m_s": 0.01
+        }],
+        "water": [{"box": {"min": [0.0, 0.0], "max": [2.0, 1.0]}, "salinity": c}],
+        "walls": {"left": "free_slip", "right": "free_slip", "bottom": "free_slip", "top": "free_slip"},
+        "sea": {"side": "right", "level_m": level, "salinity": c, "face": "ghosts"},
+        "numerics": {
+            "dx_m": 0.02958,
+            "dt": {"adaptive": {}},
+            "pressure_sweeps": 5,
+            "drag": "semi_implicit",
+            "free_surface": "threshold_free"
+        },
+        "run": {"end_time_s": 200.0, "output_every_s": 20.0}
+    })
+}
+
+fn case(v: &Value) -> Case {
+    let case = Case::parse(&v.to_string(), "sea_face.rs").expect("parse");
+    case.validate().expect("valid");
+    case
+}
+
+fn run_to(sim: &mut CpuSim, t: f64) {
+    while sim.time() < t - 1e-9 {
+        sim.step(t - sim.time()).unwrap();
+    }
+}
+
+/// The sea's water against the sea: the stages take the pressure against the sea's
+/// hydrostatic reference, which the face's ghosts carry, so the aquifer at rest is an
+/// exact equilibrium on its lattice. The largest speed stays at round-off (1e-16 m/s
+/// measured; the bound 1e-12 m/s is 1e-8 of Henry's pore velocity), no particle crosses
+/// the face, and the pressure by the face is the sea's to 1e-6 Pa (1e-10 m of head). With
+/// the lattice factor the band and the first ghost faces took (c = 0.991), the same box ran
+/// at 2.6e-3 m/s and lost 14 particles through the face's top half by 600 s
+/// (docs/notebook/2026-12-24-sea-ghost-face-today.md).
+#[test]
+fn a_confined_aquifer_at_the_seas_head_stays_exactly_at_rest() {
+    for level in [1.0, 1.2] {
+        let scene = Scene::from_case(&case(&aquifer(level, 1.0))).unwrap();
+        assert!(scene.params.confined && scene.params.reference.is_some());
+        let mut sim = CpuSim::new(scene);
+        run_to(&mut sim, 200.0);
+        let s = &sim.scene;
+        let speed = eisph::cpu::timestep::max_speed(s);
+        assert!(
+            speed < 1e-12,
+            "sea at {level} m: largest speed {speed:.3e} m/s"
+        );
+        assert_eq!(s.state.sea.deleted_count + s.state.sea.inserted_count, 0);
+        let rho_g = 1024.5 * 9.81;
+        for y in [0.1, 0.5, 0.9] {
+            let p = eisph::diagnostics::pressure_at(s, [1.96, y]);
+            let sea = rho_g * (level - y);
+            assert!(
+                (p - sea).abs() < 1e-6,
+                "sea at {level} m, y {y}: {p} Pa, the sea's {sea}"
+            );
+        }
+    }
+}
+
+/// Fresh water between an inflow zone held at a hydrostatic level of 1.02 m (its face at
+/// x = 0) and a fresh sea at 1.0 m (at x = 2): Darcy's q = K (1.02 - 1.0) / 2 = 1e-4 m/s.
+/// After 600 s (the head field settles in about 60 s) the mean Darcy velocity over the
+/// aquifer's middle is within 10 % of q (measured -0.4 %; the zone's and the face's first
+/// columns sit half a spacing inside their faces, 2.5 % of the length, and the flux passes
+/// the face in whole columns), and the head 4 cm inside the face is the linear Darcy
+/// profile's, 1.0004 m, within 1 mm (measured 1.00044 m).
+#[test]
+fn fresh_water_passes_the_face_as_darcy_says() {
+    let mut v = aquifer(1.0, 0.0);
+    v["domain"]["min"] = json!([-0.15, 0.0]);
+    v["media"][0]["polygon"] = json!([[-0.15, 0.0], [2.0, 0.0], [2.0, 1.0], [-0.15, 1.0]]);
+    v["inflows"] = json!([{
+        "segment": [[0.0, 0.0], [0.0, 1.0]],
+        "thickness_m": 0.15,
+        "velocity_m_s": [1e-4, 0.0],
+        "pressure": {"hydrostatic": {"level_m": 1.02}}
+    }]);
+    let scene = Scene::from_case(&case(&v)).unwrap();
+    let mut sim = CpuSim::new(scene);
+    run_to(&mut sim, 600.0);
+    let s = &sim.scene;
+    let pt = &s.particles;
+    let (mut sum, mut n) = (0.0, 0);
+    for i in 0..pt.len() {
+        let inside = pt.x[i] > 0.5 && pt.x[i] < 1.5 && pt.y[i] > 0.1 && pt.y[i] < 0.9;
+        if pt.kind[i] == eisph::scene::FLUID && inside {
+            sum += pt.ux[i];
+            n += 1;
+        }
+    }
+    let q = sum / n as f64;
+    assert!(
+        (q / 1e-4 - 1.0).abs() < 0.1,
+        "mean Darcy velocity {q:.4e} m/s, Darcy 1e-4"
+    );
+    let head = eisph::diagnostics::pressure_at(s, [1.96, 0.5]) / (1000.0 * 9.81) + 0.5;
+    eprintln!("mean Darcy velocity {q:.4e} m/s, head by the face {head:.5} m");
+    assert!(
+        (head - 1.0004).abs() < 1e-3,
+        "head by the face {head:.5} m, Darcy 1.0004"
+    );
+    assert!(
+        s.state.sea.deleted_count > 0,
+        "no water left through the face"
+    );
+    let b = &s.state.sea;
+    let held = b.int_in - b.int_out - (b.inserted - b.deleted);
+    assert!(
+        held.abs() < 1e-12,
+        "the sea's budget does not close: {held:e}"
+    );
+}
+
+/// A sea face of ghosts under an open top, or with the sea under the top, is refused with
+/// the field named; the GPU path refuses the face.
+#[test]
+fn a_sea_face_of_ghosts_outside_a_confined_aquifer_is_refused() {
+    let mut open = aquifer(0.9, 1.0);
+    open["walls"]["top"] = json!("open");
+    open["domain"]["max"] = json!([2.0, 1.1]);
+    open["media"][0]["polygon"] = json!([[0.0, 0.0], [2.0, 0.0], [2.0, 1.1], [0.0, 1.1]]);
+    let e = Scene::from_case(&case(&open)).unwrap_err().to_string();
+    assert!(e.contains("sea.face") && e.contains("confined"), "{e}");
+    let mut low = aquifer(0.95, 1.0);
+    low["walls"]["top"] = json!("free_slip");
+    let err = match Case::parse(&low.to_string(), "t").and_then(|c| {
+        c.validate()?;
+        Scene::from_case(&c)
+    }) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("a sea under the confined top was taken"),
+    };
+    assert!(err.contains("sea.level_m"), "{err}");
+    let mut sym = aquifer(1.0, 1.0);
+    sym["numerics"]["pressure_gradient"] = json!("symmetric");
+    let e = Case::parse(&sym.to_string(), "t")
+        .unwrap()
+        .validate()
+        .unwrap_err();
+    assert!(e.to_string().contains("sea.face"), "{e}");
+    let scene = Scene::from_case(&case(&aquifer(1.0, 1.0))).unwrap();
+    let mut note = |_: &str| {};
+    let e = eisph::run::backend::make(
+        eisph::run::backend::Choice::Gpu,
+        scene,
+        None,
+        1.0,
+        &mut note,
+    )
+    .err()
+    .expect("the GPU path took a sea face of ghosts")
+    .to_string();
+    assert!(e.contains("sea.face") && e.contains("CPU"), "{e}");
+}
