@@ -77,6 +77,11 @@ fn a_confined_aquifer_at_the_seas_head_stays_exactly_at_rest() {
             "sea at {level} m: largest speed {speed:.3e} m/s"
         );
         assert_eq!(s.state.sea.deleted_count + s.state.sea.inserted_count, 0);
+        let face = eisph::diagnostics::sea_face_head(s);
+        assert!(
+            (face - level).abs() < 1e-9,
+            "sea at {level} m: the face's head {face} m"
+        );
         let rho_g = 1024.5 * 9.81;
         for y in [0.1, 0.5, 0.9] {
             let p = eisph::diagnostics::pressure_at(s, [1.96, y]);
@@ -131,6 +136,13 @@ fn fresh_water_passes_the_face_as_darcy_says() {
         (head - 1.0004).abs() < 1e-3,
         "head by the face {head:.5} m, Darcy 1.0004"
     );
+    // the face's mean head, half a spacing inside it: Darcy's 1.00025 m, within 1 mm
+    let face = eisph::diagnostics::sea_face_head(s);
+    eprintln!("the face's mean head {face:.5} m");
+    assert!(
+        (face - 1.00025).abs() < 1e-3,
+        "the face's mean head {face:.5} m"
+    );
     assert!(
         s.state.sea.deleted_count > 0,
         "no water left through the face"
@@ -143,8 +155,9 @@ fn fresh_water_passes_the_face_as_darcy_says() {
     );
 }
 
-/// A sea face of ghosts under an open top, or with the sea under the top, is refused with
-/// the field named; the GPU path refuses the face.
+/// A sea face of ghosts under an open top, with the sea under the top, or with eq 29, and
+/// a sea face head without a sea, are refused with the field named; the GPU path refuses
+/// the face.
 #[test]
 fn a_sea_face_of_ghosts_outside_a_confined_aquifer_is_refused() {
     let mut open = aquifer(0.9, 1.0);
@@ -170,6 +183,14 @@ fn a_sea_face_of_ghosts_outside_a_confined_aquifer_is_refused() {
         .validate()
         .unwrap_err();
     assert!(e.to_string().contains("sea.face"), "{e}");
+    let mut no_sea = aquifer(1.0, 1.0);
+    no_sea.as_object_mut().unwrap().remove("sea");
+    no_sea["diagnostics"] = json!([{"kind": "sea_face_head"}]);
+    let e = Case::parse(&no_sea.to_string(), "t")
+        .unwrap()
+        .validate()
+        .unwrap_err();
+    assert!(e.to_string().contains("needs a sea"), "{e}");
     let scene = Scene::from_case(&case(&aquifer(1.0, 1.0))).unwrap();
     let mut note = |_: &str| {};
     let e = eisph::run::backend::make(

@@ -55,6 +55,12 @@ pub enum Diagnostic {
     /// right) in steps of a tenth of dx; NaN where the line never reaches it. The toe of a
     /// salt wedge is the isochlor along the floor. Column `isochlor_x_m_c<LEVEL>_y<Y>`.
     Isochlor { y_m: f64, level: f64, from: Side },
+    /// The sea face's mean head in sea water (m): the sea's level plus the mean over the
+    /// face's rows (the lattice's, from the floor to the sea level or the top) of
+    /// (p - rho_s |g| (level - y)) / (rho_s |g|), p interpolated with the kernel half a
+    /// lattice spacing inside the face; the sea's level where the face holds the sea's
+    /// head. Needs a `sea`. Column `sea_face_head_m`.
+    SeaFaceHead,
 }
 
 impl Case {
@@ -103,6 +109,11 @@ impl Case {
                 Diagnostic::MeanVelocity { min, max } => {
                     if max[0] <= min[0] || max[1] <= min[1] {
                         return bad(&f, "max must exceed min in x and y".into());
+                    }
+                }
+                Diagnostic::SeaFaceHead => {
+                    if self.sea.is_none() {
+                        return bad(&f, "sea_face_head needs a sea".into());
                     }
                 }
             }

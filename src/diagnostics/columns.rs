@@ -190,6 +190,7 @@ fn diagnostic_header(k: usize, d: &Diagnostic) -> Vec<String> {
         Diagnostic::Isochlor { y_m, level, .. } => {
             vec![format!("isochlor_x_m_c{level}_y{y_m}")]
         }
+        Diagnostic::SeaFaceHead => vec!["sea_face_head_m".into()],
     }
 }
 
@@ -215,6 +216,7 @@ fn diagnostic_row(scene: &Scene, d: &Diagnostic) -> Vec<f64> {
         Diagnostic::Head { point } => vec![head(scene, point)],
         Diagnostic::MeanVelocity { min, max } => mean_velocity(scene, min, max).to_vec(),
         Diagnostic::Isochlor { y_m, level, from } => vec![isochlor(scene, y_m, level, from)],
+        Diagnostic::SeaFaceHead => vec![crate::diagnostics::sea_face_head(scene)],
     }
 }
 

@@ -193,3 +193,26 @@ pub fn sea_drainage_table(case: &crate::case::Case, eta0: f64, t: f64) -> Option
     let d = sea.level_m - case.domain.min[1];
     Some(sea.level_m + darcy_drainage_far_wall(eta0, t, w, d, k, m.porosity))
 }
+
+/// The sea face's mean head in sea water (`Diagnostic::SeaFaceHead`); NaN without a sea.
+pub fn sea_face_head(scene: &Scene) -> f64 {
+    let Some(sea) = scene.sea_boundary else {
+        return f64::NAN;
+    };
+    let p = &scene.params;
+    let (sx, sy, _, _) = crate::sea::insertion_lattice(scene, &sea);
+    let x = match sea.side {
+        crate::case::Side::Left => p.domain_min[0] + 0.5 * sx,
+        crate::case::Side::Right => p.domain_max[0] - 0.5 * sx,
+    };
+    let rho_g = p.density(sea.salinity) * p.g_abs;
+    let top = sea.level_m.min(p.domain_max[1]);
+    let rows = ((top - p.domain_min[1]) / sy).floor().max(1.0) as usize;
+    let sum: f64 = (0..rows)
+        .map(|k| {
+            let y = p.domain_min[1] + (k as f64 + 0.5) * sy;
+            (pressure_at(scene, [x, y]) - rho_g * (sea.level_m - y)) / rho_g
+        })
+        .sum();
+    sea.level_m + sum / rows as f64
+}
