@@ -4,16 +4,31 @@
 //! (cpu::sea, shaders/sea.wgsl).
 
 use crate::case::{Sea, Side};
-use crate::scene::Scene;
+use crate::scene::{Params, Scene};
+
+/// Distance of x inside the sea's side wall (negative past it).
+#[inline]
+pub fn from_face(p: &Params, side: Side, x: f64) -> f64 {
+    match side {
+        Side::Left => x - p.domain_min[0],
+        Side::Right => p.domain_max[0] - x,
+    }
+}
+
+/// The x at distance d inside the sea's side wall.
+#[inline]
+pub fn inside_face(p: &Params, side: Side, d: f64) -> f64 {
+    match side {
+        Side::Left => p.domain_min[0] + d,
+        Side::Right => p.domain_max[0] - d,
+    }
+}
 
 /// The lattice that held water enters on: the seeding lattice (sx, sy) of the medium at the
 /// foot of the sea's wall, a particle's fluid volume there, and the band's columns.
 pub fn insertion_lattice(scene: &Scene, sea: &Sea) -> (f64, f64, f64, usize) {
     let p = &scene.params;
-    let x = match sea.side {
-        Side::Left => p.domain_min[0] + 0.5 * p.dx,
-        Side::Right => p.domain_max[0] - 0.5 * p.dx,
-    };
+    let x = inside_face(p, sea.side, 0.5 * p.dx);
     let at = [x, p.domain_min[1] + 0.5 * p.dx];
     let eps = scene.materials.at(at).eps;
     let [sx, sy] = scene.materials.lattice_at(at);

@@ -34,11 +34,11 @@
 //! and the aquifer's salt plus held_salt = salt_in - salt_out.
 
 use super::Work;
-use crate::case::{Sea, Side};
+use crate::case::Sea;
 use crate::scene::{Scene, DEAD, FLUID};
 pub use crate::sea::{
-    insertion_lattice, lattice_factor, LATTICE_FACTOR_CAPPED, LATTICE_FACTOR_SYMMETRIC,
-    SURFACE_KSUM,
+    from_face, insertion_lattice, inside_face, lattice_factor, LATTICE_FACTOR_CAPPED,
+    LATTICE_FACTOR_SYMMETRIC, SURFACE_KSUM,
 };
 
 /// At most this many deletions and insertions per step.
@@ -49,14 +49,6 @@ const MAX_PER_STEP: usize = 4;
 fn in_top_rows(scene: &Scene, i: usize, top: f64) -> bool {
     let pt = &scene.particles;
     pt.y[i] >= top - 2.5 * scene.params.dx / pt.eps[i].sqrt()
-}
-
-/// Distance of x from the sea's wall.
-fn from_wall(scene: &Scene, sea: &Sea, x: f64) -> f64 {
-    match sea.side {
-        Side::Left => x - scene.params.domain_min[0],
-        Side::Right => scene.params.domain_max[0] - x,
-    }
 }
 
 /// Hydraulic conductivity of particle i's medium from its drag coefficient 1/kappa, with
@@ -84,7 +76,8 @@ pub fn coefficients(
 ) -> (f64, f64) {
     let pt = &scene.particles;
     let band = sea.band_width_h * w.h_s[i];
-    if pt.kind[i] != FLUID || ksum < SURFACE_KSUM || from_wall(scene, sea, w.xs[i]) >= band {
+    let from_wall = from_face(&scene.params, sea.side, w.xs[i]);
+    if pt.kind[i] != FLUID || ksum < SURFACE_KSUM || from_wall >= band {
         return (0.0, 0.0);
     }
     let k = conductivity(scene, w.invk_s[i]);
@@ -362,10 +355,7 @@ fn lowest_free_site(
     let mut site: Option<(f64, f64)> = None;
     for k in 0..columns {
         let d = (k as f64 + 0.5) * sx;
-        let x = match sea.side {
-            Side::Left => p.domain_min[0] + d,
-            Side::Right => p.domain_max[0] - d,
-        };
+        let x = inside_face(p, sea.side, d);
         let y = (0..pt.len())
             .filter(|&k| pt.kind[k] != DEAD && (pt.x[k] - x).abs() < 0.5 * sx)
             .map(|k| pt.y[k])

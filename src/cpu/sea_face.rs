@@ -12,7 +12,7 @@
 
 use crate::case::{Sea, Side};
 use crate::scene::{Scene, DEAD, FLUID};
-use crate::sea::insertion_lattice;
+use crate::sea::{from_face, insertion_lattice, inside_face};
 
 /// A face site with no particle within this many lattice spacings is a hole.
 pub const HOLE: f64 = 1.0;
@@ -26,19 +26,11 @@ pub fn exchange(scene: &mut Scene) {
     enter(scene, &sea);
 }
 
-/// Distance of x inside the face (negative past it).
-fn inside(scene: &Scene, side: Side, x: f64) -> f64 {
-    match side {
-        Side::Left => x - scene.params.domain_min[0],
-        Side::Right => scene.params.domain_max[0] - x,
-    }
-}
-
 /// Fluid particles past the face leave with their salt.
 fn leave(scene: &mut Scene, side: Side) {
     for j in 0..scene.particles.len() {
         let pt = &scene.particles;
-        if pt.kind[j] != FLUID || inside(scene, side, pt.x[j]) >= 0.0 {
+        if pt.kind[j] != FLUID || from_face(&scene.params, side, pt.x[j]) >= 0.0 {
             continue;
         }
         let (vp, c) = (pt.vp[j], pt.c[j]);
@@ -75,10 +67,7 @@ fn enter(scene: &mut Scene, sea: &Sea) {
     };
     let (sx, sy, vp, _) = insertion_lattice(scene, sea);
     let p = &scene.params;
-    let x = match sea.side {
-        Side::Left => p.domain_min[0] + 0.5 * sx,
-        Side::Right => p.domain_max[0] - 0.5 * sx,
-    };
+    let x = inside_face(p, sea.side, 0.5 * sx);
     let rho = p.density(sea.salinity);
     let g = p.gravity;
     for y in holes(scene, x, sx, sy) {

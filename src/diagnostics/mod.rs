@@ -201,10 +201,7 @@ pub fn sea_face_head(scene: &Scene) -> f64 {
     };
     let p = &scene.params;
     let (sx, sy, _, _) = crate::sea::insertion_lattice(scene, &sea);
-    let x = match sea.side {
-        crate::case::Side::Left => p.domain_min[0] + 0.5 * sx,
-        crate::case::Side::Right => p.domain_max[0] - 0.5 * sx,
-    };
+    let x = crate::sea::inside_face(p, sea.side, 0.5 * sx);
     let rho_g = p.density(sea.salinity) * p.g_abs;
     let top = sea.level_m.min(p.domain_max[1]);
     let rows = ((top - p.domain_min[1]) / sy).floor().max(1.0) as usize;
