@@ -29,8 +29,7 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
         let me: Vec<f64> = (0..n).map(|j| pt.m[j] / w.eps_s[j]).collect();
         let inv_rho: Vec<f64> = (0..n).map(|j| 1.0 / pt.rho[j]).collect();
         let pr2: Vec<f64> = (0..n).map(|j| pt.p[j] * inv_rho[j] * inv_rho[j]).collect();
-        let reduced = super::pressure::reduced_pressures(scene, w);
-        let p_of = |j: usize| reduced.as_ref().map_or(pt.p[j], |r| r[j]);
+        let p_of = |j: usize| w.reduced(pt.p[j], j);
         super::par_map(n, |i| {
             if pt.kind[i] != FLUID {
                 return (0.0, 0.0, 0.0, 0.0, false);

@@ -103,10 +103,7 @@ fn particle(
         let (j, img, dx, dy, r, hij) = (nb.j, nb.img, nb.dx, nb.dy, nb.r, nb.hij);
         let vj = vs[j];
         let (wij, dwdr) = prm.kernel.w_and_dw_dr(r, hij);
-        let gj = match w.g_scale.get(j) {
-            Some(&k) => [k * prm.gravity[0], k * prm.gravity[1]],
-            None => prm.gravity,
-        };
+        let gj = crate::cpu::scaled_gravity(prm.gravity, w.g_scale.get(j).copied());
         let (ujx, ujy) = ghost_velocity(img, w.usx[j], w.usy[j], dt * se[j], gj);
         div += vj * ((ujx - uix) * dx + (ujy - uiy) * dy) * dwdr / r;
         let geo = -vj * r * dwdr / (r * r + crate::kernel::ETA2 * hij * hij);

@@ -45,7 +45,7 @@ pub use clock::StageClock;
 pub use parallel::{
     par_map, par_map_light, par_ranges_with, range_len, set_threads, threads, LIGHT,
 };
-pub use search::{for_neighbours, pair, At, Nb};
+pub use search::{for_neighbours, pair, scaled_gravity, At, Nb};
 pub use sim::CpuSim;
 pub use sort::RESORT_SPEED_SLACK;
 pub use work::{Pair, Work};

@@ -35,9 +35,7 @@ pub fn run(scene: &Scene, cand: &Candidates, w: &mut Work, dt: f64) {
     let out = super::par_map(n, |i| {
         let mut r = match pt.kind[i] {
             FLUID => {
-                let g = g_scale
-                    .get(i)
-                    .map_or(prm.gravity, |&k| [k * prm.gravity[0], k * prm.gravity[1]]);
+                let g = super::scaled_gravity(prm.gravity, g_scale.get(i).copied());
                 fluid(scene, cand, (&mu, &me4), (v_l, g), i, dt)
             }
             INFLOW => {

@@ -16,6 +16,7 @@ pub fn run(scene: &mut Scene, w: &mut Work, dt: f64) {
     } else {
         f64::NEG_INFINITY
     };
+    reference_pressures(scene, w);
     for _ in 0..scene.params.sweeps {
         sweep(scene, w, dt);
         let pt = &mut scene.particles;
@@ -31,8 +32,6 @@ pub fn run(scene: &mut Scene, w: &mut Work, dt: f64) {
 pub fn sweep(scene: &Scene, w: &mut Work, dt: f64) {
     let pt = &scene.particles;
     let prm = &scene.params;
-    let reduced = reduced_pressures(scene, w);
-    let p_of = |j: usize| reduced.as_ref().map_or(pt.p[j], |r| r[j]);
     let wr: &Work = w;
     let p_next = super::par_map_light(pt.len(), |i| {
         let w = wr;
@@ -47,7 +46,7 @@ pub fn sweep(scene: &Scene, w: &mut Work, dt: f64) {
         let mut sum = 0.0;
         for nb in w.pairs_of(i) {
             let j = nb.j as usize;
-            sum += nb.a * nb.pressure(p_of(j), pt.rho[j]);
+            sum += nb.a * nb.pressure(w.reduced(pt.p[j], j), pt.rho[j]);
         }
         let b = (w.div[i] + w.gamma[i]) / dt;
         // a sea band's Gamma = alpha (p_i - p_sea), taken implicitly: only its net part
@@ -65,23 +64,21 @@ pub fn sweep(scene: &Scene, w: &mut Work, dt: f64) {
         } else {
             0.0
         };
-        match prm.reference {
-            Some(r) => p + r.p(prm.gravity, w.xs[i], w.ys[i]),
+        match w.p_ref.get(i) {
+            Some(&r) => p + r,
             None => p,
         }
     });
     w.p_next = p_next;
 }
 
-/// The pressures against a hydrostatic reference at each particle's predicted position,
-/// p - p_ref(x*), where the scene has one (`Params::reference`).
-pub fn reduced_pressures(scene: &Scene, w: &Work) -> Option<Vec<f64>> {
-    let r = scene.params.reference?;
-    let g = scene.params.gravity;
-    let pt = &scene.particles;
-    Some(
-        (0..pt.len())
-            .map(|j| pt.p[j] - r.p(g, w.xs[j], w.ys[j]))
-            .collect(),
-    )
+/// The hydrostatic reference's pressure at each particle's predicted position, once a
+/// step for the sweeps and the correction (`Work::p_ref`; empty without a reference).
+fn reference_pressures(scene: &Scene, w: &mut Work) {
+    w.p_ref.clear();
+    if let Some(r) = scene.params.reference {
+        let g = scene.params.gravity;
+        let n = scene.particles.len();
+        w.p_ref.extend((0..n).map(|j| r.p(g, w.xs[j], w.ys[j])));
+    }
 }

@@ -40,6 +40,16 @@ pub struct Nb<'a> {
     pub sea: Option<f64>,
 }
 
+/// Gravity g times a particle's factor under a hydrostatic reference (`At::g_scale`), or g
+/// itself where there is none.
+#[inline]
+pub fn scaled_gravity(g: [f64; 2], k: Option<f64>) -> [f64; 2] {
+    match k {
+        Some(k) => [k * g[0], k * g[1]],
+        None => g,
+    }
+}
+
 /// The pair of particle i with neighbour j seen through `img` (the identity or a wall's
 /// mirror) at the positions `at`, if it lies within 2 h_ij and r > 0.
 #[inline]
@@ -47,10 +57,7 @@ pub fn pair<'a>(params: &Params, at: At, i: usize, j: usize, img: &'a Image) -> 
     let (xs, ys, hs) = (at.x, at.y, at.h);
     // under a hydrostatic reference a ghost continues j's pressure against it, with the
     // gravity j's predictor took
-    let g = match at.g_scale {
-        Some(k) => [k[j] * params.gravity[0], k[j] * params.gravity[1]],
-        None => params.gravity,
-    };
+    let g = scaled_gravity(params.gravity, at.g_scale.map(|k| k[j]));
     let mut sea = None;
     let (xj, yj, g_offset) = if img.is_identity() {
         (xs[j], ys[j], 0.0)

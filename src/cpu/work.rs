@@ -8,6 +8,9 @@ use super::At;
 pub struct Work {
     /// Each particle's factor on gravity under a hydrostatic reference (empty without).
     pub g_scale: Vec<f64>,
+    /// The hydrostatic reference's pressure at each particle's predicted position (set by
+    /// the pressure pass; empty without a reference).
+    pub p_ref: Vec<f64>,
     pub xs: Vec<f64>,
     pub ys: Vec<f64>,
     pub usx: Vec<f64>,
@@ -44,6 +47,16 @@ pub struct Work {
 }
 
 impl Work {
+    /// Particle j's pressure p against the hydrostatic reference at its predicted
+    /// position, where the scene has one (p itself without).
+    #[inline]
+    pub fn reduced(&self, p: f64, j: usize) -> f64 {
+        match self.p_ref.get(j) {
+            Some(&r) => p - r,
+            None => p,
+        }
+    }
+
     /// Particle i's neighbours at x*, as the divergence pass stored them.
     #[inline]
     pub fn pairs_of(&self, i: usize) -> &[Pair] {

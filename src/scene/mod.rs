@@ -130,6 +130,7 @@ impl Params {
             || zones.iter().any(|z| z.salinity != c0)
             || case.sea.is_some_and(|s| s.salinity != c0);
         let wall_spacing = dx / 2.0;
+        let sea_face = reference::sea_face(case);
         Params {
             dx,
             h_factor: n.h_factor,
@@ -178,8 +179,8 @@ impl Params {
             rep_stab: n.repulsion_gain_max.map_or(0.0, |a| {
                 a / (2.0 * crate::kernel::repulsion_stiffness(n.kernel, 1.0 / n.h_factor))
             }),
-            sea_wall: reference::sea_face(case).map(|f| f.0),
-            reference: reference::sea_face(case).map(|f| f.1),
+            sea_wall: sea_face.map(|f| f.0),
+            reference: sea_face.map(|f| f.1),
         }
     }
 
