@@ -35,9 +35,9 @@ pub struct Nb<'a> {
     /// g . (x_j' - x_j): a ghost's pressure is p_j + rho_j times this (hydrostatic
     /// continuation through the wall); 0 for a real neighbour.
     pub g_offset: f64,
-    /// A ghost across a sea face of ghosts: its pressure against the reference (0: the
-    /// reference is the sea's); None for every other neighbour.
-    pub sea: Option<f64>,
+    /// A ghost across a sea face of ghosts: its pressure against the reference is 0 (the
+    /// reference is the sea's).
+    pub sea: bool,
 }
 
 /// Gravity g times a particle's factor under a hydrostatic reference (`At::g_scale`), or g
@@ -58,7 +58,7 @@ pub fn pair<'a>(params: &Params, at: At, i: usize, j: usize, img: &'a Image) -> 
     // under a hydrostatic reference a ghost continues j's pressure against it, with the
     // gravity j's predictor took
     let g = scaled_gravity(params.gravity, at.g_scale.map(|k| k[j]));
-    let mut sea = None;
+    let mut sea = false;
     let (xj, yj, g_offset) = if img.is_identity() {
         (xs[j], ys[j], 0.0)
     } else {
@@ -76,9 +76,7 @@ pub fn pair<'a>(params: &Params, at: At, i: usize, j: usize, img: &'a Image) -> 
         // a sea ghost carries the sea's hydrostatic pressure, which is the reference's:
         // 0 against it at any height (above a closed top too, continued as the reference
         // is: p' has no tension to floor)
-        if img.sea && params.reference.is_some() {
-            sea = Some(0.0);
-        }
+        sea = img.sea && params.reference.is_some();
         (mx + fx, my + fy, off.max(0.0))
     };
     let (dx, dy) = (xs[i] - xj, ys[i] - yj);

@@ -69,11 +69,13 @@ impl Work {
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Pair {
     pub j: u32,
+    /// A ghost across a sea face of ghosts, whose pressure against the reference is 0
+    /// (`search::Nb::sea`). It sits in j's padding: the pair stays 56 bytes (as an
+    /// Option<f64> it took 72, and the CPU path ran about 10 % slower on scenes without
+    /// the face).
+    pub sea: bool,
     /// g . (x_j' - x_j) of a ghost (0 for a real neighbour): its pressure is p_j + rho_j this.
     pub g_offset: f64,
-    /// A ghost across a sea face of ghosts: its pressure against the reference
-    /// (`search::Nb::sea`).
-    pub sea: Option<f64>,
     /// The Jacobi coefficient a_ij of eq 28.
     pub a: f64,
     /// dW/dr, r, and x_i - x_j' (the ghost's position for a ghost).
@@ -85,12 +87,14 @@ pub struct Pair {
 
 impl Pair {
     /// The neighbour's pressure (against the reference, where the scene has one), p its
-    /// particle's: a wall ghost's continued from p, a sea ghost's the sea's.
+    /// particle's: a wall ghost's continued from p, a sea ghost's the sea's (0 against the
+    /// reference).
     #[inline]
     pub fn pressure(&self, p: f64, rho: f64) -> f64 {
-        match self.sea {
-            Some(ps) => ps,
-            None => p + rho * self.g_offset,
+        if self.sea {
+            0.0
+        } else {
+            p + rho * self.g_offset
         }
     }
 }
