@@ -76,7 +76,8 @@ pub enum Pass {
     OpenDeletions,
     /// The neighbour grid and lists, where the particles moved past their margin.
     Sort,
-    /// The head-dependent inflow zones' speeds, from the heads inside the model.
+    /// The head-dependent inflow zones' speeds, from the heads inside the model, and the
+    /// flux-matched zones' levels (CPU path only).
     Heads,
     Predictor,
     /// The point sinks' source term.
@@ -121,7 +122,11 @@ pub fn schedule(scene: &Scene) -> Vec<Pass> {
         out.push(Pass::OpenDeletions);
     }
     out.push(Pass::Sort);
-    if scene.zones.iter().any(|z| z.head.is_some()) {
+    if scene
+        .zones
+        .iter()
+        .any(|z| z.head.is_some() || z.flux_matched())
+    {
         out.push(Pass::Heads);
     }
     out.push(Pass::Predictor);

@@ -105,8 +105,19 @@ impl SceneState {
         if !(st.time.is_finite() && p.x.iter().chain(&p.y).all(|v| v.is_finite())) {
             return Err("its time or a position is not a number".into());
         }
+        let levels = match st.zone_levels.len() {
+            0 => now.zone_levels.clone(),
+            l if l == now.zone_levels.len() => st.zone_levels.clone(),
+            l => {
+                return Err(format!(
+                    "it holds the levels of {l} inflow zones, and the case has {}",
+                    now.zone_levels.len()
+                ))
+            }
+        };
         scene.particles = self.particles;
         scene.state = self.state;
+        scene.state.zone_levels = levels;
         Ok(())
     }
 }

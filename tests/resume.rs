@@ -314,3 +314,34 @@ fn a_run_its_callback_stops_keeps_its_outputs_and_resumes() {
         String::from_utf8(read(&part.join("diagnostics.csv"))).unwrap()
     );
 }
+
+/// Henry's problem (a flux-matched inflow zone, whose level is state of the run, and a sea
+/// face of ghosts), run to 200 s against 100 s and a resume to 200: bit for bit, the
+/// level included.
+#[test]
+fn a_resumed_flux_matched_zone_keeps_its_level() {
+    let d = scratch("flux_matched");
+    std::fs::create_dir_all(&d).unwrap();
+    let mut v: serde_json::Value =
+        serde_json::from_slice(&read(&common::case_path("henry.json"))).unwrap();
+    v["run"]["output_every_s"] = serde_json::json!(50.0);
+    v["outputs"] = serde_json::json!({"vtk": false, "png": false});
+    let case = d.join("henry.json");
+    std::fs::write(&case, v.to_string()).unwrap();
+    let (full, part) = (d.join("full"), d.join("part"));
+    run(&case, &full, 200.0);
+    run(&case, &part, 100.0);
+    let o = resume(&part, Some(200.0));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let level = &state(&full)["zone_levels"][0];
+    assert!(
+        level.as_f64().is_some_and(|l| l != 1.0),
+        "the level did not move from its start: {level}"
+    );
+    assert!(state(&full) == state(&part), "the states at 200 s differ");
+    assert_eq!(
+        String::from_utf8(read(&full.join("diagnostics.csv"))).unwrap(),
+        String::from_utf8(read(&part.join("diagnostics.csv"))).unwrap()
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

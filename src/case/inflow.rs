@@ -14,6 +14,22 @@ pub enum InflowPressure {
     Hydrostatic { level_m: f64 },
     /// A fixed pressure (Pa).
     Fixed { pa: f64 },
+    /// A fixed-flux inflow: p = rho |g| (level - y), from a level that the run adjusts
+    /// (from `start_level_m`) until the fluid just downstream of the face carries the
+    /// zone's Darcy velocity. The level moves by dt / response_s times the velocity's
+    /// shortfall over the aquifer's conductance (`cpu::zones::levels`), so `response_s`
+    /// must exceed the time the head field takes to settle (about 60 s in Henry's
+    /// aquifer at 5 cm).
+    FluxMatched {
+        start_level_m: f64,
+        #[serde(default = "default_response_s")]
+        response_s: f64,
+    },
+}
+
+/// The default response time (s) of a flux-matched zone's level.
+fn default_response_s() -> f64 {
+    300.0
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -194,17 +210,34 @@ fn inflow_boundary(f: &str, inf: &Inflow, d: &Domain, tol: f64) -> Result<()> {
             }
         }
     }
+    let level = |g: String, level_m: f64| -> Result<()> {
+        // a level that makes rho g (level - y) overflow gave the zone p = inf, and
+        // nothing said so; a head of more than 10 km of water is no aquifer's
+        finite(&g, &[level_m])?;
+        if (level_m - d.min[1]).abs() > MAX_HEAD_M {
+            return bad(
+                &g,
+                format!("{level_m} m stands more than {MAX_HEAD_M} m from the domain's floor"),
+            );
+        }
+        Ok(())
+    };
     match inf.pressure {
         InflowPressure::Fixed { pa } => finite(&format!("{f}.pressure.fixed.pa"), &[pa])?,
         InflowPressure::Hydrostatic { level_m } => {
-            // a level that makes rho g (level - y) overflow gave the zone p = inf,
-            // and nothing said so; a head of more than 10 km of water is no aquifer's
-            let g = format!("{f}.pressure.hydrostatic.level_m");
-            finite(&g, &[level_m])?;
-            if (level_m - d.min[1]).abs() > MAX_HEAD_M {
+            level(format!("{f}.pressure.hydrostatic.level_m"), level_m)?
+        }
+        InflowPressure::FluxMatched {
+            start_level_m,
+            response_s,
+        } => {
+            let g = format!("{f}.pressure.flux_matched");
+            level(format!("{g}.start_level_m"), start_level_m)?;
+            positive(&format!("{g}.response_s"), response_s)?;
+            if inf.head_dependent.is_some() {
                 return bad(
-                    &g,
-                    format!("{level_m} m stands more than {MAX_HEAD_M} m from the domain's floor"),
+                    &format!("{f}.head_dependent"),
+                    "sets the zone's speed from the heads, and a flux-matched pressure holds the speed given: give one or the other".into(),
                 );
             }
         }

@@ -69,7 +69,10 @@ impl CpuSim {
                     timed!(self, "sort", self.sort());
                 }
             }
-            Pass::Heads => timed!(self, "heads", zones::heads(&mut self.scene)),
+            Pass::Heads => timed!(self, "heads", {
+                zones::heads(&mut self.scene);
+                zones::levels(&mut self.scene);
+            }),
             Pass::Predictor => timed!(
                 self,
                 "predictor",

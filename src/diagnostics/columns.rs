@@ -26,6 +26,9 @@ pub fn header(scene: &Scene) -> Vec<String> {
     if has_drawdown(scene) {
         h.push("drawdown_m".into());
     }
+    for k in flux_matched(scene) {
+        h.push(format!("inflow{k}_level_m"));
+    }
     for (k, d) in scene.diagnostics.iter().enumerate() {
         h.extend(diagnostic_header(k, d));
     }
@@ -46,6 +49,9 @@ pub fn row(scene: &Scene) -> Vec<f64> {
     }
     if let Some(dd) = drawdown(scene) {
         r.push(dd);
+    }
+    for k in flux_matched(scene) {
+        r.push(scene.state.zone_levels[k]);
     }
     for d in &scene.diagnostics {
         r.extend(diagnostic_row(scene, d));
@@ -158,6 +164,13 @@ fn sea_row(scene: &Scene) -> [f64; 7] {
 /// Whether the scene has the column `drawdown_m`: a head-dependent inflow zone.
 fn has_drawdown(scene: &Scene) -> bool {
     scene.zones.iter().any(|z| z.head.is_some())
+}
+
+/// The inflow zones whose level follows their flux, each with a column of its level now.
+fn flux_matched(scene: &Scene) -> Vec<usize> {
+    (0..scene.zones.len())
+        .filter(|&k| scene.zones[k].flux_matched())
+        .collect()
 }
 
 /// H_b - H_t of the first head-dependent zone (None where there is none).

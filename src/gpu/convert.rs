@@ -314,13 +314,14 @@ pub(super) fn zone_table(scene: &Scene, probe_at: &[u32]) -> Vec<Zone> {
                 salinity: z.salinity as f32,
                 rho: z.rho as f32,
                 vp: z.vp as f32,
+                // a flux-matched zone is refused before (Scene::cpu_only)
                 p_mode: match z.pressure {
-                    InflowPressure::Hydrostatic { .. } => 0,
+                    InflowPressure::Hydrostatic { .. } | InflowPressure::FluxMatched { .. } => 0,
                     InflowPressure::Fixed { .. } => 1,
                 },
                 p_value: match z.pressure {
-                    InflowPressure::Hydrostatic { level_m } => level_m as f32,
                     InflowPressure::Fixed { pa } => pa as f32,
+                    _ => z.start_level() as f32,
                 },
             }
         })

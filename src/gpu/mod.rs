@@ -99,10 +99,10 @@ impl GpuSim {
                 ),
             });
         }
-        if scene.params.sea_wall.is_some() {
+        if let Some((field, what)) = scene.cpu_only() {
             return Err(Error::Invalid {
-                field: "sea.face".into(),
-                reason: "a sea face of ghosts runs on the CPU path only so far".into(),
+                field,
+                reason: format!("{what} runs on the CPU path only so far"),
             });
         }
         let device = &ctx.device;

@@ -43,20 +43,22 @@ pub fn make(
 ) -> Result<Box<dyn Backend>> {
     let cpu =
         |scene, sort| -> Box<dyn Backend> { Box::new(crate::cpu::CpuSim::resume(scene, sort)) };
-    // a sea face of ghosts has no GPU twin yet
-    let cpu_only = scene.params.sea_wall.is_some();
-    if cpu_only && choice == Choice::Gpu {
+    let cpu_only = scene.cpu_only();
+    if let (Some((field, what)), Choice::Gpu) = (&cpu_only, choice) {
         return Err(crate::error::Error::Invalid {
-            field: "sea.face".into(),
-            reason: "a sea face of ghosts runs on the CPU path only so far: run it with \
-                     --backend cpu (or auto)"
-                .into(),
+            field: field.clone(),
+            reason: format!(
+                "{what} runs on the CPU path only so far: run it with --backend cpu (or auto)"
+            ),
         });
     }
     Ok(match choice {
         Choice::Cpu => cpu(scene, sort),
-        Choice::Auto if cpu_only => {
-            note("backend: the CPU path, since a sea face of ghosts has no GPU path yet");
+        Choice::Auto if cpu_only.is_some() => {
+            let what = cpu_only.map(|c| c.1).unwrap_or_default();
+            note(&format!(
+                "backend: the CPU path, since {what} has no GPU path yet"
+            ));
             cpu(scene, sort)
         }
         Choice::Gpu => {

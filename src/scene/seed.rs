@@ -317,7 +317,8 @@ pub(super) fn initial_pressure(
     }
     for i in 0..parts.len() {
         if parts.kind[i] == INFLOW {
-            parts.p[i] = zones[parts.zone[i] as usize].pressure_at(parts.y[i], g_abs);
+            let z = &zones[parts.zone[i] as usize];
+            parts.p[i] = z.pressure_at(parts.y[i], g_abs, z.start_level());
         }
     }
     Seeded {

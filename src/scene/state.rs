@@ -35,6 +35,11 @@ pub struct RunState {
     /// the last step (a checkpoint written before this count existed reads 0).
     #[serde(default)]
     pub gain_capped: u64,
+    /// Each inflow zone's hydrostatic level now (m; 0 for a fixed pressure): a
+    /// flux-matched zone's moves as the run goes (`cpu::zones::levels`). A checkpoint
+    /// written before the levels existed reads none, and takes the case's.
+    #[serde(default)]
+    pub zone_levels: Vec<f64>,
 }
 
 impl RunState {
@@ -76,6 +81,9 @@ impl RunState {
             ] {
                 scalars.push(("a sink budget", v));
             }
+        }
+        for &l in &self.zone_levels {
+            scalars.push(("an inflow zone's level", l));
         }
         for h in self.deletion_hold.iter().flatten() {
             scalars.push(("a deletion zone's volume", h.0));

@@ -32,6 +32,11 @@ pub struct InflowZone {
     pub head_offset: f64,
     /// Converts lane by lane (`inflows[].staggered`).
     pub staggered: bool,
+    /// The hydraulic conductivity K (m/s, of fresh water) of the medium just downstream
+    /// of the face (0 in open water), and how far the domain reaches from the face along
+    /// n (m): a flux-matched level's gain is reach / K (`cpu::zones::levels`).
+    pub conductivity: f64,
+    pub reach: f64,
 }
 
 /// The phase in [0, 1) of a staggered zone's lane k: the golden-ratio sequence in 16-bit
@@ -70,10 +75,28 @@ impl InflowZone {
             / self.face().0
     }
 
-    pub fn pressure_at(&self, y: f64, g_abs: f64) -> f64 {
+    /// The zone's pressure at height y, with `level` its hydrostatic level now
+    /// (`RunState::zone_levels`).
+    pub fn pressure_at(&self, y: f64, g_abs: f64, level: f64) -> f64 {
         match self.pressure {
-            InflowPressure::Hydrostatic { level_m } => (self.rho * g_abs * (level_m - y)).max(0.0),
+            InflowPressure::Hydrostatic { .. } | InflowPressure::FluxMatched { .. } => {
+                (self.rho * g_abs * (level - y)).max(0.0)
+            }
             InflowPressure::Fixed { pa } => pa,
+        }
+    }
+
+    /// Whether the zone's level follows its flux (`InflowPressure::FluxMatched`).
+    pub fn flux_matched(&self) -> bool {
+        matches!(self.pressure, InflowPressure::FluxMatched { .. })
+    }
+
+    /// The zone's hydrostatic level at the start (0 for a fixed pressure, which has none).
+    pub fn start_level(&self) -> f64 {
+        match self.pressure {
+            InflowPressure::Hydrostatic { level_m } => level_m,
+            InflowPressure::FluxMatched { start_level_m, .. } => start_level_m,
+            InflowPressure::Fixed { .. } => 0.0,
         }
     }
 }
@@ -136,6 +159,13 @@ pub(super) fn build(case: &Case, materials: &MaterialMap) -> Result<Vec<InflowZo
             });
         }
         let vn = z.velocity_m_s[0] * nrm[0] + z.velocity_m_s[1] * nrm[1];
+        let (conductivity, reach) = downstream(case, materials, [a, b], nrm, materials.h(eps));
+        if matches!(z.pressure, InflowPressure::FluxMatched { .. }) && conductivity <= 0.0 {
+            return Err(Error::Invalid {
+                field: format!("inflows[{k}].pressure.flux_matched"),
+                reason: "needs a porous medium just downstream of the zone's face (its level's gain is the aquifer's conductance)".into(),
+            });
+        }
         zones.push(InflowZone {
             a,
             b,
@@ -152,6 +182,8 @@ pub(super) fn build(case: &Case, materials: &MaterialMap) -> Result<Vec<InflowZo
             head: z.head_dependent.clone(),
             head_offset: 0.0,
             staggered: z.staggered,
+            conductivity,
+            reach,
         });
     }
     for (k, z) in zones.iter().enumerate() {
@@ -167,4 +199,33 @@ pub(super) fn build(case: &Case, materials: &MaterialMap) -> Result<Vec<InflowZo
         }
     }
     Ok(zones)
+}
+
+/// The conductivity K (m/s) of the medium a kernel support 2h downstream of the face's
+/// middle (0 in open water), and how far the domain reaches from the face along n.
+fn downstream(
+    case: &Case,
+    materials: &MaterialMap,
+    [a, b]: [[f64; 2]; 2],
+    n: [f64; 2],
+    h: f64,
+) -> (f64, f64) {
+    let d = case.domain;
+    let mid = [
+        (a[0] + b[0]) / 2.0 + 2.0 * h * n[0],
+        (a[1] + b[1]) / 2.0 + 2.0 * h * n[1],
+    ];
+    let inv_kappa = materials.at(mid).inv_kappa;
+    let g = case.gravity[0].hypot(case.gravity[1]);
+    let fresh = &case.fluids.fresh;
+    let k = if inv_kappa > 0.0 {
+        fresh.density * g / (fresh.viscosity * inv_kappa)
+    } else {
+        0.0
+    };
+    let reach = [d.min, d.max, [d.min[0], d.max[1]], [d.max[0], d.min[1]]]
+        .iter()
+        .map(|c| (c[0] - a[0]) * n[0] + (c[1] - a[1]) * n[1])
+        .fold(0.0, f64::max);
+    (k, reach)
 }
