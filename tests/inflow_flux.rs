@@ -183,3 +183,34 @@ fn a_flux_matched_zone_it_cannot_run_is_refused() {
         "{e}"
     );
 }
+
+/// Henry's aquifer starts full of sea water beside a fresh zone. A uniform inflow means
+/// the same head drop at every height, so the zone's pressure follows the column of water
+/// just downstream of its face: after the first step every zone particle's pressure is the
+/// sea water's hydrostatic pressure within 1 Pa (the level moves 1e-5 m in a step, 0.1 Pa).
+/// A zone held hydrostatic in its own fresh water would lie up to 245 Pa under it at the
+/// floor, and drive an exchange through the face at 75 times the inflow.
+#[test]
+fn a_flux_matched_zone_follows_the_column_beside_it() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/henry.json");
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut sim =
+        CpuSim::new(Scene::from_case(&case(&serde_json::from_str(&text).unwrap())).unwrap());
+    sim.step(1.0).unwrap();
+    let s = &sim.scene;
+    let pt = &s.particles;
+    let rho_g = 1024.5 * 9.81;
+    let zone: Vec<usize> = (0..pt.len())
+        .filter(|&i| pt.kind[i] == eisph::scene::INFLOW)
+        .collect();
+    assert!(!zone.is_empty());
+    for &i in &zone {
+        let sea = rho_g * (1.0 - pt.y[i]);
+        assert!(
+            (pt.p[i] - sea).abs() < 1.0,
+            "zone particle at y {:.3}: {:.2} Pa, the sea water's column {sea:.2}",
+            pt.y[i],
+            pt.p[i]
+        );
+    }
+}

@@ -21,6 +21,7 @@
 pub mod correct;
 pub mod dispersion;
 pub mod divergence;
+pub mod flux_zone;
 pub mod zones;
 pub use crate::grid;
 pub mod neighbours;

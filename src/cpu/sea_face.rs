@@ -14,8 +14,10 @@ use crate::case::{Sea, Side};
 use crate::scene::{Scene, DEAD, FLUID};
 use crate::sea::{from_face, insertion_lattice, inside_face};
 
-/// A face site with no particle within this many lattice spacings is a hole.
-pub const HOLE: f64 = 1.0;
+/// A face site with no particle within this many lattice spacings is a hole: under one,
+/// so that a site whose particle has gone is a hole while its lattice neighbours stand a
+/// spacing away (at exactly 1 the round-off of the site's position decided it).
+pub const HOLE: f64 = 0.9;
 
 /// Exchanges the step's particles with the sea through the face.
 pub fn exchange(scene: &mut Scene) {
@@ -60,14 +62,32 @@ fn holes(scene: &Scene, x: f64, sx: f64, sy: f64) -> Vec<f64> {
         .collect()
 }
 
-/// Sea water enters at each hole of the face's lattice, at the sea's pressure.
+/// Sea water enters at each hole of the face's lattice, at the sea's pressure, over the
+/// band's columns (`sea.band_width_h` h deep, the kernel support by default). Where the
+/// sea flows in, the aquifer's water moves away from the face: with holes sought in the
+/// face's column alone, the particles put there sat at the sea's pressure with a gap
+/// 5-8 cm wide behind them that the fill read as the sea (p' = 0), and in Henry's problem
+/// the water along the lower face fell to C = 0.6 (0.9 with the band refilled).
 fn enter(scene: &mut Scene, sea: &Sea) {
     let Some(r) = scene.params.reference else {
         return;
     };
-    let (sx, sy, vp, _) = insertion_lattice(scene, sea);
+    let (sx, sy, vp, columns) = insertion_lattice(scene, sea);
+    for k in 0..columns {
+        let x = inside_face(&scene.params, sea.side, (k as f64 + 0.5) * sx);
+        enter_column(scene, sea, r, x, (sx, sy, vp));
+    }
+}
+
+/// Sea water enters at each hole of the lattice column at x.
+fn enter_column(
+    scene: &mut Scene,
+    sea: &Sea,
+    r: crate::scene::Reference,
+    x: f64,
+    (sx, sy, vp): (f64, f64, f64),
+) {
     let p = &scene.params;
-    let x = inside_face(p, sea.side, 0.5 * sx);
     let rho = p.density(sea.salinity);
     let g = p.gravity;
     for y in holes(scene, x, sx, sy) {

@@ -4,7 +4,8 @@
 use super::clock::{timed, StageClock};
 use super::grid::Grid;
 use super::{
-    correct, dispersion, divergence, neighbours, predictor, pressure, sea, sink, zones, Work,
+    correct, dispersion, divergence, flux_zone, neighbours, predictor, pressure, sea, sink, zones,
+    Work,
 };
 use crate::backend::Pass;
 use crate::error::Result;
@@ -71,7 +72,7 @@ impl CpuSim {
             }
             Pass::Heads => timed!(self, "heads", {
                 zones::heads(&mut self.scene);
-                zones::levels(&mut self.scene);
+                flux_zone::levels(&mut self.scene);
             }),
             Pass::Predictor => timed!(
                 self,

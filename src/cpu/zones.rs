@@ -8,7 +8,6 @@
 //! have left the domain through an open side, are removed (marked dead; the next sort
 //! drops them). Both keep f64 budgets of the fluid volume.
 
-use crate::case::InflowPressure;
 pub use crate::probe::internal_head;
 use crate::probe::probe_head;
 use crate::scene::{Scene, BOTTOM, DEAD, FLUID, INFLOW, LEFT, RIGHT, TOP};
@@ -35,42 +34,6 @@ pub fn heads(scene: &mut Scene) {
     }
 }
 
-/// Moves each flux-matched zone's level toward the one whose pressure makes the aquifer
-/// carry the zone's Darcy velocity q: by dt / response_s times (q - q_f) reach / K, with
-/// q_f the mean Darcy velocity along n of the fluid particles within their 2h
-/// downstream of the face, over its length. An aquifer of conductivity K carries about
-/// K dH / reach more per metre dH of level, so the level closes the shortfall in about
-/// response_s; a resistance off by a factor only slows or hastens that. A zone with no
-/// fluid downstream keeps its level. Before the step, with the last step's dt.
-pub fn levels(scene: &mut Scene) {
-    let dt = scene.state.last_dt;
-    let pt = &scene.particles;
-    for (k, z) in scene.zones.iter().enumerate() {
-        let InflowPressure::FluxMatched { response_s, .. } = z.pressure else {
-            continue;
-        };
-        let (len, _) = z.face();
-        let (mut sum, mut count) = (0.0, 0usize);
-        for i in 0..pt.len() {
-            if pt.kind[i] != FLUID {
-                continue;
-            }
-            let past = (pt.x[i] - z.a[0]) * z.n[0] + (pt.y[i] - z.a[1]) * z.n[1];
-            let along = z.along([pt.x[i], pt.y[i]]);
-            if past > 0.0 && past <= 2.0 * pt.h[i] && (0.0..=len).contains(&along) {
-                sum += pt.ux[i] * z.n[0] + pt.uy[i] * z.n[1];
-                count += 1;
-            }
-        }
-        if count == 0 {
-            continue;
-        }
-        let q = z.v[0] * z.n[0] + z.v[1] * z.n[1];
-        let shortfall = q - sum / count as f64;
-        scene.state.zone_levels[k] += dt / response_s * shortfall * z.reach / z.conductivity;
-    }
-}
-
 /// At the step's start: which deletion zones may remove particles at its end (all but
 /// those holding their volume that hold no more than it, `hold_volume`).
 pub fn open_deletions(scene: &mut Scene) {
@@ -93,6 +56,9 @@ pub fn run(scene: &mut Scene, _dt: f64) {
             let past = (pt.x[i] - z.a[0]) * z.n[0] + (pt.y[i] - z.a[1]) * z.n[1];
             if past > z.conversion_depth([pt.x[i], pt.y[i]]) {
                 pt.kind[i] = FLUID;
+                // a flux-matched zone's particle leaves the column's density behind
+                pt.m[i] *= z.rho / pt.rho[i];
+                pt.rho[i] = z.rho;
                 scene.state.converted_count += 1;
                 scene.state.inflow_volume += pt.vp[i];
                 let (nx, ny) = (
@@ -115,8 +81,11 @@ pub fn run(scene: &mut Scene, _dt: f64) {
     for i in 0..n {
         let pt = &mut scene.particles;
         if pt.kind[i] == INFLOW {
+            // a flux-matched zone's pressure follows its fluid (`flux_zone::levels`)
             let k = pt.zone[i] as usize;
-            pt.p[i] = scene.zones[k].pressure_at(pt.y[i], g_abs, scene.state.zone_levels[k]);
+            if !scene.zones[k].flux_matched() {
+                pt.p[i] = scene.zones[k].pressure_at(pt.y[i], g_abs, scene.state.zone_levels[k]);
+            }
             continue;
         }
         if pt.kind[i] != FLUID {
