@@ -44,6 +44,11 @@ fn rates(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
             continue;
         }
         let j = s.j;
+        // no salt crosses an inflow zone's face but with its particles
+        // (src/cpu/dispersion.rs)
+        if (dst[j].kind == INFLOW) {
+            continue;
+        }
         let dj = disp[j];
         let dd = 0.5 * (di.xy + dj.xy);
         let ev = pr.d / pr.r;

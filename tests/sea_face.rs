@@ -155,45 +155,43 @@ fn fresh_water_passes_the_face_as_darcy_says() {
     );
 }
 
-/// A gap by the face, as the aquifer's water leaves it where the sea flows in, fills with
-/// sea water across the face's band (the kernel support, 3 columns at 5 cm): the aquifer
-/// at rest with the particles of x in (1.9, 1.96) m taken away gets one particle of sea
-/// water per missing site in the next step, at the sea's salinity, and each where a
-/// particle was missing; the budget books them.
+/// Sea water enters by the face's rows as the water by the face moves inland, at the holes
+/// of the face's band (the kernel support, 3 columns at 5 cm): with the particles of x in
+/// (1.9, 1.96) m taken away and the water moving inland at 1e-5 m/s, an exchange over
+/// 2 000 s books 2000 s x 0.05 m x 1e-5 m/s = 1e-3 m^2 to each row, more than a particle's
+/// 8.75e-4, and each row takes one particle of sea water, at the sea's salinity, where its
+/// particle was missing. Moving out to sea, no row takes any: the water behind fills the gap.
 #[test]
-fn a_gap_by_the_face_fills_with_sea_water() {
-    let mut scene = Scene::from_case(&case(&aquifer(1.0, 1.0))).unwrap();
-    let pt = &mut scene.particles;
-    let mut removed = Vec::new();
-    for i in 0..pt.len() {
-        if pt.x[i] > 1.9 && pt.x[i] < 1.96 {
-            pt.kind[i] = eisph::scene::DEAD;
-            removed.push((pt.x[i], pt.y[i]));
+fn a_gap_by_the_face_fills_with_sea_water_where_the_sea_flows_in() {
+    for (ux, expect) in [(-1e-5, 20), (1e-5, 0)] {
+        let mut scene = Scene::from_case(&case(&aquifer(1.0, 1.0))).unwrap();
+        let pt = &mut scene.particles;
+        let mut removed = Vec::new();
+        for i in 0..pt.len() {
+            pt.ux[i] = ux;
+            if pt.x[i] > 1.9 && pt.x[i] < 1.96 {
+                pt.kind[i] = eisph::scene::DEAD;
+                removed.push((pt.x[i], pt.y[i]));
+            }
         }
-    }
-    assert_eq!(removed.len(), 20, "one lattice column");
-    let mut sim = CpuSim::new(scene);
-    sim.step(1.0).unwrap();
-    let s = &sim.scene;
-    assert_eq!(
-        s.state.sea.inserted_count, 20,
-        "sea particles put in the gap"
-    );
-    let pt = &s.particles;
-    let new: Vec<usize> = (0..pt.len())
-        .filter(|&i| pt.kind[i] == eisph::scene::FLUID && pt.id[i] >= 800)
-        .collect();
-    assert_eq!(new.len(), 20);
-    for &i in &new {
-        assert_eq!(pt.c[i], 1.0);
-        let near = removed
-            .iter()
-            .any(|&(x, y)| (x - pt.x[i]).hypot(y - pt.y[i]) < 0.01);
-        assert!(
-            near,
-            "a sea particle at ({}, {}) where none was missing",
-            pt.x[i], pt.y[i]
+        assert_eq!(removed.len(), 20, "one lattice column");
+        eisph::cpu::sea_face::exchange(&mut scene, 2000.0);
+        assert_eq!(
+            scene.state.sea.inserted_count, expect,
+            "ux {ux}: sea particles put in"
         );
+        let pt = &scene.particles;
+        for i in (800..pt.len()).filter(|&i| pt.kind[i] == eisph::scene::FLUID) {
+            assert_eq!(pt.c[i], 1.0);
+            let near = removed
+                .iter()
+                .any(|&(x, y)| (x - pt.x[i]).hypot(y - pt.y[i]) < 0.01);
+            assert!(
+                near,
+                "sea water at ({}, {}), where none was missing",
+                pt.x[i], pt.y[i]
+            );
+        }
     }
 }
 

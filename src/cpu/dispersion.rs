@@ -14,7 +14,7 @@
 use super::At;
 use crate::case::{DispersionForm, SaltWeight};
 use crate::cpu::neighbours::{for_candidates, Candidates};
-use crate::scene::{Scene, FLUID};
+use crate::scene::{Scene, FLUID, INFLOW};
 
 /// Diagonal dispersion coefficients (D_11, D_22) of a particle.
 #[inline]
@@ -91,6 +91,13 @@ pub fn run(scene: &mut Scene, cand: &Candidates, dt: f64) {
             let mut sum = 0.0;
             for_candidates(prm, cand, i, at, |nb| {
                 let j = nb.j;
+                // no salt crosses an inflow zone's face but with its particles: the zone's
+                // water would otherwise take the fluid's salt by diffusion, and nothing
+                // books it (Henry's zone took 0.0126 m^2 in its first 1 800 s, a tenth of
+                // what the outflow carried)
+                if pt.kind[j] == INFLOW {
+                    return;
+                }
                 let d11 = 0.5 * (d[i][0] + d[j][0]);
                 let d22 = 0.5 * (d[i][1] + d[j][1]);
                 let (e1, e2) = (nb.dx / nb.r, nb.dy / nb.r);

@@ -122,7 +122,7 @@ pub fn flux(scene: &Scene, w: &mut Work) {
 /// what the aquifer holds plus `held` equals what it started with plus the exchange.
 pub fn exchange(scene: &mut Scene, w: &Work, dt: f64) {
     if scene.params.sea_wall.is_some() {
-        return super::sea_face::exchange(scene);
+        return super::sea_face::exchange(scene, dt);
     }
     let Some(sea) = scene.sea_boundary else {
         return;

@@ -3,29 +3,31 @@
 //! (`search::pair`), so the face holds the sea's head, and the water passes through it
 //! both ways as whole particles:
 //! - a fluid particle past the face leaves, with its salt;
-//! - a site of the face's lattice (half a spacing inside the face, one per row up to the
-//!   top) with no particle within a spacing is a hole, and a particle of sea water enters
-//!   there at the sea's pressure and salinity.
+//! - each row of the face books the sea water that flows in through it, the inward Darcy
+//!   velocity of the fluid by the face times the row's height and the step; a particle of
+//!   sea water enters at the row's nearest hole (a site of the band's lattice with no
+//!   particle within a spacing) whenever a particle's volume is due, at the sea's pressure
+//!   and salinity.
 //!
 //! Volume and salt close exactly: what leaves and enters are whole particles' volumes and
 //! salts, booked in the sea's budget (int_out = deleted, int_in = inserted, held = 0).
 
 use crate::case::{Sea, Side};
-use crate::scene::{Scene, DEAD, FLUID};
+use crate::scene::{Reference, Scene, DEAD, FLUID};
 use crate::sea::{from_face, insertion_lattice, inside_face};
 
-/// A face site with no particle within this many lattice spacings is a hole: under one,
-/// so that a site whose particle has gone is a hole while its lattice neighbours stand a
-/// spacing away (at exactly 1 the round-off of the site's position decided it).
-pub const HOLE: f64 = 0.9;
+/// A site of the band's lattice with no particle within this many lattice spacings is a
+/// hole (its lattice neighbours a spacing away, less a part in 1e9 for the round-off of
+/// the site's position, do not fill it).
+pub const HOLE: f64 = 1.0;
 
 /// Exchanges the step's particles with the sea through the face.
-pub fn exchange(scene: &mut Scene) {
+pub fn exchange(scene: &mut Scene, dt: f64) {
     let Some(sea) = scene.sea_boundary else {
         return;
     };
     leave(scene, sea.side);
-    enter(scene, &sea);
+    enter(scene, &sea, dt);
 }
 
 /// Fluid particles past the face leave with their salt.
@@ -45,76 +47,95 @@ fn leave(scene: &mut Scene, side: Side) {
     }
 }
 
-/// The heights of the holes on the face's lattice: its sites (x, y) with no particle
-/// within HOLE spacings.
-fn holes(scene: &Scene, x: f64, sx: f64, sy: f64) -> Vec<f64> {
-    let p = &scene.params;
-    let pt = &scene.particles;
-    let reach = HOLE * sx.min(sy);
-    let near: Vec<(f64, f64)> = (0..pt.len())
-        .filter(|&j| pt.kind[j] != DEAD && (pt.x[j] - x).abs() < reach)
-        .map(|j| (pt.x[j], pt.y[j]))
-        .collect();
-    let rows = ((p.domain_max[1] - p.domain_min[1]) / sy).floor().max(0.0) as usize;
-    (0..rows)
-        .map(|k| p.domain_min[1] + (k as f64 + 0.5) * sy)
-        .filter(|&y| near.iter().all(|&(a, b)| (a - x).hypot(b - y) >= reach))
-        .collect()
-}
-
-/// Sea water enters at each hole of the face's lattice, at the sea's pressure, over the
-/// band's columns (`sea.band_width_h` h deep, the kernel support by default). Where the
-/// sea flows in, the aquifer's water moves away from the face: with holes sought in the
-/// face's column alone, the particles put there sat at the sea's pressure with a gap
-/// 5-8 cm wide behind them that the fill read as the sea (p' = 0), and in Henry's problem
-/// the water along the lower face fell to C = 0.6 (0.9 with the band refilled).
-fn enter(scene: &mut Scene, sea: &Sea) {
+/// Sea water enters by the rows of the face. Row k's account (`RunState::face_due`)
+/// gains dt sy u_k, u_k the mean inward Darcy velocity of the fluid in the row within the
+/// band (`sea.band_width_h` h deep, the kernel support by default), and a particle's volume
+/// enters at the row's hole nearest the face whenever the account holds one. The account
+/// does not fall under minus a particle's volume: where the water flows out, it stays
+/// there, so that jitter does not let the sea in. A row with no fluid in the band at all
+/// takes a particle at its nearest hole. Before the account, every hole of the band took
+/// sea water: where the water flows out, a site its particle had just left took sea water
+/// that went straight out again, and in Henry's problem, whose face carries only outflow
+/// for its first 8 000 s, 16 particles of sea water had passed by 1 800 s.
+fn enter(scene: &mut Scene, sea: &Sea, dt: f64) {
     let Some(r) = scene.params.reference else {
         return;
     };
     let (sx, sy, vp, columns) = insertion_lattice(scene, sea);
-    for k in 0..columns {
-        let x = inside_face(&scene.params, sea.side, (k as f64 + 0.5) * sx);
-        enter_column(scene, sea, r, x, (sx, sy, vp));
+    let p = &scene.params;
+    let rows = ((p.domain_max[1] - p.domain_min[1]) / sy).floor().max(0.0) as usize;
+    let depth = columns as f64 * sx;
+    let inward = (inside_face(p, sea.side, 1.0) - inside_face(p, sea.side, 0.0)).signum();
+    let (mut u, mut n) = (vec![0.0; rows], vec![0usize; rows]);
+    let pt = &scene.particles;
+    for j in 0..pt.len() {
+        if pt.kind[j] != FLUID || from_face(p, sea.side, pt.x[j]) >= depth {
+            continue;
+        }
+        let k = ((pt.y[j] - p.domain_min[1]) / sy).floor();
+        if k >= 0.0 && (k as usize) < rows {
+            u[k as usize] += inward * pt.ux[j];
+            n[k as usize] += 1;
+        }
+    }
+    let due = &mut scene.state.face_due;
+    due.resize(rows, 0.0);
+    for k in 0..rows {
+        due[k] = match n[k] {
+            0 => due[k].max(vp),
+            c => (due[k] + dt * sy * u[k] / c as f64).max(-vp),
+        };
+    }
+    for k in 0..rows {
+        if scene.state.face_due[k] < vp {
+            continue;
+        }
+        let y = scene.params.domain_min[1] + (k as f64 + 0.5) * sy;
+        let site = (0..columns)
+            .map(|c| inside_face(&scene.params, sea.side, (c as f64 + 0.5) * sx))
+            .find(|&x| is_hole(scene, x, y, sx.min(sy)));
+        if let Some(x) = site {
+            insert(scene, sea, r, [x, y], vp);
+            scene.state.face_due[k] -= vp;
+        }
     }
 }
 
-/// Sea water enters at each hole of the lattice column at x.
-fn enter_column(
-    scene: &mut Scene,
-    sea: &Sea,
-    r: crate::scene::Reference,
-    x: f64,
-    (sx, sy, vp): (f64, f64, f64),
-) {
+/// Whether no particle lies within HOLE spacings s of (x, y).
+fn is_hole(scene: &Scene, x: f64, y: f64, s: f64) -> bool {
+    let pt = &scene.particles;
+    let reach = HOLE * s * (1.0 - 1e-9);
+    !(0..pt.len()).any(|j| pt.kind[j] != DEAD && (pt.x[j] - x).hypot(pt.y[j] - y) < reach)
+}
+
+/// A particle of sea water at `at`, at the sea's pressure and salinity, booked.
+fn insert(scene: &mut Scene, sea: &Sea, r: Reference, [x, y]: [f64; 2], vp: f64) {
     let p = &scene.params;
     let rho = p.density(sea.salinity);
-    let g = p.gravity;
-    for y in holes(scene, x, sx, sy) {
-        let id = scene.state.next_id;
-        scene.state.next_id += 1;
-        let pt = &mut scene.particles;
-        pt.push(
-            x,
-            y,
-            [0.0, 0.0],
-            r.p(g, x, y),
-            sea.salinity,
-            rho,
-            vp,
-            FLUID,
-            0,
-            id,
-        );
-        let k = pt.len() - 1;
-        let at = scene.materials.at([x, y]);
-        pt.eps[k] = at.eps;
-        pt.inv_kappa[k] = at.inv_kappa;
-        pt.h[k] = scene.materials.h(at.eps);
-        let s = &mut scene.state.sea;
-        s.int_in += vp;
-        s.salt_in += sea.salinity * vp;
-        s.inserted += vp;
-        s.inserted_count += 1;
-    }
+    let pressure = r.p(p.gravity, x, y);
+    let id = scene.state.next_id;
+    scene.state.next_id += 1;
+    let pt = &mut scene.particles;
+    pt.push(
+        x,
+        y,
+        [0.0, 0.0],
+        pressure,
+        sea.salinity,
+        rho,
+        vp,
+        FLUID,
+        0,
+        id,
+    );
+    let k = pt.len() - 1;
+    let at = scene.materials.at([x, y]);
+    pt.eps[k] = at.eps;
+    pt.inv_kappa[k] = at.inv_kappa;
+    pt.h[k] = scene.materials.h(at.eps);
+    let s = &mut scene.state.sea;
+    s.int_in += vp;
+    s.salt_in += sea.salinity * vp;
+    s.inserted += vp;
+    s.inserted_count += 1;
 }

@@ -372,6 +372,7 @@ impl Scene {
             disp_dt: 0.0,
             gain_capped: 0,
             zone_levels: zones.iter().map(InflowZone::start_level).collect(),
+            face_due: Vec::new(),
         };
         let mut scene = Scene {
             name: case.name.clone(),

@@ -40,6 +40,10 @@ pub struct RunState {
     /// written before the levels existed reads none, and takes the case's.
     #[serde(default)]
     pub zone_levels: Vec<f64>,
+    /// A sea face of ghosts: each face row's sea water due to enter (m^2; from minus a
+    /// particle's volume up, `cpu::sea_face`). A checkpoint written before it reads none.
+    #[serde(default)]
+    pub face_due: Vec<f64>,
 }
 
 impl RunState {
@@ -81,6 +85,9 @@ impl RunState {
             ] {
                 scalars.push(("a sink budget", v));
             }
+        }
+        for &d in &self.face_due {
+            scalars.push(("a sea face row's due water", d));
         }
         for &l in &self.zone_levels {
             scalars.push(("an inflow zone's level", l));
