@@ -4,6 +4,8 @@
 //! carries the flux; bad input is refused with its field named. Run with
 //! `cargo test --release`.
 
+mod common;
+
 use eisph::case::Case;
 use eisph::cpu::CpuSim;
 use eisph::run::Backend;
@@ -167,17 +169,7 @@ fn a_flux_matched_zone_it_cannot_run_is_refused() {
     let mut no_sea = aquifer(1e-4);
     no_sea.as_object_mut().unwrap().remove("sea");
     let scene = Scene::from_case(&case(&no_sea)).unwrap();
-    let mut note = |_: &str| {};
-    let e = eisph::run::backend::make(
-        eisph::run::backend::Choice::Gpu,
-        scene,
-        None,
-        1.0,
-        &mut note,
-    )
-    .err()
-    .expect("the GPU path took a flux-matched zone")
-    .to_string();
+    let e = common::gpu_refusal(scene);
     assert!(
         e.contains("inflows[0].pressure") && e.contains("CPU path only"),
         "{e}"

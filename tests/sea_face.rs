@@ -4,6 +4,8 @@
 //! carries the Darcy flux with the sea's head at the face; bad input is refused. Run with
 //! `cargo test --release`.
 
+mod common;
+
 use eisph::case::Case;
 use eisph::cpu::CpuSim;
 use eisph::run::Backend;
@@ -232,16 +234,6 @@ fn a_sea_face_of_ghosts_outside_a_confined_aquifer_is_refused() {
         .unwrap_err();
     assert!(e.to_string().contains("needs a sea"), "{e}");
     let scene = Scene::from_case(&case(&aquifer(1.0, 1.0))).unwrap();
-    let mut note = |_: &str| {};
-    let e = eisph::run::backend::make(
-        eisph::run::backend::Choice::Gpu,
-        scene,
-        None,
-        1.0,
-        &mut note,
-    )
-    .err()
-    .expect("the GPU path took a sea face of ghosts")
-    .to_string();
+    let e = common::gpu_refusal(scene);
     assert!(e.contains("sea.face") && e.contains("CPU"), "{e}");
 }
