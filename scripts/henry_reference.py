@@ -31,7 +31,8 @@ Run (from the repository root; numpy and scipy; about 5 minutes on one core):
 
     python3 scripts/henry_reference.py
 
-Writes docs/validation/data/henry_reference.csv. On the 80 x 40 grid it puts the
+Writes docs/validation/data/henry_reference.csv; with the argument `series`, the runs
+every 1 800 s as docs/validation/data/henry_reference_<case>/diagnostics.csv instead. On the 80 x 40 grid it puts the
 bottom 0.5 isochlor at x = 1.1956 m, where MODFLOW 6's example reports 1.196 m.
 """
 import os
@@ -343,5 +344,27 @@ def main():
         print(f"wrote {path}")
 
 
+def series():
+    """The standard and half-inflow runs on 80 x 40, every 1 800 s, as diagnostics.csv
+    files with eisph's column names (the isochlors on the floor, extrapolated with zero
+    slope), so that `eisph plot` draws them beside a run."""
+    for q, name in ((Q_STD, "henry"), (Q_HALF, "henry_half_inflow")):
+        model = Henry(80, 40, q, "upstream")
+        res = model.run(dt=86.4, t_end=T_END, t_out=[1800.0 * k for k in range(1, 25)])
+        d = os.path.join(OUTDIR, f"henry_reference_{name}")
+        os.makedirs(d, exist_ok=True)
+        with open(os.path.join(d, "diagnostics.csv"), "w") as f:
+            f.write("time_s,isochlor_x_m_c0.25_y0,isochlor_x_m_c0.5_y0,"
+                    "isochlor_x_m_c0.75_y0,isochlor_x_m_c0.5_y0.5,salt_volume_m2\n")
+            for t in sorted(res):
+                m = model.metrics(res[t]["C"])
+                f.write("%g,%.5f,%.5f,%.5f,%.5f,%.5f\n" % (
+                    t, m["floorq_x0.25"], m["floorq_x0.5"], m["floorq_x0.75"],
+                    m["mid_x0.5"], m["salt_m2"]))
+
+
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:] == ["series"]:
+        series()
+    else:
+        main()
