@@ -91,10 +91,7 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
             }
             _ => continue,
         }
-        let loc = scene.materials.at([pt.x[i], pt.y[i]]);
-        pt.eps[i] = loc.eps;
-        pt.inv_kappa[i] = loc.inv_kappa;
-        pt.h[i] = scene.materials.h(loc.eps);
+        pt.take_medium(i, &scene.materials);
     }
 }
 

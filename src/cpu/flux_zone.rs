@@ -42,9 +42,7 @@ pub fn levels(scene: &mut Scene) {
         for i in 0..pt.len() {
             if pt.kind[i] == INFLOW && pt.zone[i] as usize == k {
                 pt.p[i] = band.pressure(pt.y[i], level, g_abs);
-                let rho = band.density_at(pt.y[i]);
-                pt.m[i] *= rho / pt.rho[i];
-                pt.rho[i] = rho;
+                pt.set_density_keep_volume(i, band.density_at(pt.y[i]));
             }
         }
     }
@@ -75,7 +73,7 @@ impl Band {
             if pt.kind[i] != FLUID {
                 continue;
             }
-            let past = (pt.x[i] - z.a[0]) * z.n[0] + (pt.y[i] - z.a[1]) * z.n[1];
+            let past = z.past([pt.x[i], pt.y[i]]);
             let along = z.along([pt.x[i], pt.y[i]]);
             if past > 0.0 && past <= 2.0 * pt.h[i] && (0.0..=len).contains(&along) {
                 q_sum += pt.ux[i] * z.n[0] + pt.uy[i] * z.n[1];

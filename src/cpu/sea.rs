@@ -328,11 +328,7 @@ fn insert_held(scene: &mut Scene, sea: &Sea) {
         scene.state.next_id += 1;
         let pt = &mut scene.particles;
         pt.push(x, y, [0.0, 0.0], pressure, c, rho, vp, FLUID, 0, id);
-        let k = pt.len() - 1;
-        let at = scene.materials.at([x, y]);
-        pt.eps[k] = at.eps;
-        pt.inv_kappa[k] = at.inv_kappa;
-        pt.h[k] = scene.materials.h(at.eps);
+        pt.take_medium(pt.len() - 1, &scene.materials);
         scene.state.sea.held -= vp;
         scene.state.sea.held_salt -= c * vp;
         scene.state.sea.inserted += vp;

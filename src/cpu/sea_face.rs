@@ -128,11 +128,7 @@ fn insert(scene: &mut Scene, sea: &Sea, r: Reference, [x, y]: [f64; 2], vp: f64)
         0,
         id,
     );
-    let k = pt.len() - 1;
-    let at = scene.materials.at([x, y]);
-    pt.eps[k] = at.eps;
-    pt.inv_kappa[k] = at.inv_kappa;
-    pt.h[k] = scene.materials.h(at.eps);
+    pt.take_medium(pt.len() - 1, &scene.materials);
     let s = &mut scene.state.sea;
     s.int_in += vp;
     s.salt_in += sea.salinity * vp;

@@ -53,12 +53,11 @@ pub fn run(scene: &mut Scene, _dt: f64) {
         let pt = &mut scene.particles;
         if pt.kind[i] == INFLOW {
             let z = &scene.zones[pt.zone[i] as usize];
-            let past = (pt.x[i] - z.a[0]) * z.n[0] + (pt.y[i] - z.a[1]) * z.n[1];
-            if past > z.conversion_depth([pt.x[i], pt.y[i]]) {
+            let at = [pt.x[i], pt.y[i]];
+            if z.past(at) > z.conversion_depth(at) {
                 pt.kind[i] = FLUID;
                 // a flux-matched zone's particle leaves the column's density behind
-                pt.m[i] *= z.rho / pt.rho[i];
-                pt.rho[i] = z.rho;
+                pt.set_density_keep_volume(i, z.rho);
                 scene.state.converted_count += 1;
                 scene.state.inflow_volume += pt.vp[i];
                 let (nx, ny) = (
@@ -70,11 +69,7 @@ pub fn run(scene: &mut Scene, _dt: f64) {
                 let (v, c, rho, vp) = (z.v, z.salinity, z.rho, z.vp);
                 pt.push(nx, ny, v, p, c, rho, vp, INFLOW, zone, scene.state.next_id);
                 scene.state.next_id += 1;
-                let k = pt.len() - 1;
-                let loc = scene.materials.at([nx, ny]);
-                pt.eps[k] = loc.eps;
-                pt.inv_kappa[k] = loc.inv_kappa;
-                pt.h[k] = scene.materials.h(loc.eps);
+                pt.take_medium(pt.len() - 1, &scene.materials);
             }
         }
     }

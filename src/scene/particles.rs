@@ -30,6 +30,20 @@ pub struct Particles {
 }
 
 impl Particles {
+    /// Sets particle i's porosity, drag and h from the medium at its position.
+    pub fn take_medium(&mut self, i: usize, materials: &crate::material::MaterialMap) {
+        let loc = materials.at([self.x[i], self.y[i]]);
+        self.eps[i] = loc.eps;
+        self.inv_kappa[i] = loc.inv_kappa;
+        self.h[i] = materials.h(loc.eps);
+    }
+
+    /// Gives particle i the density rho, its volume kept (the mass follows).
+    pub fn set_density_keep_volume(&mut self, i: usize, rho: f64) {
+        self.m[i] *= rho / self.rho[i];
+        self.rho[i] = rho;
+    }
+
     pub fn len(&self) -> usize {
         self.x.len()
     }

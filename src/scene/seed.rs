@@ -243,10 +243,7 @@ fn in_inflow_zone(zones: &[InflowZone], p: [f64; 2]) -> bool {
 /// Sets each particle's porosity, drag and h from the material map at its position.
 fn set_local_material(parts: &mut Particles, materials: &MaterialMap) {
     for i in 0..parts.len() {
-        let loc = materials.at([parts.x[i], parts.y[i]]);
-        parts.eps[i] = loc.eps;
-        parts.inv_kappa[i] = loc.inv_kappa;
-        parts.h[i] = materials.h(loc.eps);
+        parts.take_medium(i, materials);
     }
 }
 

@@ -68,6 +68,11 @@ impl InflowZone {
         )
     }
 
+    /// How far past the face (m, along n) the point `p` lies.
+    pub fn past(&self, p: [f64; 2]) -> f64 {
+        (p[0] - self.a[0]) * self.n[0] + (p[1] - self.a[1]) * self.n[1]
+    }
+
     /// How far along the face from `a` (m) the point `p` lies.
     pub fn along(&self, p: [f64; 2]) -> f64 {
         ((p[0] - self.a[0]) * (self.b[0] - self.a[0])
