@@ -61,8 +61,11 @@ fn case(v: &Value) -> Case {
 /// the aquifer carries q = 1e-4 m/s. After 900 s (fifteen response times):
 /// - the mean Darcy velocity over the aquifer's middle is within 5 % of q (measured
 ///   +1.0 %; it passes the face in whole columns);
-/// - the heads at mid-depth, x = 0.5-1.5 m, lie on Darcy's profile 1 + q (2 - x) / K
-///   within 1 mm (measured 0.3-0.5 mm);
+/// - the heads at mid-depth, x = 0.5-1.5 m, averaged every 5 s over 600-900 s, lie on
+///   Darcy's profile 1 + q (2 - x) / K within 1.5 mm (measured 0.55-0.95 mm). The mean,
+///   since the heads swing by up to 3 mm as the water leaves the face in whole columns
+///   (the mean was 0.7-1.2 mm before the correction read the face's gap as the sea, and
+///   a single reading at 900 s, 0.3-0.5 mm, fell where the swing left it);
 /// - the level is Darcy's head at the face, 1.02 m, within 5 mm (measured 1.0166 m: the
 ///   level is the zone's pressure, and the fluid's first columns, pressed by the zone's
 ///   particles, read 1-2 mm above it);
@@ -72,8 +75,19 @@ fn case(v: &Value) -> Case {
 fn a_flux_matched_zone_finds_the_head_that_carries_its_flux() {
     let scene = Scene::from_case(&case(&aquifer(1e-4))).unwrap();
     let mut sim = CpuSim::new(scene);
+    let xs = [0.5, 1.0, 1.5];
+    let (mut heads, mut n) = ([0.0; 3], 0);
+    let mut at: f64 = 600.0;
     while sim.time() < 900.0 - 1e-9 {
-        sim.step(900.0 - sim.time()).unwrap();
+        sim.step(at.min(900.0) - sim.time()).unwrap();
+        if sim.time() >= at - 1e-9 {
+            for (k, x) in xs.iter().enumerate() {
+                let p = eisph::diagnostics::pressure_at(&sim.scene, [*x, 0.5]);
+                heads[k] += p / (1000.0 * 9.81) + 0.5;
+            }
+            n += 1;
+            at += 5.0;
+        }
     }
     let s = &sim.scene;
     let level = s.state.zone_levels[0];
@@ -81,12 +95,13 @@ fn a_flux_matched_zone_finds_the_head_that_carries_its_flux() {
     let q = mean(s, middle, |i| s.particles.ux[i]);
     eprintln!("level {level:.5} m, mean Darcy velocity {q:.4e} m/s");
     assert!((q / 1e-4 - 1.0).abs() < 0.05, "mean Darcy velocity {q:.4e}");
-    for x in [0.5, 1.0, 1.5] {
-        let h = eisph::diagnostics::pressure_at(s, [x, 0.5]) / (1000.0 * 9.81) + 0.5;
+    for (k, x) in xs.iter().enumerate() {
+        let h = heads[k] / n as f64;
         let darcy = 1.0 + 1e-4 * (2.0 - x) / 0.01;
+        eprintln!("x {x}: mean head {h:.5} m, Darcy {darcy:.5}");
         assert!(
-            (h - darcy).abs() < 1e-3,
-            "x {x}: head {h:.5} m, Darcy {darcy:.5}"
+            (h - darcy).abs() < 1.5e-3,
+            "x {x}: mean head {h:.5} m, Darcy {darcy:.5}"
         );
     }
     assert!(

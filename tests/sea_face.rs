@@ -98,11 +98,12 @@ fn a_confined_aquifer_at_the_seas_head_stays_exactly_at_rest() {
 
 /// Fresh water between an inflow zone held at a hydrostatic level of 1.02 m (its face at
 /// x = 0) and a fresh sea at 1.0 m (at x = 2): Darcy's q = K (1.02 - 1.0) / 2 = 1e-4 m/s.
-/// After 600 s (the head field settles in about 60 s) the mean Darcy velocity over the
-/// aquifer's middle is within 10 % of q (measured -0.4 %; the zone's and the face's first
-/// columns sit half a spacing inside their faces, 2.5 % of the length, and the flux passes
-/// the face in whole columns), and the head 4 cm inside the face is the linear Darcy
-/// profile's, 1.0004 m, within 1 mm (measured 1.00044 m).
+/// The mean Darcy velocity over the aquifer's middle, every 5 s over 300-600 s (the head
+/// field settles in about 60 s; the flux swings by up to 9 % as the water leaves the face
+/// in whole columns), is within 10 % of q (measured +0.1 %; the zone's and the face's
+/// first columns sit half a spacing inside their faces, 2.5 % of the length), and at 600 s
+/// the head 4 cm inside the face is the linear Darcy profile's, 1.0004 m, within 1 mm
+/// (measured 1.00044 m).
 #[test]
 fn fresh_water_passes_the_face_as_darcy_says() {
     let mut v = aquifer(1.0, 0.0);
@@ -116,17 +117,19 @@ fn fresh_water_passes_the_face_as_darcy_says() {
     }]);
     let scene = Scene::from_case(&case(&v)).unwrap();
     let mut sim = CpuSim::new(scene);
-    run_to(&mut sim, 600.0);
-    let s = &sim.scene;
-    let pt = &s.particles;
     let (mut sum, mut n) = (0.0, 0);
-    for i in 0..pt.len() {
-        let inside = pt.x[i] > 0.5 && pt.x[i] < 1.5 && pt.y[i] > 0.1 && pt.y[i] < 0.9;
-        if pt.kind[i] == eisph::scene::FLUID && inside {
-            sum += pt.ux[i];
-            n += 1;
+    for k in 0..=60 {
+        run_to(&mut sim, 300.0 + 5.0 * k as f64);
+        let pt = &sim.scene.particles;
+        for i in 0..pt.len() {
+            let inside = pt.x[i] > 0.5 && pt.x[i] < 1.5 && pt.y[i] > 0.1 && pt.y[i] < 0.9;
+            if pt.kind[i] == eisph::scene::FLUID && inside {
+                sum += pt.ux[i];
+                n += 1;
+            }
         }
     }
+    let s = &sim.scene;
     let q = sum / n as f64;
     assert!(
         (q / 1e-4 - 1.0).abs() < 0.1,
@@ -157,20 +160,28 @@ fn fresh_water_passes_the_face_as_darcy_says() {
     );
 }
 
-/// Sea water enters by the face's rows as the water by the face moves inland, at the holes
-/// of the face's band (the kernel support, 3 columns at 5 cm): with the particles of x in
-/// (1.9, 1.96) m taken away and the water moving inland at 1e-5 m/s, an exchange over
-/// 2 000 s books 2000 s x 0.05 m x 1e-5 m/s = 1e-3 m^2 to each row, more than a particle's
-/// 8.75e-4, and each row takes one particle of sea water, at the sea's salinity, where its
-/// particle was missing. Moving out to sea, no row takes any: the water behind fills the gap.
+/// Sea water enters by the face's rows where the water by the face stands under the sea's
+/// pressure, as through a head boundary, at the emptiest site of the face's band (the
+/// kernel support, 3 columns at 5 cm): with the particles of x in (1.9, 1.96) m taken away
+/// and the water held 1 Pa under the sea's hydrostatic pressure, each row books the Darcy
+/// flux (K / (rho_f g)) (1 Pa) / d, d = 0.075 m the mean distance of the row's two
+/// remaining band particles from the face: 1.36e-5 m/s, and over 2 000 s 2000 s x 0.05 m
+/// x 1.36e-5 m/s = 1.36e-3 m^2, between one and two particles' 8.75e-4. So each row takes
+/// one particle of sea water, at the sea's salinity, where its particle was missing. Held
+/// 1 Pa over the sea's pressure, no row takes any: the water flows out.
 #[test]
-fn a_gap_by_the_face_fills_with_sea_water_where_the_sea_flows_in() {
-    for (ux, expect) in [(-1e-5, 20), (1e-5, 0)] {
+fn a_gap_by_the_face_fills_with_sea_water_where_the_water_stands_under_the_seas_pressure() {
+    for (dp, expect) in [(-1.0, 20), (1.0, 0)] {
         let mut scene = Scene::from_case(&case(&aquifer(1.0, 1.0))).unwrap();
+        let r = scene
+            .params
+            .reference
+            .expect("a face of ghosts has its reference");
+        let g = scene.params.gravity;
         let pt = &mut scene.particles;
         let mut removed = Vec::new();
         for i in 0..pt.len() {
-            pt.ux[i] = ux;
+            pt.p[i] = r.p(g, pt.x[i], pt.y[i]) + dp;
             if pt.x[i] > 1.9 && pt.x[i] < 1.96 {
                 pt.kind[i] = eisph::scene::DEAD;
                 removed.push((pt.x[i], pt.y[i]));
@@ -180,7 +191,7 @@ fn a_gap_by_the_face_fills_with_sea_water_where_the_sea_flows_in() {
         eisph::cpu::sea_face::exchange(&mut scene, 2000.0);
         assert_eq!(
             scene.state.sea.inserted_count, expect,
-            "ux {ux}: sea particles put in"
+            "{dp} Pa against the sea: sea particles put in"
         );
         let pt = &scene.particles;
         for i in (800..pt.len()).filter(|&i| pt.kind[i] == eisph::scene::FLUID) {

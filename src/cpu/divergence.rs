@@ -124,7 +124,9 @@ fn particle(
     });
     // inside a sink's support the plain diagonal: the fill would read the sink's
     // compressed or emptied neighbourhood as air and push back against Gamma
-    if prm.free_surface == FreeSurface::ThresholdFree && w.gamma[i] <= 0.0 {
+    let by_face = by_sea_face(prm, w, i);
+    let draws = by_face == Some(false) && prm.density_relaxation > 0.0;
+    if prm.free_surface == FreeSurface::ThresholdFree && w.gamma[i] <= 0.0 && !draws {
         let g_full = w.gfull_s[i] / (w.h_s[i] * w.h_s[i]);
         a += 2.0 * sei / pt.rho[i] * (g_full - g).max(0.0);
     }
@@ -135,9 +137,31 @@ fn particle(
         }
         _ => (0.0, 0.0),
     };
-    // density relaxation, in porous media: expand where packed denser than the lattice
-    if w.eps_s[i] < 1.0 {
-        div -= prm.density_relaxation * (ksum - 1.0).max(0.0) / dt;
+    // density relaxation, in porous media: expand where packed denser than the lattice,
+    // and in a confined aquifer with a sea face, away from the face, also draw together
+    // where packed looser (`draws`, in place of the fill), so that the aquifer draws the
+    // water it lacks from the sea; not by the face, where the support's missing part is
+    // the sea (the fill's) and the face's mirrored ghosts, as close to a particle as it is
+    // to the face, read packing that is not there
+    let relax = prm.density_relaxation > 0.0 && w.eps_s[i] < 1.0;
+    if relax && by_face != Some(true) {
+        let excess = ksum - 1.0;
+        let excess = if draws { excess } else { excess.max(0.0) };
+        div -= prm.density_relaxation * excess / dt;
     }
     (div, a, ksum, sea)
+}
+
+/// Under a sea face of ghosts, whether particle i's support (at x*) reaches the face; None
+/// without a face. Missing support is the sea there, at the sea's pressure, and the fill
+/// reads it so; away from the face a confined aquifer has no free surface, and missing
+/// support is water packed looser than the lattice, which the density relaxation, where
+/// the case has it, draws together instead (read as the sea's pressure, it held the floor
+/// of Henry's aquifer near the sea's and no sea water came in:
+/// docs/notebook/2026-12-25-henry-loosened-aquifer.md). Without the relaxation the fill
+/// stays: with neither, a fresh Darcy box carried 9 % less than Darcy's flux.
+#[inline]
+fn by_sea_face(prm: &crate::scene::Params, w: &Work, i: usize) -> Option<bool> {
+    prm.sea_wall
+        .map(|sw| (w.xs[i] - sw.x).abs() < 2.0 * w.h_s[i])
 }
