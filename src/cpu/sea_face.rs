@@ -113,7 +113,9 @@ fn row_fluxes(
     let mut sums = vec![(0.0, 0.0, 0.0, 0usize); rows];
     for j in 0..pt.len() {
         let d = from_face(p, sea.side, pt.x[j]);
-        if pt.kind[j] != FLUID || d >= depth {
+        // (open water has no Darcy resistance to read a flux from; the face's wall column
+        // is porous, `seed::check_sea_medium`)
+        if pt.kind[j] != FLUID || d >= depth || pt.inv_kappa[j] <= 0.0 {
             continue;
         }
         let k = ((pt.y[j] - p.domain_min[1]) / sy).floor();
