@@ -13,19 +13,18 @@
 //!
 //! Under a hydrostatic reference (a confined aquifer's sea face of ghosts) the difference
 //! form takes p' = p - p_ref, the reference's gradient being in the predictor's gravity.
-//! Within two smoothing lengths of the sea's face, where p'_i > 0, it takes (1/rho_i)
-//! sum_j V_j p'_j grad_i W_ij: the part of the support that no particle or ghost fills is
-//! the sea, at p' = 0, as the pressure equation's fill reads it. Under the sea's pressure
-//! it keeps the difference form: that form read as the sea pulls particles under tension
-//! together, and in Henry's problem a particle at -80 Pa by the lower face closed on its
-//! neighbour and blew the run up (at 19 885 s). It does so only where the density
-//! relaxation holds the aquifer at its lattice's packing: the form adds p'_i grad(sum_j
-//! V_j W_ij), and in the same box without the relaxation, packed unevenly by the face, it
-//! carried 5 % less than Darcy's flux. The difference form saw no pressure
-//! there, and a fresh Darcy box read 5-10 Pa over Darcy's profile by the face, as if the
-//! face stood 5.5 cm out to sea (Henry's outflow, at 3-5 times the box's flux, 25-30 Pa);
-//! the form with the capped repulsion held the outflow back, since the face's mirrored
-//! ghosts close in on a particle that flows out
+//! Within two smoothing lengths of the sea's face it has no repulsive part: the face's
+//! mirrored ghosts close in on a particle that flows out, and their repulsion held the
+//! outflow back. There, with density relaxation on and where p'_i > 0, it takes
+//! (1/rho_i) sum_j V_j p'_j grad_i W_ij: the part of the support that no particle or ghost
+//! fills is the sea, at p' = 0, as the pressure equation's fill reads it. The difference
+//! form read it as p'_i, and a fresh Darcy box read 5-10 Pa over Darcy's profile by the
+//! face, as if the face stood 5.5 cm out to sea (Henry's outflow, at 3-5 times the box's
+//! flux, 25-30 Pa). Under the sea's pressure the difference form stays: the sea form pulls
+//! particles under tension together, and in Henry's problem a particle at -80 Pa by the
+//! lower face closed on its neighbour and blew the run up (at 19 885 s). Without the
+//! relaxation it stays too: the sea form adds p'_i grad(sum_j V_j W_ij), and in the same
+//! box, packed unevenly by the face, it carried 5 % less than Darcy's flux
 //! (docs/notebook/2026-12-25-henry-loosened-aquifer.md).
 
 use super::Work;
@@ -56,7 +55,7 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
             // by a sea face the support's missing part is the sea, at p' = 0, where i
             // stands over the sea's pressure and the density relaxation keeps the
             // aquifer at its lattice's packing; else i's own (the difference form)
-            let q = if by_sea_face(prm, w, i) {
+            let q = if super::divergence::by_sea_face(prm, w, i) == Some(true) {
                 if prm.density_relaxation > 0.0 {
                     p_of(i).min(0.0)
                 } else {
@@ -111,14 +110,6 @@ pub fn run(scene: &mut Scene, w: &Work, dt: f64) {
         }
         pt.take_medium(i, &scene.materials);
     }
-}
-
-/// Whether particle i lies within two smoothing lengths of a sea face of ghosts (at x*),
-/// where the correction reads the support's missing part as the sea.
-#[inline]
-fn by_sea_face(prm: &crate::scene::Params, w: &Work, i: usize) -> bool {
-    prm.sea_wall
-        .is_some_and(|sw| (w.xs[i] - sw.x).abs() < 2.0 * w.h_s[i])
 }
 
 /// Kernel sum under which a particle counts as at the free surface and is not shifted.

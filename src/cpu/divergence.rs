@@ -159,9 +159,10 @@ fn particle(
 /// the case has it, draws together instead (read as the sea's pressure, it held the floor
 /// of Henry's aquifer near the sea's and no sea water came in:
 /// docs/notebook/2026-12-25-henry-loosened-aquifer.md). Without the relaxation the fill
-/// stays: with neither, a fresh Darcy box carried 9 % less than Darcy's flux.
+/// stays: with neither, a fresh Darcy box carried 9 % less than Darcy's flux. The
+/// correction reads the same strip (`correct`).
 #[inline]
-fn by_sea_face(prm: &crate::scene::Params, w: &Work, i: usize) -> Option<bool> {
+pub(crate) fn by_sea_face(prm: &crate::scene::Params, w: &Work, i: usize) -> Option<bool> {
     prm.sea_wall
         .map(|sw| (w.xs[i] - sw.x).abs() < 2.0 * w.h_s[i])
 }
