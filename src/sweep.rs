@@ -279,8 +279,7 @@ fn run_or_reuse(
         ));
         return Ok(());
     }
-    let scene = Scene::from_case(case)?;
-    crate::limits::check_fixed(&scene)?;
+    let scene = crate::run::settled(case, crate::run::seed(case)?)?;
     let mut backend = make_backend(scene, case.run.end_time_s)?;
     announce(&format!(
         "{label}: running on the {} backend into {}",

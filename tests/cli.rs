@@ -105,6 +105,8 @@ fn run_outputs_and_directory_protection() {
         "/run/end_time_s",
         json!(2.0),
     );
+    // the blow-up is the run's, not the settling's (nothing is written while it settles)
+    let unstable = edit(unstable, "/numerics/settle", json!(null));
     // the paper's pressure gradient blows up at this step (the capped default does not):
     // at 0.65 s on the CPU path and 0.08 s on lavapipe, in each of several runs. (At the
     // open-water factor 0.8 alone the CPU path blew up at 1.83 s, and lavapipe, whose runs
@@ -422,6 +424,9 @@ fn a_blow_up_stops_at_its_first_bad_step() {
     )
     .unwrap();
     let v = edit(v, "/walls/top", json!("no_slip"));
+    // the blow-up is the run's, not the settling's
+    let v = edit(v, "/numerics/settle", json!(null));
+    let v = edit(v, "/run/end_time_s", json!(2.0));
     let v = edit(
         v,
         "/numerics/dt",

@@ -242,6 +242,29 @@ fn broken_scenes_get_clear_errors() {
             vec!["numerics.repulsion_gain_max", "outside (0, 4]"],
         ),
         (
+            "settling shorter than its damping",
+            pretty(edit(
+                base(),
+                "/numerics/settle",
+                json!({ "time_s": 1.0, "damping_s": 0.2 }),
+            )),
+            vec!["numerics.settle.time_s", "under ten damping times"],
+        ),
+        (
+            "settling with no damping",
+            pretty(edit(
+                base(),
+                "/numerics/settle",
+                json!({ "damping_s": 0.0 }),
+            )),
+            vec!["numerics.settle.damping_s", "positive"],
+        ),
+        (
+            "settling with an unknown field",
+            pretty(edit(base(), "/numerics/settle", json!({ "steps": 100 }))),
+            vec!["numerics.settle", "steps"],
+        ),
+        (
             "repulsion gain as text",
             pretty(edit(base(), "/numerics/repulsion_gain_max", json!("high"))),
             vec!["numerics.repulsion_gain_max"],

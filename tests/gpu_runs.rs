@@ -9,6 +9,7 @@ mod common;
 use common::gpu::{gpu_and_cpu, Cmp};
 use eisph::cpu::CpuSim;
 use eisph::gpu::{context::for_test, GpuSim};
+use eisph::run::Backend;
 use eisph::Scene;
 use serde_json::json;
 use std::collections::HashMap;
@@ -564,4 +565,41 @@ fn confined_box_200_steps_agree() {
     let mut edits = common::confined_box_edits();
     edits.push(("/numerics/dt", json!({ "fixed_s": 0.02 })));
     two_hundred_steps("hydrostatic_porous.json", &edits, 50, 1e-4, 1e-3);
+}
+
+#[test]
+fn settled_open_water_stays_at_rest_on_both_paths() {
+    // open water settled on the CPU path before the run (numerics.settle) and then run on
+    // both paths: the GPU's f32 state must hold the rest the CPU's holds (under 1e-4 m/s,
+    // the bound; the CPU path measured 7e-11 m/s over 30 s), and the two agree per
+    // particle within 1e-3 of a spacing (a few thousand steps of f32 round-off at rest)
+    let Some(ctx) = for_test("settled open water") else {
+        return;
+    };
+    let end = 2.0;
+    let case = common::case_with("hydrostatic_free.json", &[]);
+    let scene = eisph::run::settled(&case, Scene::from_case(&case).unwrap()).unwrap();
+    let mut gpu = GpuSim::new(ctx, scene.clone(), end).unwrap();
+    let mut cpu = CpuSim::new(scene);
+    for k in 1..=4 {
+        let t = 0.5 * k as f64;
+        gpu.advance(t, u64::MAX).expect("stable on the GPU");
+        cpu.advance(t, u64::MAX).expect("stable on the CPU");
+        let u = eisph::cpu::timestep::max_speed(gpu.scene().unwrap());
+        eprintln!("  t = {t} s: largest speed on the GPU {u:.2e} m/s");
+        assert!(u < 1e-4, "GPU path at {t} s: largest speed {u}");
+    }
+    let dx = case.numerics.dx_m;
+    let g = gpu.scene().unwrap().clone();
+    let c = &cpu.scene;
+    let at: HashMap<u32, usize> = (0..c.particles.len())
+        .map(|i| (c.particles.id[i], i))
+        .collect();
+    let mut x = Cmp::new("positions (of dx)");
+    for i in 0..g.particles.len() {
+        let j = at[&g.particles.id[i]];
+        x.add(g.particles.id[i], g.particles.x[i], c.particles.x[j], dx);
+        x.add(g.particles.id[i], g.particles.y[i], c.particles.y[j], dx);
+    }
+    x.check(1e-3);
 }

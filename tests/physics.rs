@@ -516,6 +516,60 @@ fn wendland_open_water_settles_where_the_cubic_spline_keeps_moving() {
     assert!(wendland.2 < 0.02, "Wendland pressure error {}", wendland.2);
 }
 
+/// Open water settled before the run (`numerics.settle`) stays at rest, on both kernels,
+/// where the same water started on its seeding lattice rearranges within seconds. The
+/// square lattice is a saddle of the scheme's forces: left on it, the cubic spline's water
+/// stays under 3e-5 m/s for about 4 s and then moves at 1e-3 to 2e-2 m/s
+/// (docs/notebook/2026-12-15-open-water-rest-and-shifting.md). Settled for 20 s with a
+/// damping of 0.2 s, the largest speed over the next 30 s was 7.3e-11 m/s (cubic spline)
+/// and 1.4e-14 m/s (Wendland C2), the pressure at depth 0.24 % under and 0.21 % over
+/// hydrostatic, and the closest pair 0.79 and 0.88 of the spacing.
+#[test]
+fn settled_open_water_stays_at_rest_where_the_seeding_lattice_rearranges() {
+    let q = [0.05, 0.025];
+    let p_rest = 1000.0 * 9.81 * (0.1 - q[1]);
+    let history = |case: &eisph::Case, settle: bool| {
+        let seeded = Scene::from_case(case).unwrap();
+        let scene = if settle {
+            eisph::run::settled(case, seeded).expect("the water settles")
+        } else {
+            seeded
+        };
+        let mut sim = CpuSim::new(scene);
+        let mut umax = 0.0f64;
+        for k in 1..=60 {
+            sim.advance(0.5 * k as f64, u64::MAX).expect("stable run");
+            umax = umax.max(max_speed(&sim.scene));
+        }
+        (sim, umax)
+    };
+    for kernel in ["cubic_spline", "wendland_c2"] {
+        // the case settles for 20 s with a damping of 0.2 s
+        let case = case_with(
+            "hydrostatic_free.json",
+            &[("/numerics/kernel", json!(kernel))],
+        );
+        let (sim, umax) = history(&case, true);
+        let p = eisph::diagnostics::pressure_at(&sim.scene, q);
+        let closest = eisph::cpu::settle::closest_pair(&sim.scene);
+        eprintln!(
+            "{kernel}, settled: largest speed over 30 s {umax:.2e} m/s, p at {q:?} {p:.2} Pa \
+             (hydrostatic {p_rest:.2}), closest pair {closest:.2} of the spacing"
+        );
+        // the issue's bounds for open water at rest: under 1e-4 m/s throughout, the
+        // pressure at depth within 1 % of hydrostatic, no pair closer than 0.7 spacing
+        assert!(umax < 1e-4, "{kernel}: largest speed {umax}");
+        assert!((p / p_rest - 1.0).abs() < 0.01, "{kernel}: pressure {p}");
+        assert!(closest > 0.7, "{kernel}: closest pair {closest}");
+        assert_eq!(particles_outside(&sim.scene), 0, "{kernel}");
+    }
+    // the control: the same water started on its lattice (cubic spline) passes 1e-3 m/s
+    let case = case_with("hydrostatic_free.json", &[]);
+    let (_, umax) = history(&case, false);
+    eprintln!("cubic spline, on the lattice: largest speed over 30 s {umax:.2e} m/s");
+    assert!(umax > 1e-3, "unsettled water stayed at rest: {umax}");
+}
+
 /// A confined aquifer at rest: a porous box filled to a closed top. Before the ghosts above
 /// a closed top kept the top row's pressure and `auto` took the capped repulsion there,
 /// its columns slid past each other and it blew up at 26 s (with the capped repulsion

@@ -56,7 +56,9 @@ fn state_checksum(scene: &Scene) -> u64 {
 
 /// The answer of one case: a CSV of the diagnostics columns and `state_checksum`.
 fn answer(case: &Path) -> String {
-    let (_, scene) = prepare(case, Overrides::default()).expect("a shipped case is valid");
+    let (c, scene) = prepare(case, Overrides::default()).expect("a shipped case is valid");
+    // a case that settles before its run (numerics.settle) is answered from its settled start
+    let scene = eisph::run::settled(&c, scene).expect("a shipped case settles");
     let mut header = eisph::diagnostics::header(&scene);
     header.push("state_checksum".into());
     let mut out = header.join(",") + "\n";

@@ -19,7 +19,7 @@ pub use inflow::{Deletion, HeadDependent, Inflow, InflowPressure};
 pub use media::{Dispersivity, Fluid, FluidRef, Fluids, Medium};
 pub use numerics::{
     AdaptiveDt, DispersionForm, Drag, FreeSurface, NegativePressure, Numerics, PressureGradient,
-    SaltWeight, TimeStep,
+    SaltWeight, Settle, TimeStep,
 };
 pub use sea::{Sea, SeaFace, Side};
 pub use sinks::{Sink, SinkMethod, WellScreen};

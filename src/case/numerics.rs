@@ -212,6 +212,34 @@ pub struct Numerics {
     /// turns the cap off. Open water is untouched (its step limit holds a under 2).
     #[serde(default = "d_rgm")]
     pub repulsion_gain_max: Option<f64>,
+    /// A settling pre-step before t = 0 (a departure from the paper): the scene's water
+    /// steps under its own forces with its velocity damped, so that it leaves the seeding
+    /// lattice for a packing it keeps before the run starts (docs/method.md, "Settling
+    /// before the run"). Absent: the run starts on the seeding lattice.
+    #[serde(default)]
+    pub settle: Option<Settle>,
+}
+
+/// The settling pre-step: the water steps for `time_s` of scene time, its velocity damped
+/// by exp(-dt / damping_s) each step; salt does not move, inflow zones hold still, and no
+/// particle enters or leaves. Then the clock is set back to 0 and the water to rest.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Settle {
+    /// How long the water settles (s of scene time). Default 20.
+    #[serde(default = "d_settle_time")]
+    pub time_s: f64,
+    /// The damping's time constant (s). Default 0.2: open water 0.1 m deep at 5 mm and
+    /// 2.5 mm spacing settled to round-off within 10-20 s (docs/method.md).
+    #[serde(default = "d_settle_damping")]
+    pub damping_s: f64,
+}
+
+fn d_settle_time() -> f64 {
+    20.0
+}
+fn d_settle_damping() -> f64 {
+    0.2
 }
 
 fn d_hf() -> f64 {
@@ -327,6 +355,23 @@ impl Case {
             }
         }
         non_negative("numerics.wall_force_floor_gh", n.wall_force_floor_gh)?;
+        if let Some(st) = n.settle {
+            positive("numerics.settle.time_s", st.time_s)?;
+            positive("numerics.settle.damping_s", st.damping_s)?;
+            // the damping takes e-folds of its time constant; a settling shorter than ten
+            // of them leaves the water moving and only looks settled
+            if st.time_s < 10.0 * st.damping_s {
+                return bad(
+                    "numerics.settle.time_s",
+                    format!(
+                        "{} s is under ten damping times ({} s): the water would still be \
+                         moving when the run starts",
+                        st.time_s,
+                        10.0 * st.damping_s
+                    ),
+                );
+            }
+        }
         Ok(())
     }
 }

@@ -60,6 +60,13 @@ pub fn run(a: RunArgs) -> eisph::Result<()> {
             dx_m: a.dx,
         },
     )?;
+    if let Some(s) = c.numerics.settle {
+        eprintln!(
+            "{}: settling for {} s of scene time before the run",
+            c.name, s.time_s
+        );
+    }
+    let scene = eisph::run::settled(&c, scene)?;
     let n = scene.particles.len();
     for note in scene.notes() {
         eprintln!("{note}");

@@ -29,6 +29,7 @@ pub mod predictor;
 pub mod pressure;
 pub mod sea;
 pub mod sea_face;
+pub mod settle;
 pub mod sink;
 pub use crate::limits as timestep;
 pub mod walls;

@@ -52,6 +52,17 @@ pub fn seed(case: &Case) -> Result<Scene> {
     Ok(scene)
 }
 
+/// Settles a seeded scene before its run where the case asks (`numerics.settle`, on the
+/// CPU path whichever path runs it), the settling's account added to the scene's notes.
+pub fn settled(case: &Case, scene: Scene) -> Result<Scene> {
+    let Some(s) = case.numerics.settle else {
+        return Ok(scene);
+    };
+    let (mut scene, done) = crate::cpu::settle::settle(scene, &s)?;
+    scene.add_note(done.describe(&s));
+    Ok(scene)
+}
+
 /// Loads, overrides and validates a case, without seeding it.
 pub fn prepare_case(path: &Path, ov: Overrides) -> Result<Case> {
     let mut case = Case::load(path)?;

@@ -415,6 +415,11 @@ impl Scene {
         self.notes.clone()
     }
 
+    /// Adds a line to the notes (what a step before the run, such as the settling, did).
+    pub fn add_note(&mut self, note: String) {
+        self.notes.push(note);
+    }
+
     /// Number of fluid particles.
     pub fn fluid_count(&self) -> usize {
         self.particles.kind.iter().filter(|&&k| k == FLUID).count()

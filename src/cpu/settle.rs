@@ -1,0 +1,178 @@
+//! The settling pre-step (`numerics.settle`): before t = 0 the water steps under its own
+//! forces with its velocity damped, so that it leaves the seeding lattice for a packing
+//! it keeps. A square lattice is a saddle of the scheme's forces, not a minimum: open
+//! water left on it stays still for a few seconds and then rearranges at centimetres per
+//! second. The damping takes the energy of that rearrangement out before the run starts.
+//!
+//! Only the step's core runs (sort, predictor, divergence, pressure, correction): salt
+//! does not move, inflow zones hold still (their velocity is zero while the water
+//! settles), and no particle enters or leaves. Afterwards the run's state (the clock, the
+//! step count, every budget) is the one the scene was seeded with, and the water is at
+//! rest; only the particles' places, and the media and pressures that go with them, are
+//! new. It runs on the CPU path whichever path runs the scene.
+
+use super::CpuSim;
+use crate::backend::{Backend, Pass};
+use crate::case::Settle;
+use crate::error::{Error, Result};
+use crate::scene::{Scene, FLUID};
+use std::collections::HashMap;
+
+/// What the settling did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settled {
+    pub steps: u64,
+    /// The largest intrinsic speed |u| / eps of the last step, before its damping (m/s).
+    pub speed: f64,
+    /// The farthest any fluid particle moved from its seeded place (m).
+    pub moved: f64,
+    /// The closest pair of particles afterwards, as a fraction of their local spacing.
+    pub closest: f64,
+    pub wall_s: f64,
+}
+
+impl Settled {
+    /// One line for the run's log.
+    pub fn describe(&self, s: &Settle) -> String {
+        format!(
+            "settled for {} s before the run (numerics.settle, damping {} s): {} steps in \
+             {:.1} s; largest speed at the end {:.2e} m/s, particles moved up to {:.2} mm, \
+             closest pair {:.2} of the spacing",
+            s.time_s,
+            s.damping_s,
+            self.steps,
+            self.wall_s,
+            self.speed,
+            self.moved * 1e3,
+            self.closest
+        )
+    }
+}
+
+/// The passes of a settling step: the step's core, without transport or exchanges.
+fn core(schedule: &[Pass]) -> Vec<Pass> {
+    let keep = [
+        Pass::Sort,
+        Pass::Predictor,
+        Pass::Divergence,
+        Pass::Pressure,
+        Pass::Correct,
+    ];
+    schedule
+        .iter()
+        .copied()
+        .filter(|p| keep.contains(p))
+        .collect()
+}
+
+/// Settles a freshly seeded scene (see the module's comment).
+pub fn settle(scene: Scene, s: &Settle) -> Result<(Scene, Settled)> {
+    let wall = std::time::Instant::now();
+    let state = scene.state.clone();
+    let zone_v: Vec<[f64; 2]> = scene.zones.iter().map(|z| z.v).collect();
+    let seeded: HashMap<u32, [f64; 2]> = (0..scene.particles.len())
+        .map(|i| {
+            let pt = &scene.particles;
+            (pt.id[i], [pt.x[i], pt.y[i]])
+        })
+        .collect();
+    let mut sim = CpuSim::new(scene);
+    sim.schedule = core(&sim.schedule);
+    for z in sim.scene.zones.iter_mut() {
+        z.v = [0.0, 0.0];
+    }
+    let mut speed = 0.0;
+    while sim.scene.state.time < s.time_s {
+        let dt = sim
+            .step(s.time_s - sim.scene.state.time)
+            .map_err(|e| match e {
+                Error::Unstable { time, step, reason } => Error::Unstable {
+                    time,
+                    step,
+                    reason: format!(
+                        "while the water settled before the run (numerics.settle): {reason}"
+                    ),
+                },
+                e => e,
+            })?;
+        speed = crate::cpu::timestep::max_speed(&sim.scene);
+        let f = (-dt / s.damping_s).exp();
+        let pt = &mut sim.scene.particles;
+        for i in 0..pt.len() {
+            if pt.kind[i] == FLUID {
+                pt.ux[i] *= f;
+                pt.uy[i] *= f;
+            }
+        }
+    }
+    let steps = sim.scene.state.step;
+    let mut scene = sim.scene;
+    scene.state = state;
+    for (z, v) in scene.zones.iter_mut().zip(zone_v) {
+        z.v = v;
+    }
+    let pt = &mut scene.particles;
+    let mut moved: f64 = 0.0;
+    for i in 0..pt.len() {
+        if pt.kind[i] != FLUID {
+            continue;
+        }
+        pt.ux[i] = 0.0;
+        pt.uy[i] = 0.0;
+        if let Some(x0) = seeded.get(&pt.id[i]) {
+            moved = moved.max((pt.x[i] - x0[0]).hypot(pt.y[i] - x0[1]));
+        }
+    }
+    let closest = closest_pair(&scene);
+    let wall_s = wall.elapsed().as_secs_f64();
+    Ok((
+        scene,
+        Settled {
+            steps,
+            speed,
+            moved,
+            closest,
+            wall_s,
+        },
+    ))
+}
+
+/// The closest pair of fluid particles, as a fraction of their mean local spacing
+/// (h / h_factor); infinite with fewer than two. Binned on cells of the largest spacing,
+/// so that every pair closer than a spacing lies in neighbouring cells.
+pub fn closest_pair(scene: &Scene) -> f64 {
+    let pt = &scene.particles;
+    let hf = scene.params.h_factor;
+    let fluid: Vec<usize> = (0..pt.len()).filter(|&i| pt.kind[i] == FLUID).collect();
+    let cell = fluid.iter().map(|&i| pt.h[i] / hf).fold(0.0, f64::max);
+    if fluid.len() < 2 || cell.is_nan() || cell <= 0.0 {
+        return f64::INFINITY;
+    }
+    let key = |i: usize| {
+        (
+            (pt.x[i] / cell).floor() as i64,
+            (pt.y[i] / cell).floor() as i64,
+        )
+    };
+    let mut bins: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+    for &i in &fluid {
+        bins.entry(key(i)).or_default().push(i);
+    }
+    let mut best = f64::INFINITY;
+    for &i in &fluid {
+        let (cx, cy) = key(i);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for &j in bins.get(&(cx + dx, cy + dy)).into_iter().flatten() {
+                    if j <= i {
+                        continue;
+                    }
+                    let r = (pt.x[i] - pt.x[j]).hypot(pt.y[i] - pt.y[j]);
+                    let spacing = 0.5 * (pt.h[i] + pt.h[j]) / hf;
+                    best = best.min(r / spacing);
+                }
+            }
+        }
+    }
+    best
+}
