@@ -260,6 +260,15 @@ fn broken_scenes_get_clear_errors() {
             vec!["numerics.settle.damping_s", "positive"],
         ),
         (
+            "settling to a negative speed",
+            pretty(edit(
+                base(),
+                "/numerics/settle",
+                json!({ "speed_m_s": -1.0 }),
+            )),
+            vec!["numerics.settle.speed_m_s", "positive"],
+        ),
+        (
             "settling with an unknown field",
             pretty(edit(base(), "/numerics/settle", json!({ "steps": 100 }))),
             vec!["numerics.settle", "steps"],

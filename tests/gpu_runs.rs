@@ -571,7 +571,7 @@ fn confined_box_200_steps_agree() {
 fn settled_open_water_stays_at_rest_on_both_paths() {
     // open water settled on the CPU path before the run (numerics.settle) and then run on
     // both paths: the GPU's f32 state must hold the rest the CPU's holds (under 1e-4 m/s,
-    // the bound; the CPU path measured 7e-11 m/s over 30 s), and the two agree per
+    // the bound; the CPU path measured 5e-9 m/s over 30 s), and the two agree per
     // particle within 1e-3 of a spacing (a few thousand steps of f32 round-off at rest)
     let Some(ctx) = for_test("settled open water") else {
         return;

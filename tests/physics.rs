@@ -520,10 +520,10 @@ fn wendland_open_water_settles_where_the_cubic_spline_keeps_moving() {
 /// where the same water started on its seeding lattice rearranges within seconds. The
 /// square lattice is a saddle of the scheme's forces: left on it, the cubic spline's water
 /// stays under 3e-5 m/s for about 4 s and then moves at 1e-3 to 2e-2 m/s
-/// (docs/notebook/2026-12-15-open-water-rest-and-shifting.md). Settled for 20 s with a
-/// damping of 0.2 s, the largest speed over the next 30 s was 7.3e-11 m/s (cubic spline)
-/// and 1.4e-14 m/s (Wendland C2), the pressure at depth 0.24 % under and 0.21 % over
-/// hydrostatic, and the closest pair 0.79 and 0.88 of the spacing.
+/// (docs/notebook/2026-12-15-open-water-rest-and-shifting.md). Settled (damping 0.2 s,
+/// until under 1e-8 m/s: 12.5 s on the cubic spline, 7.1 s on the Wendland), the largest
+/// speed over the next 30 s was 5.0e-9 and 6.3e-9 m/s, the pressure at depth 0.24 % and
+/// 0.22 % under hydrostatic, and the closest pair 0.79 and 0.89 of the spacing.
 #[test]
 fn settled_open_water_stays_at_rest_where_the_seeding_lattice_rearranges() {
     let q = [0.05, 0.025];
@@ -544,7 +544,7 @@ fn settled_open_water_stays_at_rest_where_the_seeding_lattice_rearranges() {
         (sim, umax)
     };
     for kernel in ["cubic_spline", "wendland_c2"] {
-        // the case settles for 20 s with a damping of 0.2 s
+        // the case settles with a damping of 0.2 s until under 1e-8 m/s
         let case = case_with(
             "hydrostatic_free.json",
             &[("/numerics/kernel", json!(kernel))],

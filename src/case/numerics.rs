@@ -220,26 +220,34 @@ pub struct Numerics {
     pub settle: Option<Settle>,
 }
 
-/// The settling pre-step: the water steps for `time_s` of scene time, its velocity damped
-/// by exp(-dt / damping_s) each step; salt does not move, inflow zones hold still, and no
-/// particle enters or leaves. Then the clock is set back to 0 and the water to rest.
+/// The settling pre-step: the water steps until its largest speed falls under `speed_m_s`
+/// (at most `time_s` of scene time), its velocity damped by exp(-dt / damping_s) each step;
+/// salt does not move, inflow zones hold still, and no particle enters or leaves. Then the
+/// clock is set back to 0 and the water to rest.
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Settle {
-    /// How long the water settles (s of scene time). Default 20.
+    /// The longest the water settles (s of scene time). Default 60.
     #[serde(default = "d_settle_time")]
     pub time_s: f64,
-    /// The damping's time constant (s). Default 0.2: open water 0.1 m deep at 5 mm and
-    /// 2.5 mm spacing settled to round-off within 10-20 s (docs/method.md).
+    /// The damping's time constant (s). Default 0.2: open water 0.1 m deep settled to
+    /// round-off within 10-20 s at 5 mm spacing (docs/method.md).
     #[serde(default = "d_settle_damping")]
     pub damping_s: f64,
+    /// The settling ends once the largest intrinsic speed is under this (m/s), after at
+    /// least ten damping times. Default 1e-8.
+    #[serde(default = "d_settle_speed")]
+    pub speed_m_s: f64,
 }
 
 fn d_settle_time() -> f64 {
-    20.0
+    60.0
 }
 fn d_settle_damping() -> f64 {
     0.2
+}
+fn d_settle_speed() -> f64 {
+    1e-8
 }
 
 fn d_hf() -> f64 {
@@ -358,6 +366,7 @@ impl Case {
         if let Some(st) = n.settle {
             positive("numerics.settle.time_s", st.time_s)?;
             positive("numerics.settle.damping_s", st.damping_s)?;
+            positive("numerics.settle.speed_m_s", st.speed_m_s)?;
             // the damping takes e-folds of its time constant; a settling shorter than ten
             // of them leaves the water moving and only looks settled
             if st.time_s < 10.0 * st.damping_s {

@@ -4,6 +4,13 @@
 //! water left on it stays still for a few seconds and then rearranges at centimetres per
 //! second. The damping takes the energy of that rearrangement out before the run starts.
 //!
+//! The water is first nudged off the lattice by a hundredth of its spacing, in a direction
+//! set by each particle's id: on the cubic spline the lattice is so nearly balanced that,
+//! unnudged, the damped water first slows to 3e-7 m/s, as if settled, and only leaves the
+//! lattice 3-8 s later, when round-off has grown into the saddle's unstable mode. The
+//! settling ends once the largest speed is under `speed_m_s`, after at least ten damping
+//! times, or after `time_s` (then the account says that the water did not settle).
+//!
 //! Only the step's core runs (sort, predictor, divergence, pressure, correction): salt
 //! does not move, inflow zones hold still (their velocity is zero while the water
 //! settles), and no particle enters or leaves. Afterwards the run's state (the clock, the
@@ -18,10 +25,15 @@ use crate::error::{Error, Result};
 use crate::scene::{Scene, FLUID};
 use std::collections::HashMap;
 
+/// The nudge off the lattice, as a fraction of the local spacing.
+const NUDGE: f64 = 0.01;
+
 /// What the settling did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settled {
     pub steps: u64,
+    /// The scene time it took (s).
+    pub time_s: f64,
     /// The largest intrinsic speed |u| / eps of the last step, before its damping (m/s).
     pub speed: f64,
     /// The farthest any fluid particle moved from its seeded place (m).
@@ -34,11 +46,17 @@ pub struct Settled {
 impl Settled {
     /// One line for the run's log.
     pub fn describe(&self, s: &Settle) -> String {
+        let how = if self.speed < s.speed_m_s {
+            format!("settled in {:.2} s before the run", self.time_s)
+        } else {
+            format!(
+                "note: the water did not settle under {:.1e} m/s in {} s (numerics.settle.time_s)",
+                s.speed_m_s, s.time_s
+            )
+        };
         format!(
-            "settled for {} s before the run (numerics.settle, damping {} s): {} steps in \
-             {:.1} s; largest speed at the end {:.2e} m/s, particles moved up to {:.2} mm, \
-             closest pair {:.2} of the spacing",
-            s.time_s,
+            "{how} (numerics.settle, damping {} s): {} steps in {:.1} s; largest speed at the \
+             end {:.2e} m/s, particles moved up to {:.2} mm, closest pair {:.2} of the spacing",
             s.damping_s,
             self.steps,
             self.wall_s,
@@ -76,13 +94,16 @@ pub fn settle(scene: Scene, s: &Settle) -> Result<(Scene, Settled)> {
             (pt.id[i], [pt.x[i], pt.y[i]])
         })
         .collect();
+    let mut scene = scene;
+    nudge(&mut scene);
     let mut sim = CpuSim::new(scene);
     sim.schedule = core(&sim.schedule);
     for z in sim.scene.zones.iter_mut() {
         z.v = [0.0, 0.0];
     }
-    let mut speed = 0.0;
-    while sim.scene.state.time < s.time_s {
+    let mut speed = f64::INFINITY;
+    let settled = |t: f64, u: f64| t >= 10.0 * s.damping_s && u < s.speed_m_s;
+    while sim.scene.state.time < s.time_s && !settled(sim.scene.state.time, speed) {
         let dt = sim
             .step(s.time_s - sim.scene.state.time)
             .map_err(|e| match e {
@@ -105,7 +126,7 @@ pub fn settle(scene: Scene, s: &Settle) -> Result<(Scene, Settled)> {
             }
         }
     }
-    let steps = sim.scene.state.step;
+    let (steps, time_s) = (sim.scene.state.step, sim.scene.state.time);
     let mut scene = sim.scene;
     scene.state = state;
     for (z, v) in scene.zones.iter_mut().zip(zone_v) {
@@ -129,12 +150,31 @@ pub fn settle(scene: Scene, s: &Settle) -> Result<(Scene, Settled)> {
         scene,
         Settled {
             steps,
+            time_s,
             speed,
             moved,
             closest,
             wall_s,
         },
     ))
+}
+
+/// Moves each fluid particle by NUDGE of its local spacing, in a direction set by its id
+/// (a hash, so that neighbours move differently), and gives it the medium there.
+fn nudge(scene: &mut Scene) {
+    let hf = scene.params.h_factor;
+    let pt = &mut scene.particles;
+    for i in 0..pt.len() {
+        if pt.kind[i] != FLUID {
+            continue;
+        }
+        let hash = pt.id[i].wrapping_mul(0x9E37_79B9) ^ 0x5bd1_e995;
+        let angle = f64::from(hash) / f64::from(u32::MAX) * std::f64::consts::TAU;
+        let r = NUDGE * pt.h[i] / hf;
+        pt.x[i] += r * angle.cos();
+        pt.y[i] += r * angle.sin();
+        pt.take_medium(i, &scene.materials);
+    }
 }
 
 /// The closest pair of fluid particles, as a fraction of their mean local spacing
