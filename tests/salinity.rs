@@ -299,3 +299,25 @@ fn the_isochlor_lies_where_the_salinity_crosses_its_level() {
     }
     assert!(isochlor(&scene, y, 0.5, Side::Left).is_nan());
 }
+
+/// The isochlor walks the water, not an inflow zone beside it: Henry's aquifer starts full
+/// of sea water beside its zone of fresh water (x < 0), so its isochlors at t = 0 lie at
+/// the zone's face, x = 0, within half a porous spacing (the nearest-particle test puts the
+/// walk's first sample within half a spacing of the face). Before, the walk started at the
+/// first sample the fluid's kernel reached, 9 cm inside the zone, and read -0.091 m at
+/// every level.
+#[test]
+fn the_isochlor_starts_at_the_waters_edge_not_in_an_inflow_zone() {
+    use eisph::case::Side;
+    use eisph::diagnostics::isochlor;
+    let case = case_with("henry.json", &[]);
+    let scene = Scene::from_case(&case).unwrap();
+    let spacing = scene.materials.lattice_at([1.0, 0.5])[0];
+    for level in [0.25, 0.5, 0.75] {
+        for y in [0.0, 0.5] {
+            let x = isochlor(&scene, y, level, Side::Left);
+            eprintln!("level {level} at y = {y}: {x:.4} m");
+            assert!(x.abs() < 0.5 * spacing, "level {level} at y {y}: {x}");
+        }
+    }
+}

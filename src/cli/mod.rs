@@ -62,8 +62,8 @@ pub fn run(a: RunArgs) -> eisph::Result<()> {
     )?;
     if let Some(s) = c.numerics.settle {
         eprintln!(
-            "{}: settling for {} s of scene time before the run",
-            c.name, s.time_s
+            "{}: settling before the run (until under {:.1e} m/s, at most {} s of scene time)",
+            c.name, s.speed_m_s, s.time_s
         );
     }
     let scene = eisph::run::settled(&c, scene)?;

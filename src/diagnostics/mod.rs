@@ -109,7 +109,11 @@ pub fn salt_top(scene: &Scene, x: f64) -> f64 {
 /// The isochlor `level` along the horizontal line y: walking from the `from` wall in
 /// steps of dx / 10, the first x where the interpolated salinity reaches the level (linear
 /// between the two samples), NaN if it never does. Samples no particle reaches are
-/// skipped, so a gap neither starts nor ends the walk.
+/// skipped, so a gap neither starts nor ends the walk, and so are samples whose nearest
+/// particle is no fluid particle: the line runs through the water, not through an inflow
+/// zone beside it (Henry's inflow zone of fresh water, where the aquifer's salt water
+/// starts, read the 0.5 isochlor at its first sample the fluid's kernel reached, 9 cm
+/// inside the zone).
 pub fn isochlor(scene: &Scene, y: f64, level: f64, from: crate::case::Side) -> f64 {
     let p = &scene.params;
     let (x0, x1) = (p.domain_min[0], p.domain_max[0]);
@@ -122,6 +126,9 @@ pub fn isochlor(scene: &Scene, y: f64, level: f64, from: crate::case::Side) -> f
     let mut prev: Option<(f64, f64)> = None;
     for k in 0..=n {
         let x = at(k);
+        if !nearest_is_fluid(scene, [x, y]) {
+            continue;
+        }
         let c = interpolate(scene, [x, y], |i| scene.particles.c[i]);
         if c.is_nan() {
             continue;
@@ -135,6 +142,22 @@ pub fn isochlor(scene: &Scene, y: f64, level: f64, from: crate::case::Side) -> f
         prev = Some((x, c));
     }
     f64::NAN
+}
+
+/// Whether the particle nearest q (of any kind but removed ones) is a fluid particle.
+fn nearest_is_fluid(scene: &Scene, q: [f64; 2]) -> bool {
+    let pt = &scene.particles;
+    let mut best = (f64::INFINITY, false);
+    for i in 0..pt.len() {
+        if pt.kind[i] == crate::scene::DEAD {
+            continue;
+        }
+        let r2 = (pt.x[i] - q[0]).powi(2) + (pt.y[i] - q[1]).powi(2);
+        if r2 < best.0 {
+            best = (r2, pt.kind[i] == FLUID);
+        }
+    }
+    best.1
 }
 
 /// Height (m) of the highest fluid particle with C >= 0.5 whose x lies within 0.6 of the
