@@ -248,3 +248,40 @@ fn a_sea_face_of_ghosts_outside_a_confined_aquifer_is_refused() {
     let e = common::gpu_refusal(scene);
     assert!(e.contains("sea.face") && e.contains("CPU"), "{e}");
 }
+
+/// Fresh water over the floor of an aquifer whose sea is salt: the floor's ghosts continue
+/// the fresh particles' pressure against the sea's hydrostatic reference, p' falling with
+/// depth at (rho_s - rho_f) g, so the floor pushes the bottom rows no harder than the water
+/// above them. The aquifer starts fresh at the sea's head, with no inflow. Over its middle
+/// (x 0.4-1.2 m, away from the sea's face and the wall), the reference's flow equation
+/// (scripts/henry_reference.py, `solve_flow` at C = 0, no inflow) puts the mean vertical
+/// Darcy velocity at 0.7e-6 m/s on the bottom row's level and 2.2e-6 m/s on the second's.
+/// eisph reads 1.2e-6 and 3.6e-6 m/s at 5 s (its explicit pressure is still settling: the
+/// second row reads 2.3-9.7e-6 m/s from 0.2 s to 20 s as the sea water comes in). The bound
+/// is 1e-5 m/s, about four times the reference's. When the ghosts' p' was floored at their
+/// particles' (a floor meant for the pressure itself, under a closed top), a bottom-row
+/// ghost read (rho_s - rho_f) g 2d = 12 Pa too high. The rows then rose at 2.2e-5 and
+/// 6.9e-5 m/s.
+#[test]
+fn the_floor_pushes_fresh_water_no_harder_than_the_water_above() {
+    let mut v = aquifer(1.0, 1.0);
+    v["water"][0]["salinity"] = json!(0.0);
+    let mut sim = CpuSim::new(Scene::from_case(&case(&v)).unwrap());
+    run_to(&mut sim, 5.0);
+    let pt = &sim.scene.particles;
+    let mean_uy = |lo: f64, hi: f64| {
+        let v: Vec<f64> = (0..pt.len())
+            .filter(|&i| pt.kind[i] == eisph::scene::FLUID)
+            .filter(|&i| pt.x[i] > 0.4 && pt.x[i] < 1.2 && pt.y[i] > lo && pt.y[i] < hi)
+            .map(|i| pt.uy[i])
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let (bottom, second) = (mean_uy(0.0, 0.05), mean_uy(0.05, 0.1));
+    eprintln!(
+        "mean vertical Darcy velocity at 5 s: bottom row {bottom:.3e} m/s, second row {second:.3e} m/s"
+    );
+    for (row, u) in [("bottom", bottom), ("second", second)] {
+        assert!(u.abs() < 1e-5, "the {row} row rises at {u:e} m/s");
+    }
+}

@@ -68,16 +68,29 @@ pub fn pair<'a>(params: &Params, at: At, i: usize, j: usize, img: &'a Image) -> 
         };
         let (bx, by) = (xs[j] - fx, ys[j] - fy);
         let (mx, my) = img.point(bx, by);
-        // the hydrostatic continuation of the ghost's pressure, never below its
-        // particle's own: a ghost above a closed top would otherwise carry a pressure
-        // under the top row's, and the top rows' pairs with it a tension that let the
-        // columns of a confined box slide (docs/notebook/2026-12-22-confined-box.md)
+        // the hydrostatic continuation of the ghost's pressure. Of the pressure itself it
+        // is never below its particle's own: a ghost above a closed top would otherwise
+        // carry a pressure under the top row's, and the top rows' pairs with it a tension
+        // that let the columns of a confined box slide
+        // (docs/notebook/2026-12-22-confined-box.md). Against a hydrostatic reference it
+        // is p' continued with the particle's scaled gravity, g (1 - rho_ref / rho_j),
+        // unfloored: p' has no tension, and water lighter than the reference has p'
+        // falling with depth, so the floor's ghosts lie under their particles' p'.
+        // Floored, a fresh particle on Henry's floor read its ghost (rho_s - rho_f) g 2d
+        // (12 Pa at 5 cm spacing) too high, the fresh floor stood 8-10 Pa over the
+        // reference's solution for the same salinity, and the salt water's return along
+        // the floor ran at 0.6-0.7 of it.
         let off = g[0] * (mx - bx) + g[1] * (my - by);
+        let off = if params.reference.is_some() {
+            off
+        } else {
+            off.max(0.0)
+        };
         // a sea ghost carries the sea's hydrostatic pressure, which is the reference's:
         // 0 against it at any height (above a closed top too, continued as the reference
-        // is: p' has no tension to floor)
+        // is)
         sea = img.sea && params.reference.is_some();
-        (mx + fx, my + fy, off.max(0.0))
+        (mx + fx, my + fy, off)
     };
     let (dx, dy) = (xs[i] - xj, ys[i] - yj);
     let hij = 0.5 * (hs[i] + hs[j]);
