@@ -214,7 +214,11 @@ fn run<'py>(
     let choice = choice(py, backend)?;
     let mut raised = None;
     let result = py.allow_threads(|| {
-        let scene = eisph::run::seed(&case)?;
+        // a case that settles before its run (numerics.settle) settles here, as `eisph run`
+        let scene = eisph::run::settled(&case, eisph::run::seed(&case)?)?;
+        for n in scene.notes() {
+            note(&n);
+        }
         let end = case.run.end_time_s;
         let mut b: Box<dyn Backend> =
             eisph::run::backend::make(choice, scene, None, end, &mut |s| note(s))?;
