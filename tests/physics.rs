@@ -551,7 +551,7 @@ fn settled_open_water_stays_at_rest_where_the_seeding_lattice_rearranges() {
         );
         let (sim, umax) = history(&case, true);
         let p = eisph::diagnostics::pressure_at(&sim.scene, q);
-        let closest = eisph::cpu::settle::closest_pair(&sim.scene);
+        let closest = eisph::diagnostics::closest_pair(&sim.scene);
         eprintln!(
             "{kernel}, settled: largest speed over 30 s {umax:.2e} m/s, p at {q:?} {p:.2} Pa \
              (hydrostatic {p_rest:.2}), closest pair {closest:.2} of the spacing"

@@ -84,7 +84,7 @@ fn core(schedule: &[Pass]) -> Vec<Pass> {
 }
 
 /// Settles a freshly seeded scene (see the module's comment).
-pub fn settle(scene: Scene, s: &Settle) -> Result<(Scene, Settled)> {
+pub fn settle(mut scene: Scene, s: &Settle) -> Result<(Scene, Settled)> {
     let wall = std::time::Instant::now();
     let state = scene.state.clone();
     let zone_v: Vec<[f64; 2]> = scene.zones.iter().map(|z| z.v).collect();
@@ -94,7 +94,6 @@ pub fn settle(scene: Scene, s: &Settle) -> Result<(Scene, Settled)> {
             (pt.id[i], [pt.x[i], pt.y[i]])
         })
         .collect();
-    let mut scene = scene;
     nudge(&mut scene);
     let mut sim = CpuSim::new(scene);
     sim.schedule = core(&sim.schedule);
@@ -144,7 +143,7 @@ pub fn settle(scene: Scene, s: &Settle) -> Result<(Scene, Settled)> {
             moved = moved.max((pt.x[i] - x0[0]).hypot(pt.y[i] - x0[1]));
         }
     }
-    let closest = closest_pair(&scene);
+    let closest = crate::diagnostics::closest_pair(&scene);
     let wall_s = wall.elapsed().as_secs_f64();
     Ok((
         scene,
@@ -175,44 +174,4 @@ fn nudge(scene: &mut Scene) {
         pt.y[i] += r * angle.sin();
         pt.take_medium(i, &scene.materials);
     }
-}
-
-/// The closest pair of fluid particles, as a fraction of their mean local spacing
-/// (h / h_factor); infinite with fewer than two. Binned on cells of the largest spacing,
-/// so that every pair closer than a spacing lies in neighbouring cells.
-pub fn closest_pair(scene: &Scene) -> f64 {
-    let pt = &scene.particles;
-    let hf = scene.params.h_factor;
-    let fluid: Vec<usize> = (0..pt.len()).filter(|&i| pt.kind[i] == FLUID).collect();
-    let cell = fluid.iter().map(|&i| pt.h[i] / hf).fold(0.0, f64::max);
-    if fluid.len() < 2 || cell.is_nan() || cell <= 0.0 {
-        return f64::INFINITY;
-    }
-    let key = |i: usize| {
-        (
-            (pt.x[i] / cell).floor() as i64,
-            (pt.y[i] / cell).floor() as i64,
-        )
-    };
-    let mut bins: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
-    for &i in &fluid {
-        bins.entry(key(i)).or_default().push(i);
-    }
-    let mut best = f64::INFINITY;
-    for &i in &fluid {
-        let (cx, cy) = key(i);
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for &j in bins.get(&(cx + dx, cy + dy)).into_iter().flatten() {
-                    if j <= i {
-                        continue;
-                    }
-                    let r = (pt.x[i] - pt.x[j]).hypot(pt.y[i] - pt.y[j]);
-                    let spacing = 0.5 * (pt.h[i] + pt.h[j]) / hf;
-                    best = best.min(r / spacing);
-                }
-            }
-        }
-    }
-    best
 }

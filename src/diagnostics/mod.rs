@@ -6,6 +6,7 @@ mod columns;
 pub use crate::probe::{interpolate, pressure_at, through_wall};
 use crate::scene::{Scene, FLUID};
 pub use columns::{header, row, sink_prefix};
+use std::collections::HashMap;
 
 /// Clumping at a sink: the smallest and the mean nearest-neighbour distance of the fluid
 /// particles within 2h of the sink point, each over the particle's lattice spacing
@@ -33,6 +34,46 @@ pub fn sink_spacing(scene: &Scene, c: [f64; 2]) -> (f64, f64) {
     } else {
         (lo, sum / n as f64)
     }
+}
+
+/// The closest pair of fluid particles, as a fraction of their mean local spacing
+/// (h / h_factor); infinite with fewer than two. Binned on cells of the largest spacing,
+/// so that every pair closer than a spacing lies in neighbouring cells.
+pub fn closest_pair(scene: &Scene) -> f64 {
+    let pt = &scene.particles;
+    let hf = scene.params.h_factor;
+    let fluid: Vec<usize> = (0..pt.len()).filter(|&i| pt.kind[i] == FLUID).collect();
+    let cell = fluid.iter().map(|&i| pt.h[i] / hf).fold(0.0, f64::max);
+    if fluid.len() < 2 || cell.is_nan() || cell <= 0.0 {
+        return f64::INFINITY;
+    }
+    let key = |i: usize| {
+        (
+            (pt.x[i] / cell).floor() as i64,
+            (pt.y[i] / cell).floor() as i64,
+        )
+    };
+    let mut bins: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+    for &i in &fluid {
+        bins.entry(key(i)).or_default().push(i);
+    }
+    let mut best = f64::INFINITY;
+    for &i in &fluid {
+        let (cx, cy) = key(i);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for &j in bins.get(&(cx + dx, cy + dy)).into_iter().flatten() {
+                    if j <= i {
+                        continue;
+                    }
+                    let r = (pt.x[i] - pt.x[j]).hypot(pt.y[i] - pt.y[j]);
+                    let spacing = 0.5 * (pt.h[i] + pt.h[j]) / hf;
+                    best = best.min(r / spacing);
+                }
+            }
+        }
+    }
+    best
 }
 
 /// Number of fluid particles beyond a closed wall of the domain by more than dx / 4.
