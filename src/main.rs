@@ -150,6 +150,13 @@ struct PlotArgs {
     /// Column on the y axis.
     #[arg(long)]
     y: String,
+    /// Draw the x axis on a log scale (its ticks are powers of ten; points at or under 0
+    /// are left out).
+    #[arg(long)]
+    log_x: bool,
+    /// Draw the y axis on a log scale (as --log-x).
+    #[arg(long)]
+    log_y: bool,
     /// PNG file to write.
     #[arg(long)]
     out: PathBuf,

@@ -2,7 +2,10 @@
 //! one PNG (the upconing apex of the four sink methods against time, say). The axes are
 //! labelled from the column names ("apex_height_m" reads "apex height (m)"), the legend
 //! names each run (its directory, or a CSV file's name), and the title is the name of the
-//! case the runs ran (from their eisph-run.json), when they say.
+//! case the runs ran (from their eisph-run.json), when they say. Either axis may be drawn on
+//! a log scale (`--log-x`, `--log-y`): the values are then drawn as their log10, the axis
+//! says so, and points at or under zero are left out. A curve of a dozen points or fewer
+//! (a table of runs rather than a time series) is drawn with markers.
 
 use crate::error::{Error, Result};
 use crate::output::png;
@@ -97,9 +100,45 @@ fn case_name(dir: &Path) -> Option<String> {
     (!name.is_empty()).then_some(name)
 }
 
+/// The columns a plot draws, and which of its axes are on a log scale.
+#[derive(Debug, Clone, Copy)]
+pub struct Axes<'a> {
+    pub x: &'a str,
+    pub y: &'a str,
+    /// [x, y]: drawn as log10.
+    pub log: [bool; 2],
+}
+
+/// A curve of this many points or fewer is drawn with markers.
+const MARKED_POINTS: usize = 12;
+
+/// The points as drawn: each log axis's value as its log10, points with a value at or
+/// under zero there left out.
+pub fn scaled(points: &[(f64, f64)], log: [bool; 2]) -> Vec<(f64, f64)> {
+    let axis = |v: f64, on: bool| match on {
+        false => Some(v),
+        true => (v > 0.0).then(|| v.log10()),
+    };
+    points
+        .iter()
+        .filter_map(|&(x, y)| Some((axis(x, log[0])?, axis(y, log[1])?)))
+        .collect()
+}
+
+/// An axis's label, with its scale where it is a log one.
+fn scaled_label(column: &str, log: bool) -> String {
+    let label = axis_label(column);
+    if log {
+        format!("log10 of {label}")
+    } else {
+        label
+    }
+}
+
 /// Plots column `y` against column `x` of each input (a run directory or a CSV), labelled by
 /// the directory's name (a CSV other than diagnostics.csv by its own name), into `out`.
-pub fn run(inputs: &[PathBuf], x: &str, y: &str, out: &Path) -> Result<()> {
+pub fn run(inputs: &[PathBuf], axes: Axes, out: &Path) -> Result<()> {
+    let (x, y) = (axes.x, axes.y);
     if inputs.is_empty() {
         return Err(Error::Invalid {
             field: "inputs".into(),
@@ -125,12 +164,22 @@ pub fn run(inputs: &[PathBuf], x: &str, y: &str, out: &Path) -> Result<()> {
                 })
         };
         let (cx, cy) = (col(x)?, col(y)?);
-        curves.push(
-            rows.iter()
-                .filter(|r| r.len() > cx.max(cy))
-                .map(|r| (r[cx], r[cy]))
-                .collect::<Vec<_>>(),
-        );
+        let points: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| r.len() > cx.max(cy))
+            .map(|r| (r[cx], r[cy]))
+            .collect();
+        let drawn = scaled(&points, axes.log);
+        if drawn.is_empty() && !points.is_empty() {
+            return Err(Error::Invalid {
+                field: if axes.log[1] { y } else { x }.to_string(),
+                reason: format!(
+                    "{} has no point with both values above zero for the log axis",
+                    f.display()
+                ),
+            });
+        }
+        curves.push(drawn);
         let dir = if p.is_dir() {
             p.as_path()
         } else {
@@ -166,9 +215,9 @@ pub fn run(inputs: &[PathBuf], x: &str, y: &str, out: &Path) -> Result<()> {
         .enumerate()
         .map(|(k, (points, label))| png::Series {
             label,
+            markers: points.len() <= MARKED_POINTS,
             points,
             colour: COLOURS[k % COLOURS.len()],
-            markers: false,
         })
         .collect();
     let title = if cases.len() <= 3 {
@@ -176,12 +225,27 @@ pub fn run(inputs: &[PathBuf], x: &str, y: &str, out: &Path) -> Result<()> {
     } else {
         String::new()
     };
-    png::write_plot(out, &title, &axis_label(x), &axis_label(y), &series)
+    let (lx, ly) = (scaled_label(x, axes.log[0]), scaled_label(y, axes.log[1]));
+    png::write_plot(out, &title, &lx, &ly, &series)
 }
 
 #[cfg(test)]
 mod tests {
-    use super::axis_label;
+    use super::{axis_label, scaled};
+
+    /// A log axis draws log10 of the values and leaves out those at or under zero; a linear
+    /// one draws them as they are.
+    #[test]
+    fn log_axes_draw_the_powers_of_ten() {
+        let pts = [(1.0, 1e-14), (10.0, 0.0), (100.0, 2e-3), (0.0, 1.0)];
+        assert_eq!(scaled(&pts, [false, false]), pts.to_vec());
+        let y = scaled(&pts, [false, true]);
+        assert_eq!(y.len(), 3);
+        assert!((y[0].1 + 14.0).abs() < 1e-12 && (y[1].1 - 2e-3f64.log10()).abs() < 1e-12);
+        let xy = scaled(&pts, [true, true]);
+        assert_eq!(xy.len(), 2);
+        assert!((xy[1].0 - 2.0).abs() < 1e-12, "{xy:?}");
+    }
 
     #[test]
     fn columns_read_as_axis_labels() {

@@ -198,6 +198,48 @@ fn plot_draws_columns_of_several_runs() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("no column drawdown_m"), "{err}");
+    // on log axes: run b's points above zero are drawn; run a's apex is 0 at t = 0 only,
+    // but a series with no positive value is refused, naming the column
+    let log = dir.join("apex_log.png");
+    let out = bin()
+        .args([
+            "plot",
+            "--y",
+            "apex_height_m",
+            "--log-x",
+            "--log-y",
+            "--out",
+        ])
+        .arg(&log)
+        .arg(dir.join("a"))
+        .arg(dir.join("b"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(&std::fs::read(&log).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
+    let zero = dir.join("zero");
+    std::fs::create_dir_all(&zero).unwrap();
+    std::fs::write(
+        zero.join("diagnostics.csv"),
+        "time_s,apex_height_m\n0,0\n1,0\n",
+    )
+    .unwrap();
+    let out = bin()
+        .args(["plot", "--y", "apex_height_m", "--log-y", "--out"])
+        .arg(&log)
+        .arg(&zero)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("apex_height_m") && err.contains("log axis"),
+        "{err}"
+    );
 }
 
 /// A sink's rate schedule: the steps end on its times, so the integral of Q dt is exact,

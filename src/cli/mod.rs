@@ -138,7 +138,12 @@ pub fn resume(a: ResumeArgs) -> eisph::Result<()> {
 
 /// `eisph plot`: one diagnostics column of several runs against another, in one PNG.
 pub fn plot(a: PlotArgs) -> eisph::Result<()> {
-    eisph::plot::run(&a.inputs, &a.x, &a.y, &a.out)?;
+    let axes = eisph::plot::Axes {
+        x: &a.x,
+        y: &a.y,
+        log: [a.log_x, a.log_y],
+    };
+    eisph::plot::run(&a.inputs, axes, &a.out)?;
     println!("wrote {}", a.out.display());
     Ok(())
 }
