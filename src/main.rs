@@ -150,8 +150,8 @@ struct PlotArgs {
     /// Column on the y axis.
     #[arg(long)]
     y: String,
-    /// Draw the x axis on a log scale (its ticks are powers of ten; points at or under 0
-    /// are left out).
+    /// Draw the x axis on a log scale: as the log10 of its values, leaving out points at
+    /// or under 0.
     #[arg(long)]
     log_x: bool,
     /// Draw the y axis on a log scale (as --log-x).
