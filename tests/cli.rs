@@ -5,7 +5,7 @@ mod common;
 
 use common::{base, edit, run_case};
 use serde_json::{json, Value};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn bin() -> Command {
@@ -157,6 +157,23 @@ fn run_outputs_and_directory_protection() {
     );
 }
 
+/// `eisph plot` with `args`, into `png`, of `runs`.
+fn plot(args: &[&str], png: &Path, runs: &[PathBuf]) -> std::process::Output {
+    bin()
+        .arg("plot")
+        .args(args)
+        .arg("--out")
+        .arg(png)
+        .args(runs)
+        .output()
+        .unwrap()
+}
+
+/// Whether `path` is a PNG file: its signature.
+fn is_png(path: &Path) -> bool {
+    std::fs::read(path).is_ok_and(|b| b.starts_with(b"\x89PNG\r\n\x1a\n"))
+}
+
 /// `eisph plot` draws a column of several runs; a missing column is an error naming it.
 #[test]
 fn plot_draws_columns_of_several_runs() {
@@ -173,54 +190,29 @@ fn plot_draws_columns_of_several_runs() {
         )
         .unwrap();
     }
+    let runs = [dir.join("a"), dir.join("b")];
     let png = dir.join("apex.png");
-    let out = bin()
-        .args(["plot", "--y", "apex_height_m", "--out"])
-        .arg(&png)
-        .arg(dir.join("a"))
-        .arg(dir.join("b"))
-        .output()
-        .unwrap();
+    let out = plot(&["--y", "apex_height_m"], &png, &runs);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    // a PNG file: its signature
-    let bytes = std::fs::read(&png).unwrap();
-    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
-    let out = bin()
-        .args(["plot", "--y", "drawdown_m", "--out"])
-        .arg(&png)
-        .arg(dir.join("a"))
-        .output()
-        .unwrap();
+    assert!(is_png(&png));
+    let out = plot(&["--y", "drawdown_m"], &png, &runs[..1]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("no column drawdown_m"), "{err}");
-    // on log axes: run b's points above zero are drawn; run a's apex is 0 at t = 0 only,
-    // but a series with no positive value is refused, naming the column
+    // on log axes the points above zero are drawn (the runs' apex is 0 at t = 0 only); a run
+    // with no point above zero is refused, naming the column
     let log = dir.join("apex_log.png");
-    let out = bin()
-        .args([
-            "plot",
-            "--y",
-            "apex_height_m",
-            "--log-x",
-            "--log-y",
-            "--out",
-        ])
-        .arg(&log)
-        .arg(dir.join("a"))
-        .arg(dir.join("b"))
-        .output()
-        .unwrap();
+    let out = plot(&["--y", "apex_height_m", "--log-x", "--log-y"], &log, &runs);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert_eq!(&std::fs::read(&log).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(is_png(&log));
     let zero = dir.join("zero");
     std::fs::create_dir_all(&zero).unwrap();
     std::fs::write(
@@ -228,12 +220,7 @@ fn plot_draws_columns_of_several_runs() {
         "time_s,apex_height_m\n0,0\n1,0\n",
     )
     .unwrap();
-    let out = bin()
-        .args(["plot", "--y", "apex_height_m", "--log-y", "--out"])
-        .arg(&log)
-        .arg(&zero)
-        .output()
-        .unwrap();
+    let out = plot(&["--y", "apex_height_m", "--log-y"], &log, &[zero]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
