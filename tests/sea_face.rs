@@ -285,3 +285,42 @@ fn the_floor_pushes_fresh_water_no_harder_than_the_water_above() {
         assert!(u.abs() < 1e-5, "the {row} row rises at {u:e} m/s");
     }
 }
+
+/// Henry's problem at 10 cm porous spacing with 5 sweeps (200 particles, steps of about
+/// 0.7 s; dx rounded as `scripts/henry_resolutions.py` writes it) to 0.5 d: it runs without
+/// a blow-up, its bottom 0.5 isochlor lies within 10 cm of the 80 x 40 finite-volume
+/// reference's (1.195 m; the bound for a fast coarse result; measured 1.258 m on
+/// one thread and 1.263 m on two, 6.3-6.8 cm), and the salt closes on the sea's exchange to 1e-12 m^2 (round-off of sums of
+/// 3.5e-3 m^2 particles). Before the density relaxation expanded water packed denser by
+/// the face than its ghosts can read, this run blew up at 18 900 s, and five variants of it
+/// between 14 000 and 22 000 s: the water by the face's floor clumped, 15 particles in a
+/// spacing's room at -140 Pa against the sea, and the face let sea water in after them
+/// (docs/notebook/2026-12-25-henry-face-clumping.md).
+#[test]
+fn henrys_problem_at_10_cm_runs_past_the_clumping_by_the_faces_floor() {
+    let t = 0.3;
+    let case = common::case_with(
+        "henry.json",
+        &[
+            ("/numerics/dx_m", json!(0.059161)),
+            ("/numerics/pressure_sweeps", json!(5)),
+            ("/inflows/0/thickness_m", json!(t)),
+            ("/domain/min", json!([-t, 0.0])),
+            (
+                "/media/0/polygon",
+                json!([[-t, 0.0], [2.0, 0.0], [2.0, 1.0], [-t, 1.0]]),
+            ),
+        ],
+    );
+    let scene = Scene::from_case(&case).unwrap();
+    let salt0 = scene.salt_volume();
+    let mut sim = CpuSim::new(scene);
+    run_to(&mut sim, 43_200.0);
+    let s = &sim.scene;
+    let x = eisph::diagnostics::isochlor(s, 0.0, 0.5, eisph::case::Side::Left);
+    eprintln!("bottom 0.5 isochlor at 0.5 d: {x:.4} m (reference 1.195 m)");
+    assert!((x - 1.195).abs() < 0.1, "bottom 0.5 isochlor at {x:.4} m");
+    let b = &s.state.sea;
+    let salt = salt0 + b.salt_in - b.salt_out - s.salt_volume();
+    assert!(salt.abs() < 1e-12, "the salt does not close: {salt:e} m^2");
+}
