@@ -4,7 +4,7 @@
 // (two words with carry).
 
 fn inflow_pressure(z: Zone, y: f32) -> f32 {
-    if (z.p_mode == 0u) {
+    if (z.p_mode != 1u) {
         return max(z.rho * P.g_abs * (z.p_value - y), 0.0);
     }
     return z.p_value;
@@ -31,6 +31,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let z = zones[q.zone];
         if (dot(q.pos - z.a, z.n) > conversion_depth(z, q.pos)) {
             q.kind = FLUID;
+            // a flux-matched zone's particle leaves the column's density behind
+            if (z.p_mode == 2u) {
+                q.m = q.m * (z.rho / q.rho);
+                q.rho = z.rho;
+            }
             atomicAdd(&state[S_ZONE0 + q.zone], 1u);
             let slot = atomicLoad(&state[S_N_TOTAL]) + atomicAdd(&state[S_N_NEW], 1u);
             if (slot < P.capacity) {
@@ -55,7 +60,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                 atomicStore(&state[S_OVERFLOW], 1u);
             }
         } else {
-            q.p = inflow_pressure(z, q.pos.y);
+            // a flux-matched zone's pressure follows its fluid (heads)
+            if (z.p_mode != 2u) {
+                q.p = inflow_pressure(z, q.pos.y);
+            }
             dst[i] = q;
             return;
         }
@@ -94,6 +102,14 @@ fn heads() {
     let rg = P.rho_f * P.g_abs;
     for (var z = 0u; z < P.n_zones; z = z + 1u) {
         let zn = zones[z];
+        if (zn.p_mode == 2u) {
+            // one invocation walks every particle twice: counted as the sea exchange's
+            // loops are (S_SEA_LOOPS), for a CPU adapter's limit
+            let bins = u32(max(ceil((P.domain_max.y - P.domain_min.y) / zn.fm_bin), 1.0));
+            atomicMax(&state[S_SEA_LOOPS], 2u * atomicLoad(&state[S_N_LIVE]) + 3u * bins);
+            flux_matched(z);
+            continue;
+        }
         if (zn.head_coef <= 0.0) {
             continue;
         }
@@ -131,4 +147,74 @@ fn deletion_open(k: u32) -> bool {
     let lo = atomicLoad(&state[S_DEL_VOLUME + 2u * k]);
     let hi = atomicLoad(&state[S_DEL_VOLUME + 2u * k + 1u]);
     return hi > d.t_hi || (hi == d.t_hi && lo > d.t_lo);
+}
+
+// A flux-matched zone (src/cpu/flux_zone.rs, levels): its level moves by dt fm_coef
+// (q - q_f), q_f the mean normal Darcy velocity of the fluid within 2h downstream of its
+// face, and its particles take the pressure and density of the column of that fluid under
+// the level, binned by height (p_next holds the bins' sums: nothing reads it before the
+// sweeps).
+fn flux_matched(z: u32) {
+    let zn = zones[z];
+    let n = atomicLoad(&state[S_N_LIVE]);
+    let y0 = P.domain_min.y;
+    let bins = u32(max(ceil((P.domain_max.y - y0) / zn.fm_bin), 1.0));
+    for (var b = 0u; b < 2u * bins; b = b + 1u) {
+        p_next[b] = 0.0;
+    }
+    var q_sum = 0.0;
+    var count = 0u;
+    for (var i = 0u; i < n; i = i + 1u) {
+        let q = dst[i];
+        if (q.kind != FLUID) {
+            continue;
+        }
+        let past = dot(q.pos - zn.a, zn.n);
+        let along = dot(q.pos - zn.a, zn.t);
+        if (past > 0.0 && past <= 2.0 * q.h && along >= 0.0 && along <= zn.fm_len) {
+            q_sum = q_sum + dot(q.vel, zn.n);
+            count = count + 1u;
+            let b = min(u32(max(floor((q.pos.y - y0) / zn.fm_bin), 0.0)), bins - 1u);
+            p_next[2u * b] = p_next[2u * b] + q.rho;
+            p_next[2u * b + 1u] = p_next[2u * b + 1u] + 1.0;
+        }
+    }
+    for (var b = 0u; b < bins; b = b + 1u) {
+        let c = p_next[2u * b + 1u];
+        p_next[2u * b] = select(zn.rho, p_next[2u * b] / c, c > 0.0);
+    }
+    var level = zn.p_value;
+    if (count > 0u) {
+        let dt = bitcast<f32>(atomicLoad(&state[S_DT_PREV]));
+        level = level + dt * zn.fm_coef * (dot(zn.v, zn.n) - q_sum / f32(count));
+        zones[z].p_value = level;
+    }
+    let top = y0 + zn.fm_bin * f32(bins);
+    for (var i = 0u; i < n; i = i + 1u) {
+        let q = dst[i];
+        if (q.kind != INFLOW || q.zone != z) {
+            continue;
+        }
+        let y = q.pos.y;
+        var p = 0.0;
+        if (y < level) {
+            p = zn.rho * max(level - max(top, y), 0.0);
+            for (var b = 0u; b < bins; b = b + 1u) {
+                let lo = max(y0 + f32(b) * zn.fm_bin, y);
+                let hi = min(y0 + f32(b + 1u) * zn.fm_bin, level);
+                if (hi > lo) {
+                    p = p + p_next[2u * b] * (hi - lo);
+                }
+            }
+            p = P.g_abs * max(p, 0.0);
+        }
+        let bf = floor((y - y0) / zn.fm_bin);
+        var rho = zn.rho;
+        if (bf >= 0.0 && bf < f32(bins)) {
+            rho = p_next[2u * u32(bf)];
+        }
+        dst[i].p = p;
+        dst[i].m = q.m * (rho / q.rho);
+        dst[i].rho = rho;
+    }
 }

@@ -31,7 +31,27 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
             atomicAdd(&state[S_GAIN_CAPPED], 1u);
         }
     }
-    let capped = case_cap || over;
+    // under the hydrostatic reference every particle takes the difference form, with
+    // p' = p - p_ref (p_cur after the sweeps); by a sea face of ghosts without the
+    // repulsive part, and with the density relaxation the sea's p' = 0 in the support's
+    // missing part where p'_i > 0 (src/cpu/correct.rs)
+    let capped = case_cap || over || P.ref_on != 0u;
+    var q = pi.p - 2.0 * p_rep;
+    if (P.ref_on != 0u) {
+        q = p_cur[i] - 2.0 * p_rep;
+        var by_face = false;
+        if (P.face == 1u) {
+            by_face = abs(wi.xs.x - P.domain_min.x) < 2.0 * wi.h_s;
+        } else if (P.face == 2u) {
+            by_face = abs(wi.xs.x - P.domain_max.x) < 2.0 * wi.h_s;
+        }
+        if (by_face) {
+            q = p_cur[i];
+            if (P.density_relaxation > 0.0) {
+                q = min(q, 0.0);
+            }
+        }
+    }
     var grad = vec2<f32>(0.0, 0.0);
     // grad of the kernel sum, sum_j V_j grad_i W_ij (ghosts included), for the shift
     let shifting = P.shift_a > 0.0 && wi.ksum >= SHIFT_SURFACE;
@@ -47,7 +67,10 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
         let wj = s.wj;
         let g_off = s.seen.g_off;
         let rho_j = dst[j].rho;
-        let p_j = dst[j].p + rho_j * g_off;
+        var p_j = dst[j].p + rho_j * g_off;
+        if (P.ref_on != 0u) {
+            p_j = select(p_cur[j] + rho_j * g_off, 0.0, s.seen.sea);
+        }
         let dwdr = dw_dr(pr.r, pr.hij);
         let vj = dst[j].m / (wj.eps_s * rho_j);
         if (shifting) {
@@ -55,7 +78,7 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
         }
         var c = 0.0;
         if (capped) {
-            c = vj * (p_j - pi.p + 2.0 * p_rep) / pi.rho * dwdr / pr.r;
+            c = vj * (p_j - q) / pi.rho * dwdr / pr.r;
         } else {
             c = dst[j].m / wj.eps_s * (pri + p_j / (rho_j * rho_j)) * dwdr / pr.r;
         }

@@ -10,7 +10,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     }
     let pi = dst[i];
     let wi = work[i];
-    p_cur[i] = pi.p;
+    // the sweeps take p' = p - p_ref at x* under the hydrostatic reference
+    p_cur[i] = pi.p - p_ref_at(wi.xs);
     if (pi.kind != FLUID) {
         return;
     }
@@ -34,7 +35,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         var uj = wj.us;
         if (s.code != 0u) {
             // free-slip ghost velocity, keeping the gravity increment (src/cpu/divergence.rs)
-            let inc = dt * wj.s * wj.eps_s * P.gravity;
+            let inc = dt * wj.s * wj.eps_s * gravity_of(dst[j].rho);
             uj = img_vel_free(image_of(s.code), wj.us - inc) + inc;
         }
         let vj = dst[j].m / (wj.eps_s * dst[j].rho);
@@ -44,8 +45,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         g = g + geo;
         let aij = (sei + wj.s * wj.eps_s) / pi.rho * geo;
         a = a + aij;
-        coef[i * NB + sl] = aij;
-        rhs = rhs + aij * dst[j].rho * s.seen.g_off;
+        // a sea ghost's p' is the sea's, 0 (src/cpu/work.rs, Pair::pressure)
+        if (!s.seen.sea) {
+            coef[i * NB + sl] = aij;
+            rhs = rhs + aij * dst[j].rho * s.seen.g_off;
+        }
         ksum = ksum + vj * kw(pr.r, pr.hij);
     }
     // sink term (src/cpu/sink.rs); inside a sink's support the plain diagonal
@@ -54,7 +58,15 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let sk = sinks[k];
         gamma = gamma + sk.rate * sk.zeta * kw(length(wi.xs - sk.pos), wi.h_s);
     }
-    if (P.fs_mode == 0u && gamma <= 0.0) {
+    // by a sea face of ghosts (src/cpu/divergence.rs, by_sea_face) and away from it
+    var by_face = false;
+    if (P.face == 1u) {
+        by_face = abs(wi.xs.x - P.domain_min.x) < 2.0 * wi.h_s;
+    } else if (P.face == 2u) {
+        by_face = abs(wi.xs.x - P.domain_max.x) < 2.0 * wi.h_s;
+    }
+    let draws = P.face != 0u && !by_face && P.density_relaxation > 0.0;
+    if (P.fs_mode == 0u && gamma <= 0.0 && !draws) {
         let g_full = wi.gfull_s / (wi.h_s * wi.h_s);
         a = a + 2.0 * sei / pi.rho * max(g_full - g, 0.0);
     }
@@ -80,9 +92,20 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     }
     work[i].sea_alpha = sea_alpha;
     work[i].sea_p = sea_p;
-    // density relaxation, in porous media: expand where packed denser than the lattice
-    if (wi.eps_s < 1.0) {
-        div = div - P.density_relaxation * max(ksum - 1.0, 0.0) / dt;
+    // density relaxation, in porous media: expand where packed denser than the lattice;
+    // in a confined aquifer with a sea face of ghosts, away from the face, draw together
+    // where packed looser too, and by the face expand only packing denser than the face's
+    // ghosts can read (src/cpu/divergence.rs)
+    if (wi.eps_s < 1.0 && P.density_relaxation > 0.0) {
+        let vi = pi.m / (wi.eps_s * pi.rho);
+        var excess = max(ksum - 1.0, 0.0);
+        if (draws) {
+            excess = ksum - 1.0;
+        } else if (by_face) {
+            let slack = vi * (kw(0.0, wi.h_s) - kw(sqrt(vi), wi.h_s));
+            excess = max(ksum - 1.0 - slack, 0.0);
+        }
+        div = div - P.density_relaxation * excess / dt;
     }
     // field stores only: the neighbours read this particle's predicted fields meanwhile
     work[i].div = div;

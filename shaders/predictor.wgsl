@@ -45,9 +45,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let lambda = eps * mu_i * pi.invk / pi.rho;
         // the step without the wall: the intrinsic velocity it would give, and the drag
         // factor s (1 with explicit drag) on the wall's kick (src/cpu/predictor.rs)
-        let free = step_velocity(pi.vel, visc + eps * P.gravity, lambda, dt);
+        // under the hydrostatic reference, g (1 - rho_ref / rho)
+        let g = gravity_of(pi.rho);
+        let free = step_velocity(pi.vel, visc + eps * g, lambda, dt);
         let a_wall = capped_wall_kick(lennard_jones(pi.pos, v_l), free.xy / eps, free.z * dt);
-        let with_wall = step_velocity(pi.vel, visc + eps * (P.gravity + a_wall), lambda, dt);
+        let with_wall = step_velocity(pi.vel, visc + eps * (g + a_wall), lambda, dt);
         w.us = with_wall.xy;
         w.s = with_wall.z;
         w.xs = pi.pos + dt * w.us / eps;

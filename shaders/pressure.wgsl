@@ -48,12 +48,16 @@ fn commit(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
     if (!stepping(i)) {
         return;
     }
+    // p_next is p' = p - p_ref at x* under the hydrostatic reference (0 without one)
     var p = p_next[i];
     if (dst[i].kind == FLUID) {
+        let r = p_ref_at(work[i].xs);
+        var full = p + r;
         if (P.p_clamp != 0u) {
-            p = max(p, 0.0);
+            full = max(full, 0.0);
+            p = full - r;
         }
-        dst[i].p = p;
+        dst[i].p = full;
     }
     p_cur[i] = p;
 }

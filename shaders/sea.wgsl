@@ -396,3 +396,184 @@ fn sea_particle(x: vec2<f32>, c: f32, vp: f32) -> Particle {
     nq.h_list = 0.0;
     return nq;
 }
+
+// ---- a sea face of ghosts (src/cpu/sea_face.rs) ----
+// The face's scratch in sea.band past the band's two lists: the rows' accounts
+// (RunState::face_due) from FACE_DUE, then four sums per row from FACE_SUMS.
+fn face_due_at(k: u32) -> u32 {
+    return 2u * P.capacity + k;
+}
+
+fn face_sum_at(k: u32, c: u32) -> u32 {
+    return 2u * P.capacity + P.face_rows + 4u * k + c;
+}
+
+// Distance of x inside the face (negative past it).
+fn from_the_face(x: f32) -> f32 {
+    if (P.face == 1u) {
+        return x - P.domain_min.x;
+    }
+    return P.domain_max.x - x;
+}
+
+fn inside_the_face(d: f32) -> f32 {
+    if (P.face == 1u) {
+        return P.domain_min.x + d;
+    }
+    return P.domain_max.x - d;
+}
+
+// In parallel, before the exchange: the particles within a column past the band's columns
+// of the face (those past it among them) into sea.band[capacity..].
+@compute @workgroup_size(64)
+fn face_collect(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = index(wid, nwg, lid);
+    if (!stepping(i)) {
+        return;
+    }
+    let q = dst[i];
+    if (q.kind != DEAD && from_the_face(q.pos.x) < (f32(P.sea_columns) + 1.0) * P.sea_sx) {
+        sea.band[P.capacity + atomicAdd(&state[S_SEA_NEAR_N], 1u)] = i;
+    }
+}
+
+// The face's exchange, one invocation over the near list: the fluid past the face leaves
+// with its salt; each row books the Darcy flux from the face at the sea's pressure to its
+// fluid within the band, and takes a particle of sea water at its emptiest site whenever a
+// particle's volume is due (src/cpu/sea_face.rs, exchange).
+@compute @workgroup_size(1)
+fn face_exchange() {
+    if (done()) {
+        return;
+    }
+    it = 0u;
+    nn = atomicLoad(&state[S_SEA_NEAR_N]);
+    atomicStore(&state[S_SEA_NEAR_N], 0u);
+    face_leave();
+    face_enter();
+    atomicMax(&state[S_SEA_LOOPS], it);
+}
+
+fn face_leave() {
+    for (var k = 0u; k < nn; k = k + 1u) {
+        it = it + 1u;
+        let i = sea.band[P.capacity + k];
+        let q = dst[i];
+        if (q.kind != FLUID || from_the_face(q.pos.x) >= 0.0) {
+            continue;
+        }
+        sea.head.int_out = ds_add(sea.head.int_out, q.vp);
+        sea.head.salt_out = ds_add(sea.head.salt_out, q.vp * q.c);
+        sea.head.deleted = ds_add(sea.head.deleted, q.vp);
+        sea.head.deleted_count = sea.head.deleted_count + 1u;
+        dst[i].kind = DEAD;
+    }
+}
+
+fn face_enter() {
+    let sx = P.sea_sx;
+    let sy = P.sea_sy;
+    let vp = P.sea_vp;
+    let depth = sx * f32(P.sea_columns);
+    let rows = P.face_rows;
+    for (var k = 0u; k < rows; k = k + 1u) {
+        it = it + 1u;
+        for (var c = 0u; c < 4u; c = c + 1u) {
+            sea.band[face_sum_at(k, c)] = 0u;
+        }
+    }
+    // per row: sums of p', distance and mobility, and the count
+    for (var n = 0u; n < nn; n = n + 1u) {
+        it = it + 1u;
+        let q = dst[sea.band[P.capacity + n]];
+        let d = from_the_face(q.pos.x);
+        if (q.kind != FLUID || d >= depth || q.invk <= 0.0) {
+            continue;
+        }
+        let kf = floor((q.pos.y - P.domain_min.y) / sy);
+        if (kf < 0.0 || kf >= f32(rows)) {
+            continue;
+        }
+        let k = u32(kf);
+        face_sum_add(k, 0u, q.p - p_ref_at(q.pos));
+        face_sum_add(k, 1u, d);
+        face_sum_add(k, 2u, 1.0 / (q.invk * viscosity(q.c)));
+        face_sum_add(k, 3u, 1.0);
+    }
+    let dt = dt_now();
+    let d_min = 0.5 * sy;
+    for (var k = 0u; k < rows; k = k + 1u) {
+        it = it + 1u;
+        let cnt = bitcast<f32>(sea.band[face_sum_at(k, 3u)]);
+        var due = bitcast<f32>(sea.band[face_due_at(k)]);
+        if (cnt == 0.0) {
+            due = max(due, vp);
+        } else {
+            let pp = bitcast<f32>(sea.band[face_sum_at(k, 0u)]) / cnt;
+            let d = max(bitcast<f32>(sea.band[face_sum_at(k, 1u)]) / cnt, d_min);
+            let mob = bitcast<f32>(sea.band[face_sum_at(k, 2u)]) / cnt;
+            due = max(due + dt * sy * (-mob * pp / d), -vp);
+        }
+        sea.band[face_due_at(k)] = bitcast<u32>(due);
+    }
+    for (var k = 0u; k < rows; k = k + 1u) {
+        it = it + 1u;
+        let due = bitcast<f32>(sea.band[face_due_at(k)]);
+        if (due < vp) {
+            continue;
+        }
+        let y = P.domain_min.y + (f32(k) + 0.5) * sy;
+        let site = emptiest_face_site(y, min(sx, sy));
+        if (!site.found) {
+            continue;
+        }
+        let slot = atomicLoad(&state[S_N_TOTAL]) + atomicLoad(&state[S_N_NEW]);
+        if (slot >= P.capacity) {
+            atomicStore(&state[S_OVERFLOW], 1u);
+            return;
+        }
+        atomicAdd(&state[S_N_NEW], 1u);
+        var nq = sea_particle(site.at, P.sea_salinity, vp);
+        nq.p = p_ref_at(site.at);
+        dst[slot] = nq;
+        sea.band[P.capacity + nn] = slot;
+        nn = nn + 1u;
+        sea.head.int_in = ds_add(sea.head.int_in, vp);
+        sea.head.salt_in = ds_add(sea.head.salt_in, P.sea_salinity * vp);
+        sea.head.inserted = ds_add(sea.head.inserted, vp);
+        sea.head.inserted_count = sea.head.inserted_count + 1u;
+        sea.band[face_due_at(k)] = bitcast<u32>(due - vp);
+    }
+}
+
+fn face_sum_add(k: u32, c: u32, v: f32) {
+    let at = face_sum_at(k, c);
+    sea.band[at] = bitcast<u32>(bitcast<f32>(sea.band[at]) + v);
+}
+
+// Of the row's sites at height y (the band's columns), the one farthest from every
+// particle near the face, if that is at least FACE_MIN_GAP spacings s.
+fn emptiest_face_site(y: f32, s: f32) -> Site {
+    var best = Site(false, vec2<f32>(0.0, 0.0));
+    var best_d = 0.0;
+    for (var col = 0u; col < P.sea_columns; col = col + 1u) {
+        it = it + 1u;
+        let at = vec2<f32>(inside_the_face((f32(col) + 0.5) * P.sea_sx), y);
+        var clear = 3.0e38;
+        for (var n = 0u; n < nn; n = n + 1u) {
+            it = it + 1u;
+            let q = dst[sea.band[P.capacity + n]];
+            if (q.kind != DEAD) {
+                clear = min(clear, length(q.pos - at));
+            }
+        }
+        if (clear >= FACE_MIN_GAP * s && (!best.found || clear >= best_d)) {
+            best = Site(true, at);
+            best_d = clear;
+        }
+    }
+    return best;
+}
+
+// src/sea.rs FACE_MIN_GAP
+const FACE_MIN_GAP: f32 = 0.5;

@@ -103,6 +103,9 @@ fn step_begin() {
         atomicStore(&state[S_DONE], 1u);
         return;
     }
+    // the last step's natural step, which the flux-matched zones' levels take (the CPU
+    // path's RunState::last_dt)
+    atomicStore(&state[S_DT_PREV], atomicLoad(&state[S_DT_NATURAL]));
     let time = bitcast<f32>(atomicLoad(&state[S_TIME]));
     let target_t = bitcast<f32>(atomicLoad(&state[S_TARGET]));
     let remaining = target_t - time;

@@ -77,7 +77,7 @@ pub enum Pass {
     /// The neighbour grid and lists, where the particles moved past their margin.
     Sort,
     /// The head-dependent inflow zones' speeds, from the heads inside the model, and the
-    /// flux-matched zones' levels (CPU path only).
+    /// flux-matched zones' levels.
     Heads,
     Predictor,
     /// The point sinks' source term.

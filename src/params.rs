@@ -85,7 +85,21 @@ pub struct GpuParams {
     pub kernel: u32,
     /// Repulsion gain cap's coefficient (scene::Params::rep_stab; 0: off).
     pub rep_stab: f32,
+    /// A sea face of ghosts (shaders/face.wgsl, src/cpu/sea_face.rs): 0 none, 1 on the
+    /// left wall, 2 on the right. Its exchange takes the sea_* lattice and salinity above
+    /// (sea_side stays 0: the band's terms are off).
+    pub face: u32,
+    /// The hydrostatic reference (scene::Reference) where ref_on is 1: its density and
+    /// level.
+    pub ref_on: u32,
+    pub ref_rho: f32,
+    pub ref_level: f32,
+    /// The face's rows of height sea_sy.
+    pub face_rows: u32,
     pub pad6: u32,
+    pub pad7: u32,
+    pub pad8: u32,
+    pub pad9: u32,
 }
 
 #[repr(C)]
@@ -196,7 +210,12 @@ pub struct Zone {
     pub row_s: f32,
     pub t: [f32; 2],
     pub lane_w: f32,
-    pub pad: u32,
+    /// A flux-matched zone (p_mode 2; src/cpu/flux_zone.rs): its level (p_value) moves by
+    /// dt fm_coef (q - q_f), fm_coef = reach / (K response_s); the column's density bins
+    /// are fm_bin high; the face is fm_len long.
+    pub fm_coef: f32,
+    pub fm_bin: f32,
+    pub fm_len: f32,
 }
 
 /// A point sink and its budgets (shaders/sinks.wgsl). The budgets are unevaluated sums
@@ -282,10 +301,12 @@ pub mod state {
     pub const DEL_VOLUME: usize = 42;
     /// Fluid particles whose repulsion the gain cap held this step.
     pub const GAIN_CAPPED: usize = 58;
+    /// The last step's natural step, for the flux-matched zones' levels.
+    pub const DT_PREV: usize = 59;
     pub const ZONE0: usize = 64;
     pub const WORDS: usize = 96;
     // the deletion zones' words, the gain cap's count and the zones' counts do not overlap
     const _: () =
-        assert!(DEL_VOLUME + 2 * super::MAX_HELD_DELETIONS <= GAIN_CAPPED && GAIN_CAPPED < ZONE0);
+        assert!(DEL_VOLUME + 2 * super::MAX_HELD_DELETIONS <= GAIN_CAPPED && DT_PREV < ZONE0);
     pub const MAX_ZONES: usize = WORDS - ZONE0;
 }

@@ -63,3 +63,14 @@ pub fn lattice_factor(scene: &Scene, sea: &Sea) -> f64 {
 
 /// Band particles with a kernel sum below this are surface particles, left out.
 pub const SURFACE_KSUM: f64 = 0.98;
+
+/// A sea face of ghosts' rows of height sy (src/cpu/sea_face.rs, shaders/face.wgsl).
+pub fn face_rows(p: &Params, sy: f64) -> usize {
+    ((p.domain_max[1] - p.domain_min[1]) / sy).floor().max(0.0) as usize
+}
+
+/// A site of a sea face's rows takes sea water only where no particle lies within this
+/// many lattice spacings: nearer a particle the site is no gap, and the sea water would be
+/// put on top of it. (A gap of one missing particle leaves its site a spacing from the
+/// nearest; the row's account, not this, decides how much enters.)
+pub const FACE_MIN_GAP: f64 = 0.5;

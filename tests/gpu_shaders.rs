@@ -93,6 +93,7 @@ fn wgsl_state_words_match_their_rust_twins() {
         ("S_SEA_LOOPS", params::state::SEA_LOOPS),
         ("S_DEL_VOLUME", params::state::DEL_VOLUME),
         ("S_GAIN_CAPPED", params::state::GAIN_CAPPED),
+        ("S_DT_PREV", params::state::DT_PREV),
         ("S_ZONE0", params::state::ZONE0),
         ("MAX_HELD_DELETIONS", params::MAX_HELD_DELETIONS),
     ] {
@@ -181,7 +182,15 @@ fn wgsl_structs_match_their_rust_twins() {
             density_relaxation,
             kernel,
             rep_stab,
+            face,
+            ref_on,
+            ref_rho,
+            ref_level,
+            face_rows,
             pad6,
+            pad7,
+            pad8,
+            pad9,
         ]
     );
     check_twin!(
@@ -230,7 +239,9 @@ fn wgsl_structs_match_their_rust_twins() {
             row_s,
             t,
             lane_w,
-            pad
+            fm_coef,
+            fm_bin,
+            fm_len
         ]
     );
     check_twin!(
@@ -405,7 +416,7 @@ fn main() {
 #[test]
 fn each_entry_point_binds_only_what_it_uses() {
     let all = eisph::gpu::entry_bindings().unwrap();
-    assert_eq!(all.len(), 29, "the step's entry points");
+    assert_eq!(all.len(), 31, "the step's entry points");
     for (stage, entry, used, read) in &all {
         for b in [1, 9, 10, 11] {
             assert!(

@@ -181,14 +181,6 @@ fn a_flux_matched_zone_it_cannot_run_is_refused() {
         e.contains("inflows[0].pressure.flux_matched") && e.contains("porous"),
         "{e}"
     );
-    let mut no_sea = aquifer(1e-4);
-    no_sea.as_object_mut().unwrap().remove("sea");
-    let scene = Scene::from_case(&case(&no_sea)).unwrap();
-    let e = common::gpu_refusal(scene);
-    assert!(
-        e.contains("inflows[0].pressure") && e.contains("CPU path only"),
-        "{e}"
-    );
 }
 
 /// Henry's aquifer starts full of sea water beside a fresh zone. A uniform inflow means

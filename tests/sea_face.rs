@@ -209,8 +209,7 @@ fn a_gap_by_the_face_fills_with_sea_water_where_the_water_stands_under_the_seas_
 }
 
 /// A sea face of ghosts under an open top, with the sea under the top, or with eq 29, and
-/// a sea face head without a sea, are refused with the field named; the GPU path refuses
-/// the face.
+/// a sea face head without a sea, are refused with the field named.
 #[test]
 fn a_sea_face_of_ghosts_outside_a_confined_aquifer_is_refused() {
     let mut open = aquifer(0.9, 1.0);
@@ -244,9 +243,6 @@ fn a_sea_face_of_ghosts_outside_a_confined_aquifer_is_refused() {
         .validate()
         .unwrap_err();
     assert!(e.to_string().contains("needs a sea"), "{e}");
-    let scene = Scene::from_case(&case(&aquifer(1.0, 1.0))).unwrap();
-    let e = common::gpu_refusal(scene);
-    assert!(e.contains("sea.face") && e.contains("CPU"), "{e}");
 }
 
 /// Fresh water over the floor of an aquifer whose sea is salt: the floor's ghosts continue

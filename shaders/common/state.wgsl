@@ -63,4 +63,6 @@ const MAX_HELD_DELETIONS: u32 = 8u;
 // fluid particles whose repulsion the gain cap held this step (correct.wgsl; reset by
 // step_begin), after the deletion zones' words
 const S_GAIN_CAPPED: u32 = 58u;
+// the last step's natural step (f32 bits; step_begin), for the flux-matched zones' levels
+const S_DT_PREV: u32 = 59u;
 const S_ZONE0: u32 = 64u;

@@ -93,7 +93,18 @@ struct Params {
     // the repulsion's gain cap: a porous particle's repulsion pressure is at most
     // rho rep_stab h*^2 / (dt^2 s) (src/cpu/correct.rs; 0: off)
     rep_stab: f32,
+    // a sea face of ghosts (face.wgsl, src/cpu/sea_face.rs): 0 none, 1 left, 2 right; its
+    // exchange takes the sea_* lattice and salinity (sea_side stays 0)
+    face: u32,
+    // the hydrostatic reference (src/scene/reference.rs) where ref_on is 1
+    ref_on: u32,
+    ref_rho: f32,
+    ref_level: f32,
+    face_rows: u32,
     pad6: u32,
+    pad7: u32,
+    pad8: u32,
+    pad9: u32,
 }
 
 struct Particle {
@@ -191,7 +202,11 @@ struct Zone {
     row_s: f32,
     t: vec2<f32>,
     lane_w: f32,
-    pad: u32,
+    // a flux-matched zone (p_mode 2; src/cpu/flux_zone.rs): its level p_value moves by
+    // dt fm_coef (q - q_f); the column's density bins fm_bin high; the face fm_len long
+    fm_coef: f32,
+    fm_bin: f32,
+    fm_len: f32,
 }
 
 // a point sink (sinks.wgsl); the budgets are sums hi + lo of two f32

@@ -90,7 +90,7 @@ fn image_of(code: u32) -> Image {
     let top = (code & 8u) != 0u;
     im.w = vec2<f32>(select(P.domain_min.x, P.domain_max.x, right), select(P.domain_min.y, P.domain_max.y, top));
     var sg = vec2<f32>(1.0, 1.0);
-    if ((code & 1u) != 0u) {
+    if ((code & 1u) != 0u && !is_sea_code(code)) {
         sg = sg * sign_x(select(P.walls.x, P.walls.y, right));
     }
     if ((code & 2u) != 0u) {
@@ -100,26 +100,40 @@ fn image_of(code: u32) -> Image {
     return im;
 }
 
+// Whether image `code` mirrors across a sea face of ghosts (src/walls.rs, Image::sea):
+// its ghost carries the sea's pressure (0 against the reference) and its particle's
+// velocity unmirrored.
+fn is_sea_code(code: u32) -> bool {
+    return P.face != 0u && (code & 1u) != 0u && ((code & 4u) != 0u) == (P.face == 2u);
+}
+
 // Position of neighbour j at the predicted positions: the ghost of image `code` is
 // mirrored in the frame that falls with dt^2 s_j g (src/cpu/mod.rs, At::fall), and g_off
 // is g . (x_ghost - x_j), the hydrostatic continuation of its pressure, never below its
-// particle's own (a ghost above a closed top keeps the top row's pressure).
+// particle's own (a ghost above a closed top keeps the top row's pressure). Under the
+// hydrostatic reference, g is j's scaled gravity and the continuation of p' is unfloored
+// (src/cpu/search.rs, pair); `sea` marks a ghost across a sea face of ghosts.
 // eta^2 / h^2 of the regularised 1 / (r^2 + eta^2) (src/kernel.rs ETA2)
 const ETA2: f32 = 1e-6;
 
 struct Seen {
     x: vec2<f32>,
     g_off: f32,
+    sea: bool,
 }
 
-fn seen_at_predicted(code: u32, wj: Pred, dt: f32) -> Seen {
+fn seen_at_predicted(code: u32, wj: Pred, g: vec2<f32>, dt: f32) -> Seen {
     if (code == 0u) {
-        return Seen(wj.xs, 0.0);
+        return Seen(wj.xs, 0.0, false);
     }
-    let fall = dt * dt * wj.s * P.gravity;
+    let fall = dt * dt * wj.s * g;
     let base = wj.xs - fall;
     let m = img_point(image_of(code), base);
-    return Seen(m + fall, max(dot(P.gravity, m - base), 0.0));
+    var off = dot(g, m - base);
+    if (P.ref_on == 0u) {
+        off = max(off, 0.0);
+    }
+    return Seen(m + fall, off, P.ref_on != 0u && is_sea_code(code));
 }
 
 // A pair (i, j) at x_i - x_j = d with the mean smoothing length h_ij: `ok` when j is
@@ -153,7 +167,7 @@ struct SlotAtPredicted {
 fn slot_at_predicted(i: u32, sl: u32, xi: vec2<f32>, hi: f32, dt: f32) -> SlotAtPredicted {
     let entry = nb_entry(i, sl);
     let wj = pred(entry.x);
-    let seen = seen_at_predicted(entry.y, wj, dt);
+    let seen = seen_at_predicted(entry.y, wj, gravity_of(dst[entry.x].rho), dt);
     return SlotAtPredicted(entry.x, entry.y, wj, seen, pair(xi - seen.x, hi, wj.h_s));
 }
 
@@ -188,7 +202,10 @@ fn img_point(im: Image, x: vec2<f32>) -> vec2<f32> {
 }
 
 fn img_vel_free(im: Image, u: vec2<f32>) -> vec2<f32> {
-    return select(u, -u, im.flip != vec2<f32>(0.0, 0.0));
+    var flip = im.flip != vec2<f32>(0.0, 0.0);
+    // a sea face's ghost keeps its particle's velocity across the face
+    flip.x = flip.x && !is_sea_code(im.code);
+    return select(u, -u, flip);
 }
 
 // ---- Lennard-Jones wall force (eq 14) ----
@@ -241,7 +258,8 @@ fn lennard_jones(x: vec2<f32>, v_l: f32) -> vec2<f32> {
     let kb = select(1, 0, P.walls.z == 2u);
     let kt = select(nyv - 1, nyv, P.walls.w == 2u);
     for (var w = 0; w < 2; w = w + 1) {
-        if (wxk[w] == 2u || abs(x.x - wxs[w]) > rc) {
+        // a sea face of ghosts has no wall force: the water passes through it
+        if (wxk[w] == 2u || abs(x.x - wxs[w]) > rc || P.face == u32(w) + 1u) {
             continue;
         }
         let k0 = max(i32(floor((x.y - rc - P.domain_min.y) / s)), kb);

@@ -33,7 +33,7 @@ pub enum SeaFace {
     Band,
     /// The ghosts across the face carry the sea's hydrostatic pressure (a Dirichlet face),
     /// particles that cross it leave, and sea water enters where the face's first column
-    /// opens a hole: a confined aquifer's sea face. The CPU path only.
+    /// opens a hole: a confined aquifer's sea face.
     Ghosts,
 }
 

@@ -14,13 +14,9 @@
 
 use crate::case::{Sea, Side};
 use crate::scene::{Reference, Scene, DEAD, FLUID};
-use crate::sea::{from_face, insertion_lattice, inside_face};
+use crate::sea::{face_rows, from_face, insertion_lattice, inside_face};
 
-/// A site of the band's lattice takes sea water only where no particle lies within this
-/// many lattice spacings: nearer a particle the site is no gap, and the sea water would be
-/// put on top of it. (A gap of one missing particle leaves its site a spacing from the
-/// nearest; the due account, not this, decides how much enters.)
-pub const MIN_GAP: f64 = 0.5;
+pub use crate::sea::FACE_MIN_GAP as MIN_GAP;
 
 /// Exchanges the step's particles with the sea through the face.
 pub fn exchange(scene: &mut Scene, dt: f64) {
@@ -90,11 +86,6 @@ fn enter(scene: &mut Scene, sea: &Sea, dt: f64) {
             scene.state.face_due[k] -= vp;
         }
     }
-}
-
-/// The face's rows of height sy.
-fn face_rows(p: &crate::scene::Params, sy: f64) -> usize {
-    ((p.domain_max[1] - p.domain_min[1]) / sy).floor().max(0.0) as usize
 }
 
 /// Each row's Darcy flux into the aquifer from the face (m/s; see `enter`), None for a row

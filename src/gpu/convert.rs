@@ -165,11 +165,28 @@ fn sea_params(scene: &Scene) -> params::GpuParams {
         return params::GpuParams::default();
     };
     let (sx, sy, vp, columns) = crate::sea::insertion_lattice(scene, &sea);
+    let side = match sea.side {
+        crate::case::Side::Left => 1,
+        crate::case::Side::Right => 2,
+    };
+    // a face of ghosts: the band's terms off (sea_side 0), the reference on
+    let (face, reference) = match (scene.params.sea_wall, scene.params.reference) {
+        (Some(_), Some(r)) => (side, r),
+        _ => (
+            0,
+            crate::scene::Reference {
+                rho: 0.0,
+                level: 0.0,
+            },
+        ),
+    };
     params::GpuParams {
-        sea_side: match sea.side {
-            crate::case::Side::Left => 1,
-            crate::case::Side::Right => 2,
-        },
+        sea_side: if face == 0 { side } else { 0 },
+        face,
+        ref_on: (face != 0) as u32,
+        ref_rho: reference.rho as f32,
+        ref_level: reference.level as f32,
+        face_rows: crate::sea::face_rows(&scene.params, sy) as u32,
         sea_level: sea.level_m as f32,
         sea_salinity: sea.salinity as f32,
         sea_rho: scene.params.density(sea.salinity) as f32,
@@ -279,7 +296,8 @@ pub(super) fn zone_table(scene: &Scene, probe_at: &[u32]) -> Vec<Zone> {
         .zones
         .iter()
         .zip(probe_at)
-        .map(|(z, &probe_start)| {
+        .enumerate()
+        .map(|(k, (z, &probe_start))| {
             let (len, t) = z.face();
             Zone {
                 head_coef: z
@@ -306,7 +324,14 @@ pub(super) fn zone_table(scene: &Scene, probe_at: &[u32]) -> Vec<Zone> {
                 },
                 t: [t[0] as f32, t[1] as f32],
                 lane_w: (len / z.cols as f64) as f32,
-                pad: 0,
+                fm_coef: match z.pressure {
+                    InflowPressure::FluxMatched { response_s, .. } => {
+                        (z.reach / (z.conductivity * response_s)) as f32
+                    }
+                    _ => 0.0,
+                },
+                fm_bin: (z.thickness / z.rows as f64) as f32,
+                fm_len: len as f32,
                 a: [z.a[0] as f32, z.a[1] as f32],
                 n: [z.n[0] as f32, z.n[1] as f32],
                 v: [z.v[0] as f32, z.v[1] as f32],
@@ -314,13 +339,15 @@ pub(super) fn zone_table(scene: &Scene, probe_at: &[u32]) -> Vec<Zone> {
                 salinity: z.salinity as f32,
                 rho: z.rho as f32,
                 vp: z.vp as f32,
-                // a flux-matched zone is refused before (Scene::cpu_only)
                 p_mode: match z.pressure {
-                    InflowPressure::Hydrostatic { .. } | InflowPressure::FluxMatched { .. } => 0,
+                    InflowPressure::Hydrostatic { .. } => 0,
                     InflowPressure::Fixed { .. } => 1,
+                    InflowPressure::FluxMatched { .. } => 2,
                 },
+                // a flux-matched zone's level now (a resumed run's, not the start's)
                 p_value: match z.pressure {
                     InflowPressure::Fixed { pa } => pa as f32,
+                    InflowPressure::FluxMatched { .. } => scene.state.zone_levels[k] as f32,
                     _ => z.start_level() as f32,
                 },
             }

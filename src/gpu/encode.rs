@@ -112,6 +112,8 @@ impl GpuSim {
                         self.indirect(&mut pass, &p.commit);
                     }
                 }
+                // a sea face of ghosts has no band, whose rates this books
+                Pass::SeaFlux if self.scene.params.sea_wall.is_some() => {}
                 Pass::SeaFlux => self.indirect(&mut pass, &p.sea_flux),
                 Pass::Correct => {
                     self.indirect(&mut pass, &p.gradient);
@@ -125,6 +127,10 @@ impl GpuSim {
                     self.indirect(&mut pass, &p.disp_apply);
                 }
                 Pass::SinkRemove => self.single(&mut pass, &p.sink_remove),
+                Pass::SeaExchange if self.scene.params.sea_wall.is_some() => {
+                    self.indirect(&mut pass, &p.face_collect);
+                    self.single(&mut pass, &p.face_exchange);
+                }
                 Pass::SeaExchange => {
                     self.indirect(&mut pass, &p.sea_collect);
                     self.single(&mut pass, &p.sea_exchange);

@@ -45,6 +45,8 @@ pub struct GpuSim {
     state: wgpu::Buffer,
     sinks: wgpu::Buffer,
     sea: wgpu::Buffer,
+    /// The inflow zones (a flux-matched zone's level moves there).
+    zones: wgpu::Buffer,
     cell_start: wgpu::Buffer,
     nbr: wgpu::Buffer,
     nbr_count: wgpu::Buffer,
@@ -99,12 +101,6 @@ impl GpuSim {
                 ),
             });
         }
-        if let Some((field, what)) = scene.cpu_only() {
-            return Err(Error::Invalid {
-                field,
-                reason: format!("{what} runs on the CPU path only so far"),
-            });
-        }
         let device = &ctx.device;
         let p = &scene.params;
         let grid = Grid::for_params(p);
@@ -141,6 +137,7 @@ impl GpuSim {
         let Tables {
             sinks: sinks_buf,
             sea: sea_buf,
+            zones: zones_buf,
             args,
             indirect,
             ..
@@ -154,6 +151,7 @@ impl GpuSim {
             state: state_buf,
             sinks: sinks_buf,
             sea: sea_buf,
+            zones: zones_buf,
             cell_start,
             nbr,
             nbr_count,

@@ -21,6 +21,10 @@ pub const PIECES: &[(&str, &str)] = &[
         include_str!("../../shaders/common/bindings.wgsl"),
     ),
     ("atomics", include_str!("../../shaders/common/atomics.wgsl")),
+    (
+        "reference",
+        include_str!("../../shaders/common/reference.wgsl"),
+    ),
     ("list", include_str!("../../shaders/common/list.wgsl")),
     ("kernel", include_str!("../../shaders/common/kernel.wgsl")),
     (
@@ -37,8 +41,9 @@ pub const PIECES: &[(&str, &str)] = &[
 /// so that a CPU adapter near the limit stops the run instead of going on wrong.
 pub const CPU_ADAPTER_LOOPS: u32 = 65_535;
 
-/// The pieces every stage takes: the structs, the state words, the bindings, the atomics.
-const BASE: [&str; 4] = ["types", "state", "bindings", "atomics"];
+/// The pieces every stage takes: the structs, the state words, the bindings, the atomics,
+/// the hydrostatic reference.
+const BASE: [&str; 5] = ["types", "state", "bindings", "atomics", "reference"];
 
 /// The stage shaders: the pieces each takes beyond `BASE`, and its own file (the prefix
 /// sum stands alone).
@@ -331,6 +336,8 @@ entry_points! {
     sea_flux: ("sea", "flux"),
     sea_collect: ("sea", "collect"),
     sea_exchange: ("sea", "exchange"),
+    face_collect: ("sea", "face_collect"),
+    face_exchange: ("sea", "face_exchange"),
 }
 
 /// The pipelines built on a device, by neighbour-list slots (the shaders' NB).

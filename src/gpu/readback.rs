@@ -17,6 +17,41 @@ impl GpuSim {
         self.read_at(buf, 0, bytes)
     }
 
+    /// The flux-matched zones' levels (shaders/boundary.wgsl, flux_matched), by zone.
+    fn read_flux_matched_levels(&self) -> Result<Vec<(usize, f64)>> {
+        let zones = &self.scene.zones;
+        if !zones.iter().any(crate::scene::InflowZone::flux_matched) {
+            return Ok(Vec::new());
+        }
+        let size = std::mem::size_of::<params::Zone>();
+        let words = self.read(&self.zones, zones.len() * size)?;
+        let table: &[params::Zone] = bytemuck::cast_slice(&words);
+        Ok((0..zones.len())
+            .filter(|&k| zones[k].flux_matched())
+            .map(|k| (k, table[k].p_value as f64))
+            .collect())
+    }
+
+    /// A sea face's row accounts (shaders/sea.wgsl, face_due_at), where the scene has one.
+    fn read_face_due(&self) -> Result<Option<Vec<f64>>> {
+        if self.scene.params.sea_wall.is_none() {
+            return Ok(None);
+        }
+        let sea = self
+            .scene
+            .sea_boundary
+            .expect("a face of ghosts is a sea's");
+        let (_, sy, _, _) = crate::sea::insertion_lattice(&self.scene, &sea);
+        let rows = crate::sea::face_rows(&self.scene.params, sy);
+        if rows == 0 {
+            return Ok(Some(Vec::new()));
+        }
+        let at = std::mem::size_of::<params::SeaHead>() + 4 * 2 * self.capacity;
+        let words = self.read_at(&self.sea, at, 4 * rows)?;
+        let due: &[f32] = bytemuck::cast_slice(&words);
+        Ok(Some(due.iter().map(|&d| d as f64).collect()))
+    }
+
     /// Reads `bytes` (at most the staging buffer's size) from `offset` in `buf`.
     fn read_at(&self, buf: &wgpu::Buffer, offset: usize, bytes: usize) -> Result<Vec<u8>> {
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
@@ -122,7 +157,7 @@ impl GpuSim {
             && st[state::SEA_LOOPS] >= CPU_ADAPTER_LOOPS - 512
         {
             return Err(Error::Gpu(format!(
-                "the sea exchange made {} loop iterations in one invocation, and {} is a CPU adapter (lavapipe), which ends an invocation's loops after {CPU_ADAPTER_LOOPS} without a word: the band and its insertions would be wrong; run this scene with --backend cpu",
+                "the sea exchange or a flux-matched inflow zone made {} loop iterations in one invocation, and {} is a CPU adapter (lavapipe), which ends an invocation's loops after {CPU_ADAPTER_LOOPS} without a word: the exchange or the zone's level would be wrong; run this scene with --backend cpu",
                 st[state::SEA_LOOPS],
                 self.ctx.info.name
             )));
@@ -164,7 +199,15 @@ impl GpuSim {
             )),
             None => None,
         };
+        let face_due = self.read_face_due()?;
+        let levels = self.read_flux_matched_levels()?;
         let s = &mut self.scene;
+        for (k, l) in levels {
+            s.state.zone_levels[k] = l;
+        }
+        if let Some(due) = face_due {
+            s.state.face_due = due;
+        }
         let mut np = crate::scene::Particles::default();
         for q in parts.iter().filter(|q| q.kind != DEAD) {
             np.push(

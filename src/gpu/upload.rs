@@ -145,6 +145,8 @@ pub(super) fn pool_buffers(
     words[state::DISP_STEPS] = scene.state.disp_steps;
     words[state::MUST_SORT] = 1;
     words[state::DISP_DT] = (scene.state.disp_dt as f32).to_bits();
+    // the step before the first, as the CPU path's RunState::last_dt has it
+    words[state::DT_NATURAL] = (scene.state.last_dt as f32).to_bits();
     let state_buf = init("state", bytemuck::cast_slice(&words));
     // the cell counts are the scan's input, scanned in place on the steps that sort
     let scan = Scan::new(
@@ -221,12 +223,22 @@ pub(super) fn table_buffers(
         .collect();
     let sinks_buf = init("sinks", bytemuck::cast_slice(&sinks));
     let mut sea_words: Vec<u8> = bytemuck::bytes_of(&to_gpu_sea(&scene.state.sea)).to_vec();
+    // the band's two lists, and a sea face's rows: their accounts and four sums each
+    // (shaders/sea.wgsl, face_due_at)
+    let rows = gp.face_rows as usize;
     let sea_len = if scene.sea_boundary.is_some() {
-        2 * capacity
+        2 * capacity + 5 * rows
     } else {
         1
     };
-    sea_words.resize(sea_words.len() + 4 * sea_len, 0);
+    let head = sea_words.len();
+    sea_words.resize(head + 4 * sea_len, 0);
+    if gp.face != 0 {
+        for (k, d) in scene.state.face_due.iter().take(rows).enumerate() {
+            let at = head + 4 * (2 * capacity + k);
+            sea_words[at..at + 4].copy_from_slice(&(*d as f32).to_le_bytes());
+        }
+    }
     let sea_buf = init("sea", &sea_words);
     let args = mk("args", 16);
     let indirect = device.create_buffer(&wgpu::BufferDescriptor {

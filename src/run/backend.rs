@@ -43,24 +43,8 @@ pub fn make(
 ) -> Result<Box<dyn Backend>> {
     let cpu =
         |scene, sort| -> Box<dyn Backend> { Box::new(crate::cpu::CpuSim::resume(scene, sort)) };
-    let cpu_only = scene.cpu_only();
-    if let (Some((field, what)), Choice::Gpu) = (&cpu_only, choice) {
-        return Err(crate::error::Error::Invalid {
-            field: field.clone(),
-            reason: format!(
-                "{what} runs on the CPU path only so far: run it with --backend cpu (or auto)"
-            ),
-        });
-    }
     Ok(match choice {
         Choice::Cpu => cpu(scene, sort),
-        Choice::Auto if cpu_only.is_some() => {
-            let what = cpu_only.map(|c| c.1).unwrap_or_default();
-            note(&format!(
-                "backend: the CPU path, since {what} has no GPU path yet"
-            ));
-            cpu(scene, sort)
-        }
         Choice::Gpu => {
             let ctx = crate::gpu::GpuContext::new()?;
             if ctx.is_software() {

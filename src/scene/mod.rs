@@ -240,19 +240,6 @@ pub fn available_memory() -> u64 {
 }
 
 impl Scene {
-    /// What of this scene has no GPU path yet, as the field that asks for it and what it
-    /// is; None where the GPU path can run it.
-    pub fn cpu_only(&self) -> Option<(String, &'static str)> {
-        if self.params.sea_wall.is_some() {
-            return Some(("sea.face".into(), "a sea face of ghosts"));
-        }
-        let k = self.zones.iter().position(InflowZone::flux_matched)?;
-        Some((
-            format!("inflows[{k}].pressure"),
-            "a flux-matched inflow zone",
-        ))
-    }
-
     /// Builds the particles of a validated case. Refuses a scene that would not fit in
     /// memory before allocating anything.
     pub fn from_case(case: &Case) -> Result<Scene> {

@@ -181,19 +181,3 @@ pub fn confined_box_edits() -> Vec<(&'static str, Value)> {
         ("/walls/top", json!("no_slip")),
     ]
 }
-
-/// The error with which `--backend gpu` refuses `scene` (a scene with no GPU path yet).
-pub fn gpu_refusal(scene: Scene) -> String {
-    let mut note = |_: &str| {};
-    let made = eisph::run::backend::make(
-        eisph::run::backend::Choice::Gpu,
-        scene,
-        None,
-        1.0,
-        &mut note,
-    );
-    match made {
-        Err(e) => e.to_string(),
-        Ok(_) => panic!("the GPU path took a scene it has no path for"),
-    }
-}
