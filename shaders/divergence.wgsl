@@ -102,7 +102,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         if (draws) {
             excess = ksum - 1.0;
         } else if (by_face) {
-            let slack = vi * (kw(0.0, wi.h_s) - kw(sqrt(vi), wi.h_s));
+            let slack = 2.0 * vi * (kw(0.0, wi.h_s) - kw(sqrt(vi), wi.h_s));
             excess = max(ksum - 1.0 - slack, 0.0);
         }
         div = div - P.density_relaxation * excess / dt;

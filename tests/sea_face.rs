@@ -285,8 +285,8 @@ fn the_floor_pushes_fresh_water_no_harder_than_the_water_above() {
 /// Henry's problem at 10 cm porous spacing with 5 sweeps (200 particles, steps of about
 /// 0.7 s; dx rounded as `scripts/henry_resolutions.py` writes it) to 0.5 d: it runs without
 /// a blow-up, its bottom 0.5 isochlor lies within 10 cm of the 80 x 40 finite-volume
-/// reference's (1.195 m; the bound for a fast coarse result; measured 1.258 m on
-/// one thread and 1.263 m on two, 6.3-6.8 cm), and the salt closes on the sea's exchange to 1e-12 m^2 (round-off of sums of
+/// reference's (1.195 m; the bound for a fast coarse result; measured 1.252 m on
+/// one thread and 1.257 m on two, 5.7-6.2 cm), and the salt closes on the sea's exchange to 1e-12 m^2 (round-off of sums of
 /// 3.5e-3 m^2 particles). Before the density relaxation expanded water packed denser by
 /// the face than its ghosts can read, this run blew up at 18 900 s, and five variants of it
 /// between 14 000 and 22 000 s: the water by the face's floor clumped, 15 particles in a

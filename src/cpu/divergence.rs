@@ -149,15 +149,18 @@ fn particle(
         let excess = if draws { excess } else { excess.max(0.0) };
         div -= prm.density_relaxation * excess / dt;
     } else if relax {
-        // by the face, only packing denser than the face's mirrored ghosts can read: a
-        // ghost adds at most Vs (W(0) - W(s)) over the lattice neighbour it stands for (its
-        // particle on the face; s the lattice spacing, Vs = s^2). Without this, the water
-        // by the face's floor had nothing to keep it from clumping: at 10 cm spacing 15
-        // particles gathered in a spacing's room at -140 Pa against the sea, the face let
-        // sea water in after them, and the run blew up
+        // by the face, only packing denser than the face's mirrored ghosts can read: the
+        // face's ghost adds at most Vs (W(0) - W(s)) over the lattice neighbour it stands
+        // for (its particle on the face; s the lattice spacing, Vs = s^2), and at the floor
+        // or the top its corner ghost as much again (together Vs (W(0) - W(sqrt 2 s)), under
+        // twice that). Without this, the water by the face's floor had nothing to keep it
+        // from clumping: at 10 cm spacing 15 particles gathered in a spacing's room at
+        // -140 Pa against the sea, the face let sea water in after them, and the run blew
+        // up. With once the ghost's, the 5-6.25 cm runs' wedges lay 2 cm further from the
+        // reference; with five times, the 7.5 cm half inflow blew up again
         // (docs/notebook/2026-12-25-henry-face-clumping.md)
         let s = vi.sqrt();
-        let slack = vi * (prm.kernel.w(0.0, w.h_s[i]) - prm.kernel.w(s, w.h_s[i]));
+        let slack = 2.0 * vi * (prm.kernel.w(0.0, w.h_s[i]) - prm.kernel.w(s, w.h_s[i]));
         div -= prm.density_relaxation * (ksum - 1.0 - slack).max(0.0) / dt;
     }
     (div, a, ksum, sea)
