@@ -44,3 +44,10 @@ for dx in 0.0094 0.003 0.00094 0.00042 0.000205 0.000145; do
         --csv "$out/bench_$i.csv" 2>&1 | tee -a "$out/bench.txt"
     echo "dx $dx: exit $?" | tee -a "$out/bench.txt"
 done
+# Henry's problem (the sea face of ghosts and the flux-matched zone on the GPU path) at 5,
+# 3.5 and 2.5 cm porous spacing (dx = s sqrt(0.35)): 800 to 3 200 fluid particles, where a
+# GPU's launch latency, not its throughput, sets the speed
+timeout 120 "$bin" bench --case cases/henry.json --dx 0.02958 0.0207 0.01479 \
+    --steps "${STEPS:-200}" --cpu-max 250000 --csv "$out/bench_henry.csv" 2>&1 \
+    | tee -a "$out/bench.txt"
+echo "henry: exit $?" | tee -a "$out/bench.txt"
