@@ -39,13 +39,7 @@ fn gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
     var q = pi.p - 2.0 * p_rep;
     if (P.ref_on != 0u) {
         q = p_cur[i] - 2.0 * p_rep;
-        var by_face = false;
-        if (P.face == 1u) {
-            by_face = abs(wi.xs.x - P.domain_min.x) < 2.0 * wi.h_s;
-        } else if (P.face == 2u) {
-            by_face = abs(wi.xs.x - P.domain_max.x) < 2.0 * wi.h_s;
-        }
-        if (by_face) {
+        if (by_sea_face(wi.xs, wi.h_s)) {
             q = p_cur[i];
             if (P.density_relaxation > 0.0) {
                 q = min(q, 0.0);

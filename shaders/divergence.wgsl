@@ -59,12 +59,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         gamma = gamma + sk.rate * sk.zeta * kw(length(wi.xs - sk.pos), wi.h_s);
     }
     // by a sea face of ghosts (src/cpu/divergence.rs, by_sea_face) and away from it
-    var by_face = false;
-    if (P.face == 1u) {
-        by_face = abs(wi.xs.x - P.domain_min.x) < 2.0 * wi.h_s;
-    } else if (P.face == 2u) {
-        by_face = abs(wi.xs.x - P.domain_max.x) < 2.0 * wi.h_s;
-    }
+    let by_face = by_sea_face(wi.xs, wi.h_s);
     let draws = P.face != 0u && !by_face && P.density_relaxation > 0.0;
     if (P.fs_mode == 0u && gamma <= 0.0 && !draws) {
         let g_full = wi.gfull_s / (wi.h_s * wi.h_s);

@@ -16,3 +16,15 @@ fn p_ref_at(x: vec2<f32>) -> f32 {
     }
     return P.ref_rho * (P.gravity.x * x.x + P.gravity.y * (x.y - P.ref_level));
 }
+
+// Whether a particle at x* with smoothing length h lies within its support of a sea face
+// of ghosts (src/cpu/divergence.rs, by_sea_face).
+fn by_sea_face(x: vec2<f32>, h: f32) -> bool {
+    if (P.face == 1u) {
+        return abs(x.x - P.domain_min.x) < 2.0 * h;
+    }
+    if (P.face == 2u) {
+        return abs(x.x - P.domain_max.x) < 2.0 * h;
+    }
+    return false;
+}
