@@ -186,8 +186,10 @@ fn flux_matched(z: u32) {
     var level = zn.p_value;
     if (count > 0u) {
         let dt = bitcast<f32>(atomicLoad(&state[S_DT_PREV]));
-        level = level + dt * zn.fm_coef * (dot(zn.v, zn.n) - q_sum / f32(count));
-        zones[z].p_value = level;
+        let sum = ds_add(vec2<f32>(zn.p_value, zn.level_lo), dt * zn.fm_coef * (dot(zn.v, zn.n) - q_sum / f32(count)));
+        zones[z].p_value = sum.x;
+        zones[z].level_lo = sum.y;
+        level = sum.x;
     }
     let top = y0 + zn.fm_bin * f32(bins);
     for (var i = 0u; i < n; i = i + 1u) {

@@ -216,6 +216,10 @@ pub struct Zone {
     pub fm_coef: f32,
     pub fm_bin: f32,
     pub fm_len: f32,
+    /// The level's low word: the level is the sum p_value + level_lo of two f32, so that a
+    /// step's change under f32's resolution at the level is not lost.
+    pub level_lo: f32,
+    pub pad: u32,
 }
 
 /// A point sink and its budgets (shaders/sinks.wgsl). The budgets are unevaluated sums

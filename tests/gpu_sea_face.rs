@@ -77,7 +77,7 @@ fn apart(g: &Scene, c: &Scene) -> Apart {
 /// inflow's 6.6e-5 m/s (measured 6.7e-4 of it), p' within 2e-3 of the largest |p'|
 /// (measured 1.5e-2 of 17.7 Pa, 8.5e-4: the f32 pressure of 1e4 Pa carries 1e-3 Pa, and
 /// 20 sweeps compound it), the zone's level within 1e-6 m
-/// (measured 2e-8 m; f32 at 1 m is 6e-8 m) and the face's row accounts within 1e-2 of the
+/// (measured 4e-9 m: the level is a sum of two f32) and the face's row accounts within 1e-2 of the
 /// largest (measured 1.5e-3: they book the flux read from the face's p', which stands
 /// within a fraction of a pascal of the sea's, where the f32 pressure's 1e-3 Pa is a
 /// larger part).

@@ -241,7 +241,9 @@ fn wgsl_structs_match_their_rust_twins() {
             lane_w,
             fm_coef,
             fm_bin,
-            fm_len
+            fm_len,
+            level_lo,
+            pad
         ]
     );
     check_twin!(

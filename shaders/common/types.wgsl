@@ -207,6 +207,10 @@ struct Zone {
     fm_coef: f32,
     fm_bin: f32,
     fm_len: f32,
+    // the level is p_value + level_lo, two f32 (ds.wgsl), so that a step's change under
+    // f32's resolution at the level is not lost
+    level_lo: f32,
+    pad: u32,
 }
 
 // a point sink (sinks.wgsl); the budgets are sums hi + lo of two f32

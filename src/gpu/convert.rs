@@ -332,6 +332,14 @@ pub(super) fn zone_table(scene: &Scene, probe_at: &[u32]) -> Vec<Zone> {
                 },
                 fm_bin: (z.thickness / z.rows as f64) as f32,
                 fm_len: len as f32,
+                level_lo: match z.pressure {
+                    InflowPressure::FluxMatched { .. } => {
+                        let l = scene.state.zone_levels[k];
+                        (l - l as f32 as f64) as f32
+                    }
+                    _ => 0.0,
+                },
+                pad: 0,
                 a: [z.a[0] as f32, z.a[1] as f32],
                 n: [z.n[0] as f32, z.n[1] as f32],
                 v: [z.v[0] as f32, z.v[1] as f32],

@@ -96,7 +96,7 @@ pub const STAGES: &[(&str, &[&str], &str)] = &[
     ),
     (
         "boundary",
-        &["list", "kernel", "material"],
+        &["list", "kernel", "material", "ds"],
         include_str!("../../shaders/boundary.wgsl"),
     ),
     (

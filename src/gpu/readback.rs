@@ -28,7 +28,7 @@ impl GpuSim {
         let table: &[params::Zone] = bytemuck::cast_slice(&words);
         Ok((0..zones.len())
             .filter(|&k| zones[k].flux_matched())
-            .map(|k| (k, table[k].p_value as f64))
+            .map(|k| (k, table[k].p_value as f64 + table[k].level_lo as f64))
             .collect())
     }
 
