@@ -321,3 +321,37 @@ fn the_isochlor_starts_at_the_waters_edge_not_in_an_inflow_zone() {
         }
     }
 }
+
+/// A fluid particle left behind among the inflow zone's particles does not start the
+/// walk: in the 3.5 cm Henry run the start's corner particle of salt water stayed in the
+/// zone, 1.6 cm from its far side, at C = 0.28, and the 0.25 isochlor read -0.15 m, the
+/// zone's far side, at 3 of the last 6 outputs. Here the fresh aquifer's particle nearest
+/// the zone's far side, at the floor, is moved there and made sea water: the isochlor of
+/// the fresh aquifer (none) stays none.
+#[test]
+fn a_particle_left_in_the_inflow_zone_does_not_start_the_isochlor() {
+    use eisph::case::Side;
+    use eisph::diagnostics::isochlor;
+    let case = case_with(
+        "henry.json",
+        &[("/water/0/salinity", serde_json::json!(0.0))],
+    );
+    let mut scene = Scene::from_case(&case).unwrap();
+    assert!(
+        isochlor(&scene, 0.0, 0.25, Side::Left).is_nan(),
+        "a fresh aquifer"
+    );
+    let pt = &mut scene.particles;
+    let i = (0..pt.len())
+        .filter(|&i| pt.kind[i] == eisph::scene::FLUID)
+        .min_by(|&a, &b| (pt.x[a] + pt.y[a]).total_cmp(&(pt.x[b] + pt.y[b])))
+        .expect("fluid");
+    pt.x[i] = -0.135;
+    pt.y[i] = 0.02;
+    pt.c[i] = 1.0;
+    let x = isochlor(&scene, 0.0, 0.25, Side::Left);
+    assert!(
+        x.is_nan(),
+        "the 0.25 isochlor read {x} m from a particle in the zone"
+    );
+}

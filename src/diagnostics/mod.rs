@@ -151,10 +151,12 @@ pub fn salt_top(scene: &Scene, x: f64) -> f64 {
 /// steps of dx / 10, the first x where the interpolated salinity reaches the level (linear
 /// between the two samples), NaN if it never does. Samples no particle reaches are
 /// skipped, so a gap neither starts nor ends the walk, and so are samples whose nearest
-/// particle is no fluid particle: the line runs through the water, not through an inflow
-/// zone beside it (Henry's inflow zone of fresh water, where the aquifer's salt water
-/// starts, read the 0.5 isochlor at its first sample the fluid's kernel reached, 9 cm
-/// inside the zone).
+/// particle is no fluid particle, or that lie inside an inflow zone: the line runs through
+/// the water, not through an inflow zone beside it (Henry's inflow zone of fresh water,
+/// where the aquifer's salt water starts, read the 0.5 isochlor at its first sample the
+/// fluid's kernel reached, 9 cm inside the zone; and at 3.5 cm a particle of the start's
+/// salt water left behind among the zone's particles, at C = 0.28, put the 0.25 isochlor at
+/// the zone's far side, x = -0.15 m).
 pub fn isochlor(scene: &Scene, y: f64, level: f64, from: crate::case::Side) -> f64 {
     let p = &scene.params;
     let (x0, x1) = (p.domain_min[0], p.domain_max[0]);
@@ -167,7 +169,7 @@ pub fn isochlor(scene: &Scene, y: f64, level: f64, from: crate::case::Side) -> f
     let mut prev: Option<(f64, f64)> = None;
     for k in 0..=n {
         let x = at(k);
-        if !nearest_is_fluid(scene, [x, y]) {
+        if in_an_inflow_zone(scene, [x, y]) || !nearest_is_fluid(scene, [x, y]) {
             continue;
         }
         let c = interpolate(scene, [x, y], |i| scene.particles.c[i]);
@@ -183,6 +185,17 @@ pub fn isochlor(scene: &Scene, y: f64, level: f64, from: crate::case::Side) -> f
         prev = Some((x, c));
     }
     f64::NAN
+}
+
+/// Whether q lies inside an inflow zone: upstream of its face, along the face, and at most
+/// a smoothing length past its far side (where the zone's rows, rounded to whole rows of
+/// the lattice, may leave a strip before the wall behind them).
+fn in_an_inflow_zone(scene: &Scene, q: [f64; 2]) -> bool {
+    let h = scene.params.h_max;
+    scene.zones.iter().any(|z| {
+        let past = z.past(q);
+        past <= 0.0 && past >= -(z.thickness + h) && (0.0..=z.face().0).contains(&z.along(q))
+    })
 }
 
 /// Whether the particle nearest q (of any kind but removed ones) is a fluid particle.
