@@ -103,10 +103,6 @@ fn heads() {
     for (var z = 0u; z < P.n_zones; z = z + 1u) {
         let zn = zones[z];
         if (zn.p_mode == 2u) {
-            // one invocation walks every particle twice: counted as the sea exchange's
-            // loops are (S_SEA_LOOPS), for a CPU adapter's limit
-            let bins = u32(max(ceil((P.domain_max.y - P.domain_min.y) / zn.fm_bin), 1.0));
-            atomicMax(&state[S_SEA_LOOPS], 2u * atomicLoad(&state[S_N_LIVE]) + 3u * bins);
             flux_matched(z);
             continue;
         }
@@ -159,6 +155,9 @@ fn flux_matched(z: u32) {
     let n = atomicLoad(&state[S_N_LIVE]);
     let y0 = P.domain_min.y;
     let bins = u32(max(ceil((P.domain_max.y - y0) / zn.fm_bin), 1.0));
+    // one invocation walks every particle twice: counted as the sea exchange's loops are
+    // (S_SEA_LOOPS), for a CPU adapter's limit
+    atomicMax(&state[S_SEA_LOOPS], 2u * n + 3u * bins);
     for (var b = 0u; b < 2u * bins; b = b + 1u) {
         p_next[b] = 0.0;
     }

@@ -41,14 +41,33 @@ fn collect(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     }
 }
 
-// within a column of the band's columns of the sea's wall (insertion's reach: a column's
-// top, and the free site above it, lie within 0.75 of a column past them)
-fn near_wall(x: vec2<f32>) -> bool {
-    var d = P.domain_max.x - x.x;
-    if (P.sea_side == 1u) {
-        d = x.x - P.domain_min.x;
+// The sea's wall: the band's (sea_side) or a face of ghosts' (face), 1 left, 2 right;
+// a scene has at most one of them.
+fn sea_wall_side() -> u32 {
+    return max(P.sea_side, P.face);
+}
+
+// Distance of x inside the sea's wall (negative past it; src/sea.rs, from_face).
+fn from_sea_wall(x: f32) -> f32 {
+    if (sea_wall_side() == 1u) {
+        return x - P.domain_min.x;
     }
-    return d < (f32(P.sea_columns) + 1.0) * P.sea_sx;
+    return P.domain_max.x - x;
+}
+
+// The x at distance d inside the sea's wall (src/sea.rs, inside_face).
+fn inside_sea_wall(d: f32) -> f32 {
+    if (sea_wall_side() == 1u) {
+        return P.domain_min.x + d;
+    }
+    return P.domain_max.x - d;
+}
+
+// within a column of the band's columns of the sea's wall (insertion's reach: a column's
+// top, and the free site above it, lie within 0.75 of a column past them; a face's rows
+// read and fill the band's columns)
+fn near_wall(x: vec2<f32>) -> bool {
+    return from_sea_wall(x.x) < (f32(P.sea_columns) + 1.0) * P.sea_sx;
 }
 
 // band entry a goes before entry b: lower, then the smaller id
@@ -309,11 +328,7 @@ fn lowest_free_site() -> Site {
     var site = Site(false, vec2<f32>(0.0, 0.0));
     for (var col = 0u; col < P.sea_columns; col = col + 1u) {
         it = it + 1u;
-        let d = (f32(col) + 0.5) * sx;
-        var x = P.domain_max.x - d;
-        if (P.sea_side == 1u) {
-            x = P.domain_min.x + d;
-        }
+        let x = inside_sea_wall((f32(col) + 0.5) * sx);
         var ytop = P.domain_min.y - 0.5 * sy;
         for (var k = 0u; k < nn; k = k + 1u) {
             it = it + 1u;
@@ -408,21 +423,6 @@ fn face_sum_at(k: u32, c: u32) -> u32 {
     return 2u * P.capacity + P.face_rows + 4u * k + c;
 }
 
-// Distance of x inside the face (negative past it).
-fn from_the_face(x: f32) -> f32 {
-    if (P.face == 1u) {
-        return x - P.domain_min.x;
-    }
-    return P.domain_max.x - x;
-}
-
-fn inside_the_face(d: f32) -> f32 {
-    if (P.face == 1u) {
-        return P.domain_min.x + d;
-    }
-    return P.domain_max.x - d;
-}
-
 // In parallel, before the exchange: the particles within a column past the band's columns
 // of the face (those past it among them) into sea.band[capacity..].
 @compute @workgroup_size(64)
@@ -432,7 +432,7 @@ fn face_collect(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) 
         return;
     }
     let q = dst[i];
-    if (q.kind != DEAD && from_the_face(q.pos.x) < (f32(P.sea_columns) + 1.0) * P.sea_sx) {
+    if (q.kind != DEAD && near_wall(q.pos)) {
         sea.band[P.capacity + atomicAdd(&state[S_SEA_NEAR_N], 1u)] = i;
     }
 }
@@ -459,7 +459,7 @@ fn face_leave() {
         it = it + 1u;
         let i = sea.band[P.capacity + k];
         let q = dst[i];
-        if (q.kind != FLUID || from_the_face(q.pos.x) >= 0.0) {
+        if (q.kind != FLUID || from_sea_wall(q.pos.x) >= 0.0) {
             continue;
         }
         sea.head.int_out = ds_add(sea.head.int_out, q.vp);
@@ -486,7 +486,7 @@ fn face_enter() {
     for (var n = 0u; n < nn; n = n + 1u) {
         it = it + 1u;
         let q = dst[sea.band[P.capacity + n]];
-        let d = from_the_face(q.pos.x);
+        let d = from_sea_wall(q.pos.x);
         if (q.kind != FLUID || d >= depth || q.invk <= 0.0) {
             continue;
         }
@@ -558,7 +558,7 @@ fn emptiest_face_site(y: f32, s: f32) -> Site {
     var best_d = 0.0;
     for (var col = 0u; col < P.sea_columns; col = col + 1u) {
         it = it + 1u;
-        let at = vec2<f32>(inside_the_face((f32(col) + 0.5) * P.sea_sx), y);
+        let at = vec2<f32>(inside_sea_wall((f32(col) + 0.5) * P.sea_sx), y);
         var clear = 3.0e38;
         for (var n = 0u; n < nn; n = n + 1u) {
             it = it + 1u;

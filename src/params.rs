@@ -85,7 +85,7 @@ pub struct GpuParams {
     pub kernel: u32,
     /// Repulsion gain cap's coefficient (scene::Params::rep_stab; 0: off).
     pub rep_stab: f32,
-    /// A sea face of ghosts (shaders/face.wgsl, src/cpu/sea_face.rs): 0 none, 1 on the
+    /// A sea face of ghosts (shaders/sea.wgsl face_exchange, src/cpu/sea_face.rs): 0 none, 1 on the
     /// left wall, 2 on the right. Its exchange takes the sea_* lattice and salinity above
     /// (sea_side stays 0: the band's terms are off).
     pub face: u32,

@@ -64,7 +64,7 @@ pub fn lattice_factor(scene: &Scene, sea: &Sea) -> f64 {
 /// Band particles with a kernel sum below this are surface particles, left out.
 pub const SURFACE_KSUM: f64 = 0.98;
 
-/// A sea face of ghosts' rows of height sy (src/cpu/sea_face.rs, shaders/face.wgsl).
+/// A sea face of ghosts' rows of height sy (src/cpu/sea_face.rs, shaders/sea.wgsl).
 pub fn face_rows(p: &Params, sy: f64) -> usize {
     ((p.domain_max[1] - p.domain_min[1]) / sy).floor().max(0.0) as usize
 }

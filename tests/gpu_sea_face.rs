@@ -138,32 +138,18 @@ fn the_sea_faces_exchange_agrees_on_both_paths() {
     scene.state.face_due = vec![0.999 * vp; rows];
     let pt = &scene.particles;
     let gap = |i: usize| pt.x[i] > 1.9 && pt.x[i] < 1.96 && i.is_multiple_of(2);
-    let keep: Vec<usize> = (0..pt.len()).filter(|&i| !gap(i)).collect();
-    let mut np = eisph::scene::Particles::default();
-    for &i in &keep {
-        np.push(
-            pt.x[i],
-            pt.y[i],
-            [pt.ux[i], pt.uy[i]],
-            pt.p[i],
-            pt.c[i],
-            pt.rho[i],
-            pt.vp[i],
-            pt.kind[i],
-            pt.zone[i],
-            pt.id[i],
-        );
-        let k = np.len() - 1;
-        np.m[k] = pt.m[i];
-        np.vp0[k] = pt.vp0[i];
-        np.eps[k] = pt.eps[i];
-        np.inv_kappa[k] = pt.inv_kappa[i];
-        np.h[k] = pt.h[i];
-        if pt.x[i] > 1.96 && i.is_multiple_of(3) {
-            np.x[k] = 2.0 + 1e-4;
-        }
+    let keep: Vec<u32> = (0..pt.len())
+        .filter(|&i| !gap(i))
+        .map(|i| i as u32)
+        .collect();
+    let past: Vec<bool> = keep
+        .iter()
+        .map(|&i| pt.x[i as usize] > 1.96 && i.is_multiple_of(3))
+        .collect();
+    scene.particles.permute(&keep);
+    for (k, _) in past.iter().enumerate().filter(|(_, &p)| p) {
+        scene.particles.x[k] = 2.0 + 1e-4;
     }
-    scene.particles = np;
     let mut gpu = GpuSim::new(ctx, scene.clone(), 20.0).unwrap();
     let mut cpu = CpuSim::new(scene);
     gpu.step(1.0).expect("the GPU path steps");

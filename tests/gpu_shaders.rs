@@ -104,6 +104,12 @@ fn wgsl_state_words_match_their_rust_twins() {
         naga::Literal::F32(eisph::cpu::correct::SHIFT_SURFACE as f32),
         "SHIFT_SURFACE"
     );
+    let sea = naga_module(&eisph::gpu::stage_source("sea").unwrap(), "sea");
+    assert_eq!(
+        wgsl_const(&sea, "FACE_MIN_GAP"),
+        naga::Literal::F32(eisph::sea::FACE_MIN_GAP as f32),
+        "FACE_MIN_GAP"
+    );
 }
 
 #[test]

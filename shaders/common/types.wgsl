@@ -93,7 +93,7 @@ struct Params {
     // the repulsion's gain cap: a porous particle's repulsion pressure is at most
     // rho rep_stab h*^2 / (dt^2 s) (src/cpu/correct.rs; 0: off)
     rep_stab: f32,
-    // a sea face of ghosts (face.wgsl, src/cpu/sea_face.rs): 0 none, 1 left, 2 right; its
+    // a sea face of ghosts (sea.wgsl face_exchange, src/cpu/sea_face.rs): 0 none, 1 left, 2 right; its
     // exchange takes the sea_* lattice and salinity (sea_side stays 0)
     face: u32,
     // the hydrostatic reference (src/scene/reference.rs) where ref_on is 1

@@ -14,9 +14,7 @@
 
 use crate::case::{Sea, Side};
 use crate::scene::{Reference, Scene, DEAD, FLUID};
-use crate::sea::{face_rows, from_face, insertion_lattice, inside_face};
-
-pub use crate::sea::FACE_MIN_GAP as MIN_GAP;
+use crate::sea::{face_rows, from_face, insertion_lattice, inside_face, FACE_MIN_GAP};
 
 /// Exchanges the step's particles with the sea through the face.
 pub fn exchange(scene: &mut Scene, dt: f64) {
@@ -131,7 +129,7 @@ fn row_fluxes(
 }
 
 /// Of the row's sites at height y (the band's columns), the one farthest from every
-/// particle, if that is at least MIN_GAP spacings s.
+/// particle, if that is at least FACE_MIN_GAP spacings s.
 fn emptiest_site(scene: &Scene, sea: &Sea, columns: usize, sx: f64, y: f64, s: f64) -> Option<f64> {
     let pt = &scene.particles;
     let clearance = |x: f64| {
@@ -143,7 +141,7 @@ fn emptiest_site(scene: &Scene, sea: &Sea, columns: usize, sx: f64, y: f64, s: f
     (0..columns)
         .map(|c| inside_face(&scene.params, sea.side, (c as f64 + 0.5) * sx))
         .map(|x| (x, clearance(x)))
-        .filter(|&(_, d)| d >= MIN_GAP * s)
+        .filter(|&(_, d)| d >= FACE_MIN_GAP * s)
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(x, _)| x)
 }

@@ -170,22 +170,14 @@ fn sea_params(scene: &Scene) -> params::GpuParams {
         crate::case::Side::Right => 2,
     };
     // a face of ghosts: the band's terms off (sea_side 0), the reference on
-    let (face, reference) = match (scene.params.sea_wall, scene.params.reference) {
-        (Some(_), Some(r)) => (side, r),
-        _ => (
-            0,
-            crate::scene::Reference {
-                rho: 0.0,
-                level: 0.0,
-            },
-        ),
-    };
+    let reference = scene.params.sea_wall.and(scene.params.reference);
+    let face = if reference.is_some() { side } else { 0 };
     params::GpuParams {
         sea_side: if face == 0 { side } else { 0 },
         face,
-        ref_on: (face != 0) as u32,
-        ref_rho: reference.rho as f32,
-        ref_level: reference.level as f32,
+        ref_on: reference.is_some() as u32,
+        ref_rho: reference.map_or(0.0, |r| r.rho as f32),
+        ref_level: reference.map_or(0.0, |r| r.level as f32),
         face_rows: crate::sea::face_rows(&scene.params, sy) as u32,
         sea_level: sea.level_m as f32,
         sea_salinity: sea.salinity as f32,
@@ -333,10 +325,7 @@ pub(super) fn zone_table(scene: &Scene, probe_at: &[u32]) -> Vec<Zone> {
                 fm_bin: (z.thickness / z.rows as f64) as f32,
                 fm_len: len as f32,
                 level_lo: match z.pressure {
-                    InflowPressure::FluxMatched { .. } => {
-                        let l = scene.state.zone_levels[k];
-                        (l - l as f32 as f64) as f32
-                    }
+                    InflowPressure::FluxMatched { .. } => split(scene.state.zone_levels[k])[1],
                     _ => 0.0,
                 },
                 pad: 0,
@@ -355,7 +344,7 @@ pub(super) fn zone_table(scene: &Scene, probe_at: &[u32]) -> Vec<Zone> {
                 // a flux-matched zone's level now (a resumed run's, not the start's)
                 p_value: match z.pressure {
                     InflowPressure::Fixed { pa } => pa as f32,
-                    InflowPressure::FluxMatched { .. } => scene.state.zone_levels[k] as f32,
+                    InflowPressure::FluxMatched { .. } => split(scene.state.zone_levels[k])[0],
                     _ => z.start_level() as f32,
                 },
             }

@@ -57,6 +57,8 @@ pub struct GpuSim {
     capacity: usize,
     /// Neighbour-list slots per particle (list_slots).
     nb: usize,
+    /// A sea face's rows (GpuParams::face_rows), whose accounts the sea buffer holds.
+    face_rows: usize,
     sweeps: u32,
     /// The passes of a step (`backend::schedule`).
     schedule: Vec<crate::backend::Pass>,
@@ -161,6 +163,7 @@ impl GpuSim {
             ncells: grid.cells(),
             capacity,
             nb,
+            face_rows: gp.face_rows as usize,
             sweeps: p.sweeps,
             schedule,
             vol_unit,

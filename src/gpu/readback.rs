@@ -37,12 +37,7 @@ impl GpuSim {
         if self.scene.params.sea_wall.is_none() {
             return Ok(None);
         }
-        let sea = self
-            .scene
-            .sea_boundary
-            .expect("a face of ghosts is a sea's");
-        let (_, sy, _, _) = crate::sea::insertion_lattice(&self.scene, &sea);
-        let rows = crate::sea::face_rows(&self.scene.params, sy);
+        let rows = self.face_rows;
         if rows == 0 {
             return Ok(Some(Vec::new()));
         }
