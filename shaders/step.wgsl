@@ -91,6 +91,17 @@ fn reduce(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
     atomic_max_u(S_YMAX, ord(q.pos.y));
 }
 
+// where F of open water's pressure-lag limit is largest (src/limits.rs LAG_KAPPA_MAX)
+const LAG_KAPPA_MAX: f32 = 1.1832;
+
+// H^(3/2) F(max(pi H / W, LAG_KAPPA_MAX)) of open water's pressure-lag limit
+// (src/limits.rs lag_shape)
+fn lag_shape(depth: f32, width: f32) -> f32 {
+    let k = max(3.14159265 * depth / width, LAG_KAPPA_MAX);
+    let q = 1.57079633;
+    return depth * sqrt(depth) * sqrt(k * tanh(k)) / (k * k + q * q);
+}
+
 @compute @workgroup_size(1)
 fn step_begin() {
     // a step that does not run (the batch is done) neither sorts nor drops the particles
@@ -124,6 +135,9 @@ fn step_begin() {
         }
         if (P.porous_coef > 0.0) {
             dt = min(dt, P.porous_coef / depth);
+        }
+        if (P.lag_coef > 0.0) {
+            dt = min(dt, P.lag_coef / lag_shape(depth, P.lag_width));
         }
         let u = bitcast<f32>(atomicLoad(&state[S_UMAX]));
         if (u > 0.0) {

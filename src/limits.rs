@@ -79,6 +79,58 @@ pub const SCREEN_CONTRAST: f64 = 5.0;
 /// aquifer jitter at 1-2e-4 m/s, as fast as Henry's flow, at its 0.244 s.
 pub const CONFINED: f64 = 250.0;
 
+/// Open water's pressure-lag limit: omega tau <= open_water OPEN_LAG, so 0.2 under the
+/// default factor (0.3) and 0.4 under HARD's. The step's n Jacobi sweeps start from the
+/// last step's pressure, so the pressure lags the flow. A pressure error of horizontal
+/// wavenumber k reaches a depth of about 1/k (k_v = pi / (2 H) in shallow water, H the
+/// water depth) and relaxes over about tau = dt / (n h^2 (k^2 + k_v^2)), h the smoothing
+/// length. A restoring force that lags by tau feeds a surface wave of frequency
+/// omega = sqrt(g k tanh(k H)), which grows once omega tau passes a threshold. In kappa =
+/// k H, omega tau = dt sqrt(g) H^(3/2) F(kappa) / (n h^2), with F(kappa) = sqrt(kappa
+/// tanh kappa) / (kappa^2 + (pi/2)^2). F is largest, 0.256, at kappa = 1.18; the longest
+/// standing wave of water W wide has kappa = pi H / W, so a box narrower than about 2.7 H
+/// holds no wave as bad as that (`lag_shape`).
+///
+/// Measured on the largest speed after the settling, open water 0.1 m deep
+/// (docs/validation/open-water-rest.md):
+/// - 0.1 m wide (kappa = pi, F = 0.143), dx 5 mm: held at omega tau = 0.14 (5 sweeps, an
+///   hour), 0.12 (2 sweeps at half the step) and 0.24 (3 sweeps, 300 s); grew at 0.36 (2
+///   sweeps: 1e-9 to 1e-4 m/s in 450 s) and 0.71 (2 sweeps at twice the step);
+/// - the same box at dx 2.5 mm: grew at 0.28 (5 sweeps: 2e-8 to 1.6e-4 m/s in 660 s);
+/// - 0.4 m wide (F = 0.256), dx 5 mm, 3 sweeps: grew at 0.42 (1e-8 to 4.7e-3 m/s in 60 s);
+/// - 0.1 m wide and 0.2 m deep (kappa = 2 pi), 5 sweeps: held at 0.12 (300 s).
+///
+/// Sweeps cost less than steps (about 2.5 % of a step's work each), so a fine open-water
+/// scene runs faster with more sweeps than with the shorter step this limit gives it.
+pub const OPEN_LAG: f64 = 2.0 / 3.0;
+
+/// Where F (see OPEN_LAG) is largest.
+pub const LAG_KAPPA_MAX: f64 = 1.1832;
+
+/// The name of open water's pressure-lag limit.
+pub const OPEN_LAG_LIMIT: &str =
+    "open water pressure lag (omega tau of its surface waves, tau the sweeps' relaxation time)";
+
+/// The lag limit's numerator: dt <= open_lag_coef / lag_shape(H, W).
+pub fn open_lag_coef(p: &Params, f: &AdaptiveDt) -> f64 {
+    let h = p.h_factor * p.dx;
+    let n = f64::from(p.sweeps.max(1));
+    f.open_water * OPEN_LAG * n * h * h / p.g_abs.sqrt()
+}
+
+/// H^(3/2) F(max(pi H / W, LAG_KAPPA_MAX)): the lag limit's dependence on the water's
+/// depth H and width W (see OPEN_LAG; the GPU's twin is in shaders/step.wgsl).
+pub fn lag_shape(depth: f64, width: f64) -> f64 {
+    let k = (std::f64::consts::PI * depth / width).max(LAG_KAPPA_MAX);
+    let q = std::f64::consts::FRAC_PI_2;
+    depth.powf(1.5) * (k * k.tanh()).sqrt() / (k * k + q * q)
+}
+
+/// The width a surface wave can span: the domain's (m).
+pub fn open_width(p: &Params) -> f64 {
+    p.domain_max[0] - p.domain_min[0]
+}
+
 /// The name of the confined aquifer's limit.
 pub const CONFINED_LIMIT: &str = "confined porous (n dx^4/(K H^3), n the sweeps)";
 
@@ -92,6 +144,8 @@ pub enum Depth {
     InvSqrt,
     /// Proportional to 1 / H (a porous water table).
     Inv,
+    /// Open water's pressure lag: `open_lag_coef` / `lag_shape`(H, the width).
+    Lag,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -131,6 +185,11 @@ pub fn static_limits(
             name: "open water (h/sqrt(g H))",
             dt: f.open_water * h_min / (p.g_abs * depth).sqrt(),
             depth: Depth::InvSqrt,
+        });
+        out.push(Limit {
+            name: OPEN_LAG_LIMIT,
+            dt: open_lag_coef(p, f) / lag_shape(depth, open_width(p)),
+            depth: Depth::Lag,
         });
     }
     if p.has_porous {
@@ -304,7 +363,29 @@ pub fn landing(natural: f64, remaining: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::landing;
+    use super::{lag_shape, landing};
+
+    /// lag_shape is H^(3/2) times the largest F over the waves the width holds (kappa at
+    /// least pi H / W), found here by a scan of kappa.
+    #[test]
+    fn lag_shape_takes_the_worst_wave_the_width_holds() {
+        let f = |k: f64| {
+            let q = std::f64::consts::FRAC_PI_2;
+            (k * k.tanh()).sqrt() / (k * k + q * q)
+        };
+        for (depth, width) in [(0.1, 0.1), (0.1, 0.4), (0.3, 1.0), (0.3, 0.08), (1.0, 50.0)] {
+            let k0 = std::f64::consts::PI * depth / width;
+            let worst = (0..200_000)
+                .map(|i| f(k0 + i as f64 * 1e-4))
+                .fold(0.0, f64::max);
+            let want = depth * f64::sqrt(depth) * worst;
+            let got = lag_shape(depth, width);
+            assert!(
+                (got / want - 1.0).abs() < 1e-6,
+                "{depth} {width}: {got} {want}"
+            );
+        }
+    }
 
     /// The landing steps are equal, sum to the remainder, and are no longer than the natural
     /// step nor shorter than half of it.

@@ -96,8 +96,10 @@ pub struct GpuParams {
     pub ref_level: f32,
     /// The face's rows of height sea_sy.
     pub face_rows: u32,
-    pub pad6: u32,
-    pub pad7: u32,
+    /// Open water's pressure-lag limit when lag_coef > 0: dt <= lag_coef / lag_shape(H,
+    /// lag_width) (limits::OPEN_LAG, limits::lag_shape).
+    pub lag_coef: f32,
+    pub lag_width: f32,
     pub pad8: u32,
     pub pad9: u32,
 }

@@ -603,3 +603,52 @@ fn settled_open_water_stays_at_rest_on_both_paths() {
     }
     x.check(1e-3);
 }
+
+/// Open water's pressure-lag limit on the GPU path (`lag_shape` in shaders/step.wgsl): open
+/// water 0.4 m wide and 0.1 m deep at dx = 10 mm with one sweep a step, where the lag limit
+/// sets the step (1.1e-3 s, 0.31 of the open-water limit's). Both paths take 100 adaptive
+/// steps, and the GPU path's clock reads the CPU path's within 1e-5 (its f32 sum of the
+/// steps), and within 1 % of 100 of the lag's first step, where the open-water limit's
+/// step is three times as long.
+#[test]
+fn the_pressure_lag_limit_sets_the_step_on_both_paths() {
+    let Some(ctx) = for_test("the pressure-lag limit") else {
+        return;
+    };
+    let case = common::case_with(
+        "hydrostatic_free.json",
+        &[
+            ("/domain/max", json!([0.4, 0.15])),
+            ("/water/0/box/max", json!([0.4, 0.1])),
+            ("/numerics/dx_m", json!(0.01)),
+            ("/numerics/pressure_sweeps", json!(1)),
+        ],
+    );
+    let scene = Scene::from_case(&case).unwrap();
+    let prm = &scene.params;
+    let eisph::case::TimeStep::Adaptive(f) = prm.dt else {
+        panic!("the case's step is adaptive")
+    };
+    let depth = eisph::limits::water_depth(&scene);
+    let lag = eisph::limits::open_lag_coef(prm, &f)
+        / eisph::limits::lag_shape(depth, eisph::limits::open_width(prm));
+    let open = f.open_water * prm.h_factor * prm.dx / (prm.g_abs * depth).sqrt();
+    assert!(
+        lag < 0.6 * open,
+        "the lag limit {lag} does not bind (open water {open})"
+    );
+    let mut gpu = GpuSim::new(ctx, scene.clone(), 1.0).unwrap();
+    let mut cpu = CpuSim::new(scene);
+    gpu.advance(1.0, 100).expect("stable on the GPU");
+    cpu.advance(1.0, 100).expect("stable on the CPU");
+    let (tg, tc) = (gpu.scene().unwrap().state.time, cpu.scene.state.time);
+    eprintln!("  100 steps: gpu {tg:.6e} s, cpu {tc:.6e} s; the lag's step {lag:.4e} s, open water's {open:.4e} s");
+    assert!((tg / tc - 1.0).abs() < 1e-5, "gpu {tg} cpu {tc}");
+    // the limit reads the water's depth each step, which moves by a fraction of a spacing
+    // as the seeded water leaves its lattice: within 1 % of the first step's (0.4 %)
+    assert!(
+        (tc / (100.0 * lag) - 1.0).abs() < 1e-2,
+        "cpu {tc}, 100 lag steps {}",
+        100.0 * lag
+    );
+}

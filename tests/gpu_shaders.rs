@@ -104,6 +104,11 @@ fn wgsl_state_words_match_their_rust_twins() {
         naga::Literal::F32(eisph::cpu::correct::SHIFT_SURFACE as f32),
         "SHIFT_SURFACE"
     );
+    assert_eq!(
+        wgsl_const(&m, "LAG_KAPPA_MAX"),
+        naga::Literal::F32(eisph::limits::LAG_KAPPA_MAX as f32),
+        "LAG_KAPPA_MAX"
+    );
     let sea = naga_module(&eisph::gpu::stage_source("sea").unwrap(), "sea");
     assert_eq!(
         wgsl_const(&sea, "FACE_MIN_GAP"),
@@ -193,8 +198,8 @@ fn wgsl_structs_match_their_rust_twins() {
             ref_rho,
             ref_level,
             face_rows,
-            pad6,
-            pad7,
+            lag_coef,
+            lag_width,
             pad8,
             pad9,
         ]

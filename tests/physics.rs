@@ -570,6 +570,66 @@ fn settled_open_water_stays_at_rest_where_the_seeding_lattice_rearranges() {
     assert!(umax > 1e-3, "unsettled water stayed at rest: {umax}");
 }
 
+/// Open water's pressure lag (`limits::OPEN_LAG`): open water 0.4 m wide and 0.1 m deep at
+/// dx = 10 mm with one Jacobi sweep a step. Its adaptive step is the lag limit's (1.08e-3
+/// s, omega tau = 0.2); settled, it stayed at rest: the largest speed over the next 20 s
+/// was 1.3e-8 m/s, at their start (2.7e-10 m/s at 5 s, 1e-13 by 60 s). At a fixed 2.2e-3 s (omega tau = 0.39, just under the fixed step's refusal,
+/// and 0.61 of the 3.6e-3 s the open-water limit alone gives) the lagging pressure feeds
+/// its surface waves: the settling ended at 2.4e-7 m/s, not under 1e-8, and the water
+/// moved at 8e-3 m/s by 5 s and at 1-5e-2 m/s to 60 s (4.4e-2 m/s over 20 s). The test
+/// runs 20 s and asks for under 1e-7 m/s (8 times the measured) and over 1e-4 m/s (400
+/// times under it).
+#[test]
+fn open_water_rests_under_the_pressure_lag_limit() {
+    let edits = |dt: serde_json::Value| {
+        vec![
+            ("/domain/max", json!([0.4, 0.15])),
+            ("/water/0/box/max", json!([0.4, 0.1])),
+            ("/numerics/dx_m", json!(0.01)),
+            ("/numerics/pressure_sweeps", json!(1)),
+            ("/numerics/dt", dt),
+        ]
+    };
+    let largest_speed = |case: &eisph::Case| {
+        let seeded = Scene::from_case(case).unwrap();
+        let scene = eisph::run::settled(case, seeded).expect("the settling is stable");
+        let mut sim = CpuSim::new(scene);
+        let mut umax = 0.0f64;
+        for k in 1..=40 {
+            sim.advance(0.5 * k as f64, u64::MAX).expect("stable run");
+            umax = umax.max(max_speed(&sim.scene));
+        }
+        (sim, umax)
+    };
+    let case = case_with("hydrostatic_free.json", &edits(json!({ "adaptive": {} })));
+    let (sim, umax) = largest_speed(&case);
+    let prm = &sim.scene.params;
+    let eisph::case::TimeStep::Adaptive(f) = prm.dt else {
+        panic!("the case's step is adaptive")
+    };
+    let depth = eisph::limits::water_depth(&sim.scene);
+    let lag = eisph::limits::open_lag_coef(prm, &f)
+        / eisph::limits::lag_shape(depth, eisph::limits::open_width(prm));
+    let dt = eisph::limits::dt(&sim.scene);
+    eprintln!("under the lag limit (dt {dt:.3e} s, the lag's {lag:.3e}): largest speed over 20 s {umax:.2e} m/s");
+    assert!(
+        (dt / lag - 1.0).abs() < 1e-9,
+        "the lag limit does not set the step: {dt} {lag}"
+    );
+    assert!(umax < 1e-7, "largest speed {umax}");
+    assert_eq!(particles_outside(&sim.scene), 0);
+    let case = case_with(
+        "hydrostatic_free.json",
+        &edits(json!({ "fixed_s": 2.2e-3 })),
+    );
+    let (_, umax) = largest_speed(&case);
+    eprintln!("at a fixed 2.2e-3 s: largest speed over 20 s {umax:.2e} m/s");
+    assert!(
+        umax > 1e-4,
+        "the lagging pressure did not move the water: {umax}"
+    );
+}
+
 /// A confined aquifer at rest: a porous box filled to a closed top. Before the ghosts above
 /// a closed top kept the top row's pressure and `auto` took the capped repulsion there,
 /// its columns slid past each other and it blew up at 26 s (with the capped repulsion

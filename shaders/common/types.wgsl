@@ -101,8 +101,10 @@ struct Params {
     ref_rho: f32,
     ref_level: f32,
     face_rows: u32,
-    pad6: u32,
-    pad7: u32,
+    // open water's pressure lag when lag_coef > 0: dt <= lag_coef / lag_shape(H, lag_width)
+    // (src/limits.rs OPEN_LAG)
+    lag_coef: f32,
+    lag_width: f32,
     pad8: u32,
     pad9: u32,
 }

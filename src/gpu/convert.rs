@@ -72,10 +72,12 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
     };
     // the depth-free limits, and the coefficients of those that scale with the depth
     let mut dt_static = factors.max_s;
-    let (mut open_coef, mut porous_coef) = (0.0f64, f64::INFINITY);
+    let (mut open_coef, mut porous_coef, mut lag_coef) = (0.0f64, f64::INFINITY, 0.0f64);
+    let lag_width = crate::limits::open_width(p);
     for l in static_limits(p, &scene.materials, &factors, 1.0) {
         match l.depth {
             Depth::InvSqrt => open_coef = l.dt,
+            Depth::Lag => lag_coef = crate::limits::open_lag_coef(p, &factors),
             Depth::Inv => porous_coef = porous_coef.min(l.dt),
             Depth::Free => dt_static = dt_static.min(l.dt),
         }
@@ -128,6 +130,8 @@ pub fn gpu_params(scene: &Scene, grid: &Grid, capacity: usize, vol_unit: f64) ->
         cfl: factors.cfl as f32,
         dt_static: dt_static as f32,
         open_coef: open_coef as f32,
+        lag_coef: lag_coef as f32,
+        lag_width: lag_width as f32,
         porous_coef: porous_coef as f32,
         water_depth0: p.water_depth as f32,
         vol_unit: vol_unit as f32,
