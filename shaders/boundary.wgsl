@@ -100,10 +100,12 @@ fn heads() {
         return;
     }
     let rg = P.rho_f * P.g_abs;
+    let listed = atomicLoad(&state[S_ZONE_LIST_N]);
+    atomicStore(&state[S_ZONE_LIST_N], 0u);
     for (var z = 0u; z < P.n_zones; z = z + 1u) {
         let zn = zones[z];
         if (zn.p_mode == 2u) {
-            flux_matched(z);
+            flux_matched(z, listed);
             continue;
         }
         if (zn.head_coef <= 0.0) {
@@ -145,32 +147,84 @@ fn deletion_open(k: u32) -> bool {
     return hi > d.t_hi || (hi == d.t_hi && lo > d.t_lo);
 }
 
+// The height bins of flux-matched zone zn (a lattice row each, over the domain's height).
+fn fm_bins(zn: Zone) -> u32 {
+    return u32(max(ceil((P.domain_max.y - P.domain_min.y) / zn.fm_bin), 1.0));
+}
+
+// Where zone_collect's list starts in p_next: after the bins of the zone with the most
+// (p_next holds the bins' sums, then the list; nothing reads it before the sweeps).
+fn fm_list_base() -> u32 {
+    var most = 0u;
+    for (var z = 0u; z < P.n_zones; z = z + 1u) {
+        if (zones[z].p_mode == 2u) {
+            most = max(most, fm_bins(zones[z]));
+        }
+    }
+    return 2u * most;
+}
+
+// Whether q is fluid within its 2h downstream of flux-matched zone zn's face, over its length.
+fn in_fm_band(zn: Zone, q: Particle) -> bool {
+    let past = dot(q.pos - zn.a, zn.n);
+    let along = dot(q.pos - zn.a, zn.t);
+    return q.kind == FLUID && past > 0.0 && past <= 2.0 * q.h && along >= 0.0 && along <= zn.fm_len;
+}
+
+// Before heads, in parallel: the particles a flux-matched zone reads or sets (the fluid in
+// a zone's band and the zones' own particles), as f32 indices (exact below 2^24) into
+// p_next after the bins, in any order; S_ZONE_LIST_N counts them, and heads clears it.
+// Where the list does not fit, flux_matched walks every particle instead.
+@compute @workgroup_size(64)
+fn zone_collect(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let i = index(wid, nwg, lid);
+    if (!stepping(i)) {
+        return;
+    }
+    let q = dst[i];
+    for (var z = 0u; z < P.n_zones; z = z + 1u) {
+        let zn = zones[z];
+        if (zn.p_mode == 2u && (in_fm_band(zn, q) || (q.kind == INFLOW && q.zone == z))) {
+            let k = fm_list_base() + atomicAdd(&state[S_ZONE_LIST_N], 1u);
+            if (k < P.capacity) {
+                p_next[k] = f32(i);
+            }
+            return;
+        }
+    }
+}
+
 // A flux-matched zone (src/cpu/flux_zone.rs, levels): its level moves by dt fm_coef
 // (q - q_f), q_f the mean normal Darcy velocity of the fluid within 2h downstream of its
 // face, and its particles take the pressure and density of the column of that fluid under
-// the level, binned by height (p_next holds the bins' sums: nothing reads it before the
-// sweeps).
-fn flux_matched(z: u32) {
+// the level, binned by height. One invocation over zone_collect's list of `listed`
+// particles (every live particle where the list did not fit); the bins' densities are in
+// p_next[2b], and in p_next[2b + 1] the column's weight from bin b up to the level, so
+// that each particle's pressure is two terms, not a sum over the bins.
+fn flux_matched(z: u32, listed: u32) {
     let zn = zones[z];
-    let n = atomicLoad(&state[S_N_LIVE]);
     let y0 = P.domain_min.y;
-    let bins = u32(max(ceil((P.domain_max.y - y0) / zn.fm_bin), 1.0));
-    // one invocation walks every particle twice: counted as the sea exchange's loops are
-    // (S_SEA_LOOPS), for a CPU adapter's limit
-    atomicMax(&state[S_SEA_LOOPS], 2u * n + 3u * bins);
+    let bins = fm_bins(zn);
+    let base = fm_list_base();
+    let walk_all = base + listed > P.capacity;
+    var len = listed;
+    if (walk_all) {
+        len = atomicLoad(&state[S_N_LIVE]);
+    }
+    // counted as the sea exchange's loops are (S_SEA_LOOPS), for a CPU adapter's limit
+    atomicMax(&state[S_SEA_LOOPS], 2u * len + 4u * bins);
     for (var b = 0u; b < 2u * bins; b = b + 1u) {
         p_next[b] = 0.0;
     }
     var q_sum = 0.0;
     var count = 0u;
-    for (var i = 0u; i < n; i = i + 1u) {
-        let q = dst[i];
-        if (q.kind != FLUID) {
-            continue;
+    for (var k = 0u; k < len; k = k + 1u) {
+        var i = k;
+        if (!walk_all) {
+            i = u32(p_next[base + k]);
         }
-        let past = dot(q.pos - zn.a, zn.n);
-        let along = dot(q.pos - zn.a, zn.t);
-        if (past > 0.0 && past <= 2.0 * q.h && along >= 0.0 && along <= zn.fm_len) {
+        let q = dst[i];
+        if (in_fm_band(zn, q)) {
             q_sum = q_sum + dot(q.vel, zn.n);
             count = count + 1u;
             let b = min(u32(max(floor((q.pos.y - y0) / zn.fm_bin), 0.0)), bins - 1u);
@@ -190,26 +244,41 @@ fn flux_matched(z: u32) {
         zones[z].level_lo = sum.y;
         level = sum.x;
     }
+    // the column's weight per unit g from each bin's floor up to the level
+    var above = 0.0;
+    for (var b = bins; b > 0u; b = b - 1u) {
+        let lo = y0 + f32(b - 1u) * zn.fm_bin;
+        let hi = min(lo + zn.fm_bin, level);
+        above = above + p_next[2u * (b - 1u)] * max(hi - lo, 0.0);
+        p_next[2u * (b - 1u) + 1u] = above;
+    }
     let top = y0 + zn.fm_bin * f32(bins);
-    for (var i = 0u; i < n; i = i + 1u) {
+    for (var k = 0u; k < len; k = k + 1u) {
+        var i = k;
+        if (!walk_all) {
+            i = u32(p_next[base + k]);
+        }
         let q = dst[i];
         if (q.kind != INFLOW || q.zone != z) {
             continue;
         }
         let y = q.pos.y;
+        let bf = floor((y - y0) / zn.fm_bin);
         var p = 0.0;
         if (y < level) {
             p = zn.rho * max(level - max(top, y), 0.0);
-            for (var b = 0u; b < bins; b = b + 1u) {
+            if (y < top) {
+                // the part of y's bin above y, then the bins above it
+                let b = min(u32(max(bf, 0.0)), bins - 1u);
                 let lo = max(y0 + f32(b) * zn.fm_bin, y);
                 let hi = min(y0 + f32(b + 1u) * zn.fm_bin, level);
-                if (hi > lo) {
-                    p = p + p_next[2u * b] * (hi - lo);
+                p = p + p_next[2u * b] * max(hi - lo, 0.0);
+                if (b + 1u < bins) {
+                    p = p + p_next[2u * (b + 1u) + 1u];
                 }
             }
             p = P.g_abs * max(p, 0.0);
         }
-        let bf = floor((y - y0) / zn.fm_bin);
         var rho = zn.rho;
         if (bf >= 0.0 && bf < f32(bins)) {
             rho = p_next[2u * u32(bf)];

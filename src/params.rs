@@ -309,10 +309,12 @@ pub mod state {
     pub const GAIN_CAPPED: usize = 58;
     /// The last step's natural step, for the flux-matched zones' levels.
     pub const DT_PREV: usize = 59;
+    /// The particles the flux-matched zones' collect listed (boundary.wgsl zone_collect).
+    pub const ZONE_LIST_N: usize = 60;
     pub const ZONE0: usize = 64;
     pub const WORDS: usize = 96;
     // the deletion zones' words, the gain cap's count and the zones' counts do not overlap
     const _: () =
-        assert!(DEL_VOLUME + 2 * super::MAX_HELD_DELETIONS <= GAIN_CAPPED && DT_PREV < ZONE0);
+        assert!(DEL_VOLUME + 2 * super::MAX_HELD_DELETIONS <= GAIN_CAPPED && ZONE_LIST_N < ZONE0);
     pub const MAX_ZONES: usize = WORDS - ZONE0;
 }

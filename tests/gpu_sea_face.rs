@@ -77,7 +77,7 @@ fn apart(g: &Scene, c: &Scene) -> Apart {
 /// inflow's 6.6e-5 m/s (measured 6.7e-4 of it), p' within 2e-3 of the largest |p'|
 /// (measured 1.5e-2 of 17.7 Pa, 8.5e-4: the f32 pressure of 1e4 Pa carries 1e-3 Pa, and
 /// 20 sweeps compound it), the zone's level within 1e-6 m
-/// (measured 4e-9 m: the level is a sum of two f32) and the face's row accounts within 1e-2 of the
+/// (measured 4-8e-9 m: the level is a sum of two f32) and the face's row accounts within 1e-2 of the
 /// largest (measured 1.5e-3: they book the flux read from the face's p', which stands
 /// within a fraction of a pascal of the sea's, where the f32 pressure's 1e-3 Pa is a
 /// larger part).
@@ -106,6 +106,12 @@ fn henrys_problem_agrees_on_both_paths() {
     assert!(a.p < 2e-3 * a.p_max, "p' {:.3e} Pa apart", a.p);
     let level = (g.state.zone_levels[0] - c.state.zone_levels[0]).abs();
     assert!(level < 1e-6, "the zone's level {level:.3e} m apart");
+    // the zone's one invocation walks zone_collect's list (its band and its own particles)
+    // and the face's its near list, where walking every particle twice made 2 n + 3 bins
+    let loops = gpu.sea_loops().unwrap() as usize;
+    let n = c.particles.len();
+    eprintln!("  the most loops of one invocation: {loops}, for {n} particles");
+    assert!(loops < n, "{loops} loops for {n} particles");
     let due_g = &g.state.face_due;
     let due_c = &c.state.face_due;
     assert_eq!(due_g.len(), due_c.len(), "the face's rows");
@@ -116,6 +122,63 @@ fn henrys_problem_agrees_on_both_paths() {
             "row {k}'s account: {dg:e} on the GPU, {dc:e} on the CPU"
         );
     }
+}
+
+/// Henry's problem at 1 cm porous spacing (21 500 particles; its inflow zone 15 columns of
+/// 100 rows, the column binned in 100 rows): the zone's particles take the column's
+/// pressure on the GPU path as on the CPU path. Before the zone read its pressure from the
+/// bins' suffix sums, each of its 1 500 particles summed the 100 bins in the zone's one
+/// invocation, and lavapipe, which ends an invocation's loops after 65 535, left part of
+/// the zone at its old pressure: after 14 steps of the adaptive step the head at (0.05,
+/// 0.5) m read 0.9794 m on lavapipe against the CPU path's 0.9901 m. Now it reads
+/// 0.9901 m. The test asks the zone's particles' pressures to agree within 1e-3 of the
+/// largest (f32 round-off of a 1e4 Pa column over 14 steps).
+#[test]
+fn henrys_inflow_zone_at_1_cm_agrees_on_both_paths() {
+    let Some(ctx) = for_test("henry at 1 cm on both paths") else {
+        return;
+    };
+    let dx = 0.01 * 0.35f64.sqrt();
+    let case = common::case_with("henry.json", &[("/numerics/dx_m", json!(dx))]);
+    let scene = Scene::from_case(&case).unwrap();
+    let zone_particles = scene
+        .particles
+        .kind
+        .iter()
+        .filter(|&&k| k == eisph::scene::INFLOW)
+        .count();
+    assert!(
+        zone_particles >= 1_400,
+        "{zone_particles} particles in the zone"
+    );
+    let mut gpu = GpuSim::new(ctx, scene.clone(), 1.0).unwrap();
+    let mut cpu = CpuSim::new(scene);
+    gpu.advance(1.0, 14).expect("the GPU path runs");
+    cpu.advance(1.0, 14).expect("the CPU path runs");
+    let g = gpu.scene().unwrap().clone();
+    let c = &cpu.scene;
+    let at: HashMap<u32, usize> = (0..c.particles.len())
+        .filter(|&i| c.particles.kind[i] == eisph::scene::INFLOW)
+        .map(|i| (c.particles.id[i], i))
+        .collect();
+    let (mut worst, mut largest, mut matched) = (0.0f64, 0.0f64, 0);
+    for i in 0..g.particles.len() {
+        if g.particles.kind[i] != eisph::scene::INFLOW {
+            continue;
+        }
+        let Some(&j) = at.get(&g.particles.id[i]) else {
+            continue;
+        };
+        matched += 1;
+        worst = worst.max((g.particles.p[i] - c.particles.p[j]).abs());
+        largest = largest.max(c.particles.p[j].abs());
+    }
+    eprintln!("  {matched} zone particles: pressures within {worst:.3e} Pa of the CPU's (largest {largest:.3e} Pa)");
+    assert_eq!(matched, at.len(), "the zone's particles matched by id");
+    assert!(
+        worst < 1e-3 * largest,
+        "zone pressures {worst:.3e} Pa apart"
+    );
 }
 
 /// The face's exchange on both paths: Henry's aquifer with every other particle of the

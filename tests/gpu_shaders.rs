@@ -94,6 +94,7 @@ fn wgsl_state_words_match_their_rust_twins() {
         ("S_DEL_VOLUME", params::state::DEL_VOLUME),
         ("S_GAIN_CAPPED", params::state::GAIN_CAPPED),
         ("S_DT_PREV", params::state::DT_PREV),
+        ("S_ZONE_LIST_N", params::state::ZONE_LIST_N),
         ("S_ZONE0", params::state::ZONE0),
         ("MAX_HELD_DELETIONS", params::MAX_HELD_DELETIONS),
     ] {
@@ -429,7 +430,7 @@ fn main() {
 #[test]
 fn each_entry_point_binds_only_what_it_uses() {
     let all = eisph::gpu::entry_bindings().unwrap();
-    assert_eq!(all.len(), 31, "the step's entry points");
+    assert_eq!(all.len(), 32, "the step's entry points");
     for (stage, entry, used, read) in &all {
         for b in [1, 9, 10, 11] {
             assert!(

@@ -65,4 +65,6 @@ const MAX_HELD_DELETIONS: u32 = 8u;
 const S_GAIN_CAPPED: u32 = 58u;
 // the last step's natural step (f32 bits; step_begin), for the flux-matched zones' levels
 const S_DT_PREV: u32 = 59u;
+// the particles zone_collect listed for the flux-matched zones (boundary.wgsl; heads clears it)
+const S_ZONE_LIST_N: u32 = 60u;
 const S_ZONE0: u32 = 64u;

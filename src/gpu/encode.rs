@@ -102,7 +102,19 @@ impl GpuSim {
             }
             match step_pass {
                 Pass::OpenDeletions | Pass::Sort => {}
-                Pass::Heads => self.single(&mut pass, &p.heads),
+                Pass::Heads => {
+                    // the flux-matched zones' particles, listed in parallel for the heads
+                    // pass's one invocation
+                    if self
+                        .scene
+                        .zones
+                        .iter()
+                        .any(crate::scene::InflowZone::flux_matched)
+                    {
+                        self.indirect(&mut pass, &p.zone_collect);
+                    }
+                    self.single(&mut pass, &p.heads);
+                }
                 Pass::Predictor => self.indirect(&mut pass, &p.predictor),
                 Pass::SinkSource => self.single(&mut pass, &p.sink_source),
                 Pass::Divergence => self.indirect(&mut pass, &p.divergence),

@@ -331,6 +331,7 @@ entry_points! {
     disp_apply: ("dispersion", "apply"),
     boundary: ("boundary", "main"),
     heads: ("boundary", "heads"),
+    zone_collect: ("boundary", "zone_collect"),
     sink_source: ("sinks", "source"),
     sink_remove: ("sinks", "remove"),
     sea_flux: ("sea", "flux"),
