@@ -128,6 +128,31 @@ pub fn lag_shape(depth: f64, width: f64) -> f64 {
     depth.powf(1.5) * (k * k.tanh()).sqrt() / (k * k + q * q)
 }
 
+/// A note for the run's log where open water's pressure-lag limit sets the adaptive step
+/// at the start (the smallest static limit, under the open-water limit's): its step, its
+/// share of the open-water limit's, and that more sweeps lift it.
+pub fn lag_note(scene: &Scene) -> Option<String> {
+    let p = &scene.params;
+    let TimeStep::Adaptive(f) = p.dt else {
+        return None;
+    };
+    let limits = static_limits(p, &scene.materials, &f, water_depth(scene));
+    let lag = limits.iter().find(|l| l.depth == Depth::Lag)?;
+    let open = limits.iter().find(|l| l.depth == Depth::InvSqrt)?;
+    let least = limits.iter().map(|l| l.dt).fold(f.max_s, f64::min);
+    (lag.dt <= least && lag.dt < open.dt).then(|| {
+        format!(
+            "note: open water's pressure-lag limit sets the step: {:.3e} s, {:.2} of the \
+             open-water limit's; it grows in proportion to the pressure sweeps \
+             (numerics.pressure_sweeps, {} now), and a sweep costs a few per cent of a step \
+             (docs/method.md, \"The pressure lag of open water\")",
+            lag.dt,
+            lag.dt / open.dt,
+            p.sweeps
+        )
+    })
+}
+
 /// The width a surface wave can span: the domain's (m).
 pub fn open_width(p: &Params) -> f64 {
     p.domain_max[0] - p.domain_min[0]

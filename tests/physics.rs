@@ -602,6 +602,20 @@ fn open_water_rests_under_the_pressure_lag_limit() {
         (sim, umax)
     };
     let case = case_with("hydrostatic_free.json", &edits(json!({ "adaptive": {} })));
+    // the log says that this limit sets the step, and not for the shipped box, which it
+    // does not limit
+    let lag_noted = |case: &eisph::Case| {
+        let scene = eisph::run::seed(case).unwrap();
+        scene
+            .notes()
+            .iter()
+            .any(|n| n.contains("pressure-lag limit sets the step"))
+    };
+    assert!(lag_noted(&case), "no note of the lag limit");
+    assert!(
+        !lag_noted(&case_with("hydrostatic_free.json", &[])),
+        "a note for the shipped box"
+    );
     let (sim, umax) = largest_speed(&case);
     let prm = &sim.scene.params;
     let eisph::case::TimeStep::Adaptive(f) = prm.dt else {

@@ -47,8 +47,11 @@ pub fn prepare(path: &Path, ov: Overrides) -> Result<(Case, Scene)> {
 
 /// Builds a validated case's scene and checks a fixed step against its limits.
 pub fn seed(case: &Case) -> Result<Scene> {
-    let scene = Scene::from_case(case)?;
+    let mut scene = Scene::from_case(case)?;
     crate::limits::check_fixed(&scene)?;
+    if let Some(note) = crate::limits::lag_note(&scene) {
+        scene.add_note(note);
+    }
     Ok(scene)
 }
 
