@@ -102,10 +102,11 @@ fn heads() {
     let rg = P.rho_f * P.g_abs;
     let listed = atomicLoad(&state[S_ZONE_LIST_N]);
     atomicStore(&state[S_ZONE_LIST_N], 0u);
+    let base = fm_list_base();
     for (var z = 0u; z < P.n_zones; z = z + 1u) {
         let zn = zones[z];
         if (zn.p_mode == 2u) {
-            flux_matched(z, listed);
+            flux_matched(z, listed, base);
             continue;
         }
         if (zn.head_coef <= 0.0) {
@@ -194,18 +195,25 @@ fn zone_collect(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) 
     }
 }
 
+// The k-th particle flux_matched walks: zone_collect's k-th, or particle k itself.
+fn fm_walked(k: u32, base: u32, walk_all: bool) -> u32 {
+    if (walk_all) {
+        return k;
+    }
+    return u32(p_next[base + k]);
+}
+
 // A flux-matched zone (src/cpu/flux_zone.rs, levels): its level moves by dt fm_coef
 // (q - q_f), q_f the mean normal Darcy velocity of the fluid within 2h downstream of its
 // face, and its particles take the pressure and density of the column of that fluid under
 // the level, binned by height. One invocation over zone_collect's list of `listed`
-// particles (every live particle where the list did not fit); the bins' densities are in
-// p_next[2b], and in p_next[2b + 1] the column's weight from bin b up to the level, so
-// that each particle's pressure is two terms, not a sum over the bins.
-fn flux_matched(z: u32, listed: u32) {
+// particles from p_next[base] (every live particle where the list did not fit); the bins'
+// densities are in p_next[2b], and in p_next[2b + 1] the column's weight from bin b up to
+// the level, so that each particle's pressure is two terms, not a sum over the bins.
+fn flux_matched(z: u32, listed: u32, base: u32) {
     let zn = zones[z];
     let y0 = P.domain_min.y;
     let bins = fm_bins(zn);
-    let base = fm_list_base();
     let walk_all = base + listed > P.capacity;
     var len = listed;
     if (walk_all) {
@@ -219,10 +227,7 @@ fn flux_matched(z: u32, listed: u32) {
     var q_sum = 0.0;
     var count = 0u;
     for (var k = 0u; k < len; k = k + 1u) {
-        var i = k;
-        if (!walk_all) {
-            i = u32(p_next[base + k]);
-        }
+        let i = fm_walked(k, base, walk_all);
         let q = dst[i];
         if (in_fm_band(zn, q)) {
             q_sum = q_sum + dot(q.vel, zn.n);
@@ -254,10 +259,7 @@ fn flux_matched(z: u32, listed: u32) {
     }
     let top = y0 + zn.fm_bin * f32(bins);
     for (var k = 0u; k < len; k = k + 1u) {
-        var i = k;
-        if (!walk_all) {
-            i = u32(p_next[base + k]);
-        }
+        let i = fm_walked(k, base, walk_all);
         let q = dst[i];
         if (q.kind != INFLOW || q.zone != z) {
             continue;

@@ -120,6 +120,11 @@ pub fn open_lag_coef(p: &Params, f: &AdaptiveDt) -> f64 {
     f.open_water * OPEN_LAG * n * h * h / p.g_abs.sqrt()
 }
 
+/// Open water's pressure-lag limit on dt for water `depth` deep (see OPEN_LAG).
+pub fn open_lag_dt(p: &Params, f: &AdaptiveDt, depth: f64) -> f64 {
+    open_lag_coef(p, f) / lag_shape(depth, open_width(p))
+}
+
 /// H^(3/2) F(max(pi H / W, LAG_KAPPA_MAX)): the lag limit's dependence on the water's
 /// depth H and width W (see OPEN_LAG; the GPU's twin is in shaders/step.wgsl).
 pub fn lag_shape(depth: f64, width: f64) -> f64 {
@@ -215,7 +220,7 @@ pub fn static_limits(
         });
         out.push(Limit {
             name: OPEN_LAG_LIMIT,
-            dt: open_lag_coef(p, f) / lag_shape(depth, open_width(p)),
+            dt: open_lag_dt(p, f, depth),
             depth: Depth::Lag,
         });
     }

@@ -615,23 +615,14 @@ fn the_pressure_lag_limit_sets_the_step_on_both_paths() {
     let Some(ctx) = for_test("the pressure-lag limit") else {
         return;
     };
-    let case = common::case_with(
-        "hydrostatic_free.json",
-        &[
-            ("/domain/max", json!([0.4, 0.15])),
-            ("/water/0/box/max", json!([0.4, 0.1])),
-            ("/numerics/dx_m", json!(0.01)),
-            ("/numerics/pressure_sweeps", json!(1)),
-        ],
-    );
+    let case = common::case_with("hydrostatic_free.json", &common::wide_open_water_edits());
     let scene = Scene::from_case(&case).unwrap();
+    let lag = common::lag_step(&scene);
     let prm = &scene.params;
     let eisph::case::TimeStep::Adaptive(f) = prm.dt else {
         panic!("the case's step is adaptive")
     };
     let depth = eisph::limits::water_depth(&scene);
-    let lag = eisph::limits::open_lag_coef(prm, &f)
-        / eisph::limits::lag_shape(depth, eisph::limits::open_width(prm));
     let open = f.open_water * prm.h_factor * prm.dx / (prm.g_abs * depth).sqrt();
     assert!(
         lag < 0.6 * open,

@@ -582,13 +582,9 @@ fn settled_open_water_stays_at_rest_where_the_seeding_lattice_rearranges() {
 #[test]
 fn open_water_rests_under_the_pressure_lag_limit() {
     let edits = |dt: serde_json::Value| {
-        vec![
-            ("/domain/max", json!([0.4, 0.15])),
-            ("/water/0/box/max", json!([0.4, 0.1])),
-            ("/numerics/dx_m", json!(0.01)),
-            ("/numerics/pressure_sweeps", json!(1)),
-            ("/numerics/dt", dt),
-        ]
+        let mut e = common::wide_open_water_edits();
+        e.push(("/numerics/dt", dt));
+        e
     };
     let largest_speed = |case: &eisph::Case| {
         let seeded = Scene::from_case(case).unwrap();
@@ -617,13 +613,7 @@ fn open_water_rests_under_the_pressure_lag_limit() {
         "a note for the shipped box"
     );
     let (sim, umax) = largest_speed(&case);
-    let prm = &sim.scene.params;
-    let eisph::case::TimeStep::Adaptive(f) = prm.dt else {
-        panic!("the case's step is adaptive")
-    };
-    let depth = eisph::limits::water_depth(&sim.scene);
-    let lag = eisph::limits::open_lag_coef(prm, &f)
-        / eisph::limits::lag_shape(depth, eisph::limits::open_width(prm));
+    let lag = common::lag_step(&sim.scene);
     let dt = eisph::limits::dt(&sim.scene);
     eprintln!("under the lag limit (dt {dt:.3e} s, the lag's {lag:.3e}): largest speed over 20 s {umax:.2e} m/s");
     assert!(

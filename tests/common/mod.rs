@@ -42,6 +42,27 @@ pub fn deep_screen_edits() -> Vec<(&'static str, Value)> {
     ]
 }
 
+/// `hydrostatic_free.json` made 0.4 m wide at dx = 10 mm with one Jacobi sweep a step:
+/// open water whose step open water's pressure-lag limit sets (1.1e-3 s, 0.31 of the
+/// open-water limit's), its width holding the worst wave for the lag.
+pub fn wide_open_water_edits() -> Vec<(&'static str, Value)> {
+    use serde_json::json;
+    vec![
+        ("/domain/max", json!([0.4, 0.15])),
+        ("/water/0/box/max", json!([0.4, 0.1])),
+        ("/numerics/dx_m", json!(0.01)),
+        ("/numerics/pressure_sweeps", json!(1)),
+    ]
+}
+
+/// The pressure-lag limit's step of a scene with an adaptive step, at its water's depth now.
+pub fn lag_step(scene: &Scene) -> f64 {
+    let eisph::case::TimeStep::Adaptive(f) = scene.params.dt else {
+        panic!("the case's step is adaptive")
+    };
+    eisph::limits::open_lag_dt(&scene.params, &f, eisph::limits::water_depth(scene))
+}
+
 /// The inflows of `sink_box.json` drawn down and fed from its left side: a head-dependent
 /// zone whose speed follows the head at two probes inside the box.
 pub fn head_dependent_side_zone() -> Value {
